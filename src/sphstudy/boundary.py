@@ -1,0 +1,181 @@
+"""Ghost particles: periodic copies, wall images (5.1) and inner-corner images (5.2).
+
+The domain is an axis-aligned box [lo, hi]. Each axis is either periodic or closed by a
+straight wall at each end; a wall has a velocity u_w (tangential: walls slide, never move
+normally). Walls are numbered LEFT, RIGHT, BOTTOM, TOP.
+
+Every ghost is a copy of one fluid particle ``src``: first shifted by a whole period
+(periodic copy), then mirrored across at most one x-wall and at most one y-wall. A particle
+within reach of one wall gets its image a' (5.1); within reach of two walls that meet in an
+inner corner it gets a', a'' and the double image a''' (5.2). Nothing is built for a scene
+without walls or corners: the image list simply holds none.
+
+Each ghost carries two velocities:
+
+* ``vv`` (viscous): the no-slip image velocity of (5.1), 2 u_w - u_a, which makes the
+  velocity vanish relative to the wall midway between a and a'. The double image takes
+  u_a''' = u_a, (5.2) as printed. For two resting walls this is no-slip on both walls. For a
+  corner where the lid (moving at U) meets a resting wall no choice satisfies both walls:
+  the lid would need u_a''' = 2U + u_a, the side wall u_a - 2U (4U apart). (5.2)'s u_a sits
+  midway: the image pairs straddling the lid (a'', a''') then average to 0 instead of U, and
+  those straddling the side wall (a', a''') to U instead of 0 -- an error of U confined to
+  the corner quadrant of images, i.e. felt only by fluid within 2h of the corner.
+  ``corner_mode = 1`` ("lid") instead makes the y-wall (the lid) exact:
+  u_a''' = 2 (u_lid - u_side) + u_a.
+* ``vk`` (kinematic): the velocity of the mirror point itself -- tangential component
+  copied, normal component reversed. It is used in the continuity equation and in the
+  divergence for ISPH, where the no-slip image velocity would put a spurious tangential
+  shear into div u next to the moving lid (see docs/architecture.md).
+
+Density and pressure are copied (5.1), and so is the mass.
+"""
+import numba
+import numpy as np
+
+LEFT, RIGHT, BOTTOM, TOP = 0, 1, 2, 3
+CORNER_PAPER, CORNER_LID = 0, 1
+
+
+@numba.njit(cache=True)
+def make_ghosts(pos, n, lo, hi, periodic, wall_on, reach):
+    """List the ghosts of pos[:n] needed within ``reach`` of the fluid box.
+
+    Returns (src, shift, mirror): ghost g copies fluid particle src[g], shifted by
+    shift[g] (whole periods) and then mirrored: mirror[g, 0] in {0, LEFT+1, RIGHT+1} and
+    mirror[g, 1] in {0, BOTTOM+1, TOP+1} (0 = no mirror on that axis).
+    """
+    length = hi - lo
+    # 1. periodic copies: every image within reach of the box, along each periodic axis.
+    cap = 16 * n + 16
+    src = np.empty(cap, np.int64)
+    shift = np.zeros((cap, 2))
+    ng = 0
+    for i in range(n):
+        src[ng] = i
+        ng += 1  # the particle itself (shift 0) is entry i of the base list
+    for ax in range(2):
+        if not periodic[ax]:
+            continue
+        nbase = ng
+        kmax = int(reach / length[ax]) + 1
+        for g in range(nbase):
+            c = pos[src[g], ax] + shift[g, ax]
+            for k in range(-kmax, kmax + 1):
+                if k == 0:
+                    continue
+                ck = c + k * length[ax]
+                if ck > lo[ax] - reach and ck < hi[ax] + reach:
+                    if ng == cap:
+                        cap *= 2
+                        src = _grow_i(src, cap)
+                        shift = _grow_f(shift, cap)
+                    src[ng] = src[g]
+                    shift[ng, 0] = shift[g, 0]
+                    shift[ng, 1] = shift[g, 1]
+                    shift[ng, ax] += k * length[ax]
+                    ng += 1
+    # 2. wall and corner images of the particles and their periodic copies.
+    nout = 0
+    osrc = np.empty(4 * ng, np.int64)
+    oshift = np.empty((4 * ng, 2))
+    omir = np.zeros((4 * ng, 2), np.int8)
+    for g in range(ng):
+        x = pos[src[g], 0] + shift[g, 0]
+        y = pos[src[g], 1] + shift[g, 1]
+        mx = 0
+        my = 0
+        if wall_on[LEFT] and x - lo[0] < reach:
+            mx = LEFT + 1
+        elif wall_on[RIGHT] and hi[0] - x < reach:
+            mx = RIGHT + 1
+        if wall_on[BOTTOM] and y - lo[1] < reach:
+            my = BOTTOM + 1
+        elif wall_on[TOP] and hi[1] - y < reach:
+            my = TOP + 1
+        # g >= n are periodic copies: keep them unmirrored too; g < n is the fluid itself.
+        for a in range(2):
+            for b in range(2):
+                if a == 0 and b == 0 and g < n:
+                    continue
+                if (a == 1 and mx == 0) or (b == 1 and my == 0):
+                    continue
+                osrc[nout] = src[g]
+                oshift[nout, 0] = shift[g, 0]
+                oshift[nout, 1] = shift[g, 1]
+                omir[nout, 0] = mx if a == 1 else 0
+                omir[nout, 1] = my if b == 1 else 0
+                nout += 1
+    return osrc[:nout].copy(), oshift[:nout].copy(), omir[:nout].copy()
+
+
+@numba.njit(cache=True)
+def _grow_i(a, cap):
+    b = np.empty(cap, a.dtype)
+    b[: a.shape[0]] = a
+    return b
+
+
+@numba.njit(cache=True)
+def _grow_f(a, cap):
+    b = np.zeros((cap, a.shape[1]))
+    b[: a.shape[0]] = a
+    return b
+
+
+@numba.njit(cache=True, parallel=True)
+def update_ghosts(pos, vel, rho, p, n, src, shift, mirror, lo, hi, wall_vel, corner_mode,
+                  pos_all, vk_all, vv_all, rho_all, p_all):
+    """Fill rows n.. of the *_all arrays with the ghosts of the fluid rows 0..n-1.
+
+    Rows 0..n-1 of the *_all arrays are the fluid itself (both velocities equal u_a).
+    """
+    for i in numba.prange(n):
+        pos_all[i, 0] = pos[i, 0]
+        pos_all[i, 1] = pos[i, 1]
+        vk_all[i, 0] = vel[i, 0]
+        vk_all[i, 1] = vel[i, 1]
+        vv_all[i, 0] = vel[i, 0]
+        vv_all[i, 1] = vel[i, 1]
+        rho_all[i] = rho[i]
+        p_all[i] = p[i]
+    for g in numba.prange(src.shape[0]):
+        a = src[g]
+        k = n + g
+        x = pos[a, 0] + shift[g, 0]
+        y = pos[a, 1] + shift[g, 1]
+        ux = vel[a, 0]
+        uy = vel[a, 1]
+        mx = mirror[g, 0]
+        my = mirror[g, 1]
+        kx = ux
+        ky = uy
+        vx = ux
+        vy = uy
+        if mx != 0:
+            w = mx - 1
+            x = 2.0 * (lo[0] if w == LEFT else hi[0]) - x
+            kx = -kx
+        if my != 0:
+            w = my - 1
+            y = 2.0 * (lo[1] if w == BOTTOM else hi[1]) - y
+            ky = -ky
+        if (mx != 0) != (my != 0):
+            # single wall image (5.1): no slip relative to that wall
+            w = mx - 1 if mx != 0 else my - 1
+            vx = 2.0 * wall_vel[w, 0] - ux
+            vy = 2.0 * wall_vel[w, 1] - uy
+        elif mx != 0:
+            # double (corner) image (5.2): u_a''' = u_a, or honour the moving y-wall
+            if corner_mode == CORNER_LID:
+                wy = my - 1
+                wx = mx - 1
+                vx = 2.0 * (wall_vel[wy, 0] - wall_vel[wx, 0]) + ux
+                vy = 2.0 * (wall_vel[wy, 1] - wall_vel[wx, 1]) + uy
+        pos_all[k, 0] = x
+        pos_all[k, 1] = y
+        vk_all[k, 0] = kx
+        vk_all[k, 1] = ky
+        vv_all[k, 0] = vx
+        vv_all[k, 1] = vy
+        rho_all[k] = rho[a]
+        p_all[k] = p[a]

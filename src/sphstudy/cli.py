@@ -1,0 +1,62 @@
+"""Command line: ``sphstudy run --scene couette --method wcsph --n 1600 --out FILE.nc``."""
+import argparse
+import sys
+
+from .run import DEFAULTS, ParameterError
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):
+        # one line, exit status 2, no usage dump
+        print(f"sphstudy: error: {message}", file=sys.stderr)
+        raise SystemExit(2)
+
+
+def parser():
+    p = _Parser(prog="sphstudy", description="SPH incompressibility study (Szewc 2010)")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    r = sub.add_parser("run", help="run one simulation and write its netCDF file")
+    r.add_argument("--scene", default="couette", help="couette | cavity")
+    r.add_argument("--method", default="wcsph", help="wcsph | isph")
+    r.add_argument("--n", default="1600", help="fluid particles, a perfect square >= 16")
+    r.add_argument("--out", required=True, help="output netCDF file (written atomically)")
+    r.add_argument("--t-end", dest="t_end", help="end time (scene default)")
+    r.add_argument("--dt", help="fixed time step (default: dt_mode)")
+    r.add_argument("--threads", help="numba threads (default: all cores)")
+    r.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help=f"any parameter: {', '.join(DEFAULTS)}")
+    r.add_argument("--quiet", action="store_true", help="no progress bar")
+    return p
+
+
+def main(argv=None):
+    args = parser().parse_args(argv)
+    params = {}
+    for item in args.set:
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            print(f"sphstudy: error: --set expects KEY=VALUE, got {item!r}", file=sys.stderr)
+            return 2
+        params[key.strip()] = value.strip()
+    for key in ("t_end", "dt", "threads"):
+        if getattr(args, key) is not None:
+            params[key] = getattr(args, key)
+    from .io import write_netcdf
+    from .run import resolve, run
+    try:
+        resolve(args.scene, args.method, args.n, params)   # fail fast, before any work
+        ds = run(args.scene, args.method, args.n, progress=not args.quiet, **params)
+    except ParameterError as err:
+        print(f"sphstudy: error: {err}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("sphstudy: interrupted; no output written", file=sys.stderr)
+        return 130
+    write_netcdf(ds, args.out)
+    print(f"{args.out}: {ds.attrs['status']}, {ds.attrs['n_steps']} steps, "
+          f"{ds.attrs['wall_time_s']:.1f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

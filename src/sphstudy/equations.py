@@ -1,0 +1,125 @@
+"""SPH pair sums of the governing equations (section 3), one gather loop each.
+
+Each fluid particle a sums over its neighbours b (fluid and ghosts) from the CSR list, so
+the loop runs in parallel without write conflicts, and the sum for a given particle is
+taken in the same order whatever the thread count (bitwise-reproducible results).
+
+Terms (grad_a W_ab = F_ab r_ab, see ``kernel.py``):
+
+* continuity (3.8):  d rho_a/dt = sum_b m_b u_ab . grad_a W_ab, with the kinematic ghost
+  velocity (``vk``);
+* pressure (3.12):   -(1/rho_a) grad p_a = -sum_b m_b (p_a/rho_a^2 + p_b/rho_b^2) grad_a W_ab
+  (the extra 1/rho_a printed in (3.12) is a misprint: the sum already has units of
+  grad p / rho);
+* viscosity, with the no-slip ghost velocity (``vv``) and eta^2 = 0.01 h^2:
+  - ``CLEARY`` (3.13), the paper's: 8 sum_b m_b (nu_a+nu_b)/(rho_a+rho_b)
+    (u_ab . r_ab)/(r_ab^2 + eta^2) grad_a W_ab;
+  - ``MORRIS`` (Morris, Fox & Zhu 1997): sum_b m_b (mu_a+mu_b)/(rho_a rho_b)
+    (r_ab . grad_a W_ab)/(r_ab^2 + eta^2) u_ab, mu = rho nu.
+  Both tend to nu lap u for a divergence-free field; on a lattice at fixed h/dx they carry a
+  consistency error that does not vanish with N (docs/architecture.md has the numbers).
+* summation density (3.9): rho_a = sum_b m_b W_ab (self term included).
+"""
+import math
+
+import numba
+import numpy as np
+
+from .kernel import f, w
+
+CLEARY, MORRIS = 0, 1
+
+
+@numba.njit(cache=True, parallel=True)
+def particle_rates(pos, vk, vv, rho, p, m, n, start, idx, h, nu, eta2, viscous_form,
+                   do_continuity, do_viscous, do_pressure, drho, acc):
+    """Fill drho[:n] (if do_continuity) and acc[:n] with the selected terms."""
+    support2 = 4.0 * h * h
+    for i in numba.prange(n):
+        xi = pos[i, 0]
+        yi = pos[i, 1]
+        uxi = vv[i, 0]
+        uyi = vv[i, 1]
+        rhoi = rho[i]
+        pi_r2 = p[i] / (rhoi * rhoi)
+        sd = 0.0
+        ax = 0.0
+        ay = 0.0
+        for k in range(start[i], start[i + 1]):
+            j = idx[k]
+            dx = xi - pos[j, 0]
+            dy = yi - pos[j, 1]
+            r2 = dx * dx + dy * dy
+            if r2 >= support2:
+                continue
+            fij = f(math.sqrt(r2), h)
+            gx = fij * dx
+            gy = fij * dy
+            mj = m[j]
+            rhoj = rho[j]
+            if do_continuity:
+                sd += mj * ((uxi - vk[j, 0]) * gx + (uyi - vk[j, 1]) * gy)
+            if do_pressure:
+                c = mj * (pi_r2 + p[j] / (rhoj * rhoj))
+                ax -= c * gx
+                ay -= c * gy
+            if do_viscous:
+                vx = uxi - vv[j, 0]
+                vy = uyi - vv[j, 1]
+                if viscous_form == CLEARY:
+                    c = 16.0 * mj * nu / (rhoi + rhoj) * (vx * dx + vy * dy) / (r2 + eta2)
+                    ax += c * gx
+                    ay += c * gy
+                else:
+                    c = mj * nu * (rhoi + rhoj) / (rhoi * rhoj) * fij * r2 / (r2 + eta2)
+                    ax += c * vx
+                    ay += c * vy
+        if do_continuity:
+            drho[i] = sd
+        acc[i, 0] = ax
+        acc[i, 1] = ay
+
+
+@numba.njit(cache=True, parallel=True)
+def kernel_sums(qpos, nq, start, idx, pos, weight, values, h):
+    """Kernel-weighted sums at query points: s0[q] = sum_j weight_j W_qj and
+    s[q, c] = sum_j weight_j values[j, c] W_qj over the listed neighbours j.
+
+    Summation density (3.9) and the node density (5.3) are s0 with weight = m; a Shepard
+    interpolation (2.8) of a field A is s / s0 with weight = m / rho.
+    """
+    nc = values.shape[1]
+    s0 = np.zeros(nq)
+    s = np.zeros((nq, nc))
+    for q in numba.prange(nq):
+        xq = qpos[q, 0]
+        yq = qpos[q, 1]
+        for k in range(start[q], start[q + 1]):
+            j = idx[k]
+            dx = xq - pos[j, 0]
+            dy = yq - pos[j, 1]
+            wq = weight[j] * w(math.sqrt(dx * dx + dy * dy), h)
+            s0[q] += wq
+            for c in range(nc):
+                s[q, c] += wq * values[j, c]
+    return s0, s
+
+
+def lattice_laplacian(viscous_form, h_factor, eta2_factor, reach=8):
+    """The viscous operator applied to the divergence-free field u = (y^2, 0) at a particle
+    of the infinite square lattice (dx = 1); the exact value is 2.
+
+    Its ratio to 2 is the operator's fixed-h/dx consistency deficit (eta^2 included).
+    """
+    h = h_factor
+    k = np.arange(-reach, reach + 1, dtype=float)
+    x, y = (a.ravel() for a in np.meshgrid(k, k))
+    keep = (x != 0) | (y != 0)
+    x, y = x[keep], y[keep]
+    r2 = x * x + y * y
+    fr = np.array([f(math.sqrt(s), h) for s in r2])
+    # a at the origin, b at (x, y): r_ab = -(x, y), u_ab = (-y^2, 0); unit mass and density
+    uab = -y * y
+    if viscous_form == CLEARY:
+        return float(np.sum(16.0 * 0.5 * uab * x * x / (r2 + eta2_factor * h * h) * fr))
+    return float(np.sum(2.0 * uab * fr * r2 / (r2 + eta2_factor * h * h)))

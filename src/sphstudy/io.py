@@ -1,0 +1,67 @@
+"""Dataset assembly (every variable with units and long_name) and atomic netCDF writes."""
+import os
+import tempfile
+
+import numpy as np
+import xarray as xr
+
+# name -> (long_name, units); all quantities are non-dimensional (L, U, rho0 scaled) as in
+# the paper, except the CPU and wall times.
+VARIABLES = {
+    "time": ("simulated time", "L/U"),
+    "density_mean": ("mean node density (5.3) / rho0", "1"),
+    "density_rms": ("RMS of node density fluctuation (5.3) / rho0", "1"),
+    "kinetic_energy": ("kinetic energy of the fluid", "rho0 U^2 L^2"),
+    "steady_indicator": ("relative change of kinetic energy per unit time", "U/L"),
+    "poisson_iterations": ("Poisson solver iterations in the last step", "1"),
+    "poisson_residual": ("Poisson solver final relative residual in the last step", "1"),
+    "t_out": ("output time", "L/U"),
+    "y_bin": ("centre of the y bin (width dx)", "L"),
+    "ux": ("x velocity averaged over x in the bin", "U"),
+    "ux_exact": ("exact start-up Couette solution (6.5)", "U"),
+    "y_line": ("y along the vertical centreline x = 0.5", "L"),
+    "x_line": ("x along the horizontal centreline y = 0.5", "L"),
+    "u_vertical": ("u along the vertical centreline x = 0.5", "U"),
+    "v_horizontal": ("v along the horizontal centreline y = 0.5", "U"),
+    "particle": ("fluid particle index (initial lattice order)", "1"),
+    "x": ("particle x position", "L"),
+    "y": ("particle y position", "L"),
+    "u": ("particle x velocity", "U"),
+    "v": ("particle y velocity", "U"),
+    "rho": ("particle density / rho0", "1"),
+    "p": ("particle pressure", "rho0 U^2"),
+}
+
+
+def annotate(ds):
+    """Attach long_name and units to every variable and coordinate that has them."""
+    for name in list(ds.variables):
+        if name in VARIABLES:
+            ds[name].attrs.update(long_name=VARIABLES[name][0], units=VARIABLES[name][1])
+    return ds
+
+
+def write_netcdf(ds, path):
+    """Write to a temporary file in the target folder, then rename: a reader never sees a
+    half-written file at ``path``."""
+    path = os.fspath(path)
+    folder = os.path.dirname(os.path.abspath(path))
+    os.makedirs(folder, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".nc", dir=folder)
+    os.close(fd)
+    try:
+        ds.to_netcdf(tmp, engine="netcdf4")
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+        raise
+
+
+def attr_value(v):
+    """netCDF attributes take numbers and strings; store None and booleans as strings."""
+    if v is None or isinstance(v, bool):
+        return str(v)
+    if isinstance(v, (list, tuple)):
+        return np.asarray(v, float)
+    return v

@@ -1,0 +1,35 @@
+"""Quintic (Wendland C2) kernel of the paper, eq. (2.5), in two dimensions.
+
+    W(r, h) = 7 / (4 pi h^2) (1 - q/2)^4 (2 q + 1),   q = |r| / h,   support |r| < 2h.
+
+Its gradient is written as grad_a W_ab = F(r_ab) r_ab with
+
+    F(r) = (1/r) dW/dr = -35 / (4 pi h^4) (1 - q/2)^3,
+
+which has no 1/r singularity, so pair loops never divide by r.
+"""
+import math
+
+import numba
+
+SIGMA = 7.0 / (4.0 * math.pi)
+
+
+@numba.njit(cache=True, inline="always")
+def w(r, h):
+    """W(r, h), eq. (2.5); zero for r >= 2h."""
+    q = r / h
+    if q >= 2.0:
+        return 0.0
+    t = 1.0 - 0.5 * q
+    return SIGMA / (h * h) * t * t * t * t * (2.0 * q + 1.0)
+
+
+@numba.njit(cache=True, inline="always")
+def f(r, h):
+    """F(r) = W'(r)/r, so that grad_a W_ab = F(|r_ab|) r_ab; zero for r >= 2h."""
+    q = r / h
+    if q >= 2.0:
+        return 0.0
+    t = 1.0 - 0.5 * q
+    return -5.0 * SIGMA / (h * h * h * h) * t * t * t

@@ -1,0 +1,102 @@
+"""Cell-linked neighbour lists (O(N)), stored as compressed rows (CSR).
+
+All particles -- fluid, periodic copies and wall images -- live in one flat array, so the
+search itself never wraps: periodicity is carried by the copies (see ``boundary.py``).
+Particles are binned into square cells of side >= rc by a counting sort; a query point scans
+the 3 x 3 block of cells around it. The list is built with a radius rc = 2h + skin and reused
+until some particle has moved more than skin/2 (a Verlet list), which keeps every pair with
+r < 2h in the list.
+"""
+import numba
+import numpy as np
+
+
+@numba.njit(cache=True)
+def _cell_of(x, y, lo_x, lo_y, inv, ncx, ncy):
+    cx = int((x - lo_x) * inv)
+    cy = int((y - lo_y) * inv)
+    # Clamp: a particle that escaped the box still lands in a cell (the guard reports it).
+    cx = min(max(cx, 0), ncx - 1)
+    cy = min(max(cy, 0), ncy - 1)
+    return cx, cy
+
+
+@numba.njit(cache=True)
+def bin_particles(pos, n, lo_x, lo_y, inv, ncx, ncy):
+    """Counting sort of pos[:n] by cell: returns (order, cell_start) with the particles of
+    cell c at order[cell_start[c]:cell_start[c+1]], cells numbered c = cx + ncx*cy."""
+    ncell = ncx * ncy
+    cell = np.empty(n, np.int64)
+    count = np.zeros(ncell + 1, np.int64)
+    for i in range(n):
+        cx, cy = _cell_of(pos[i, 0], pos[i, 1], lo_x, lo_y, inv, ncx, ncy)
+        c = cx + ncx * cy
+        cell[i] = c
+        count[c + 1] += 1
+    for c in range(ncell):
+        count[c + 1] += count[c]
+    start = count.copy()
+    fill = count[:ncell].copy()
+    order = np.empty(n, np.int64)
+    for i in range(n):
+        c = cell[i]
+        order[fill[c]] = i
+        fill[c] += 1
+    return order, start
+
+
+@numba.njit(cache=True, parallel=True)
+def neighbour_list(qpos, nq, pos, npart, lo_x, lo_y, hi_x, hi_y, rc, self_query):
+    """CSR list of the particles pos[:npart] within rc of each query point qpos[:nq].
+
+    With ``self_query`` the queries are the particles pos[:nq] themselves and a particle is
+    not listed as its own neighbour. Returns (start, idx): the neighbours of query i are
+    idx[start[i]:start[i+1]].
+    """
+    inv = 1.0 / rc
+    ncx = max(1, int((hi_x - lo_x) * inv) + 1)
+    ncy = max(1, int((hi_y - lo_y) * inv) + 1)
+    order, cstart = bin_particles(pos, npart, lo_x, lo_y, inv, ncx, ncy)
+    rc2 = rc * rc
+    count = np.zeros(nq + 1, np.int64)
+    for phase in range(2):
+        if phase == 1:
+            for i in range(nq):
+                count[i + 1] += count[i]
+            idx = np.empty(count[nq], np.int64)
+        else:
+            idx = np.empty(0, np.int64)
+        for i in numba.prange(nq):
+            xi = qpos[i, 0]
+            yi = qpos[i, 1]
+            cx, cy = _cell_of(xi, yi, lo_x, lo_y, inv, ncx, ncy)
+            k = count[i] if phase == 1 else 0
+            found = 0
+            for ny in range(max(cy - 1, 0), min(cy + 2, ncy)):
+                for nx in range(max(cx - 1, 0), min(cx + 2, ncx)):
+                    c = nx + ncx * ny
+                    for s in range(cstart[c], cstart[c + 1]):
+                        j = order[s]
+                        if self_query and j == i:
+                            continue
+                        dx = xi - pos[j, 0]
+                        dy = yi - pos[j, 1]
+                        if dx * dx + dy * dy < rc2:
+                            if phase == 1:
+                                idx[k] = j
+                                k += 1
+                            else:
+                                found += 1
+            if phase == 0:
+                count[i + 1] = found
+    return count, idx
+
+
+@numba.njit(cache=True)
+def cell_order(pos, n, lo_x, lo_y, hi_x, hi_y, rc):
+    """Permutation of pos[:n] that sorts particles by cell (row-major), for cache locality."""
+    inv = 1.0 / rc
+    ncx = max(1, int((hi_x - lo_x) * inv) + 1)
+    ncy = max(1, int((hi_y - lo_y) * inv) + 1)
+    order, _ = bin_particles(pos, n, lo_x, lo_y, inv, ncx, ncy)
+    return order

@@ -1,0 +1,206 @@
+"""The public entry point ``run()``: parameter defaults and validation, one simulation,
+its Dataset."""
+import math
+import platform
+import time
+
+import numba
+import numpy as np
+import xarray as xr
+
+from . import __version__, diagnostics
+from .io import annotate, attr_value
+from .scenes import SCENES
+from .solver import CORNERS, METHODS, VISCOUS, Simulation, integrate
+
+# The paper's scheme. h/dx is not stated in the paper; 2.0 reproduces its Couette density
+# RMS (~0.7 permil, Fig. 5) -- see docs/architecture.md for the measurements behind it.
+DEFAULTS = {
+    "h_factor": 2.0,        # h / dx
+    "c_factor": 10.0,       # sound speed c / U (paper: c >= 10 max|u|)
+    "gamma": 7.0,           # Tait exponent (4.1)
+    "rho0": 1.0,            # reference density
+    "eta2_factor": 0.01,    # eta^2 / h^2 in (3.13)
+    "viscous": "cleary",    # (3.13) Cleary-Monaghan | morris
+    "viscous_normalise": False,  # scale the operator to be exact for quadratics on the lattice
+    "density": "continuity",  # (3.8) | summation (3.9)
+    "corner": "paper",      # corner image velocity: (5.2) as printed | lid
+    "Re": None,             # Reynolds number; scene default
+    "t_end": None,          # scene default
+    "t_out": None,          # output times; scene default
+    "dt": None,             # fixed time step; overrides dt_mode
+    "dt_mode": "paper",     # paper (the paper's dt where it gives one, else cfl) | cfl
+    "dt_factor": 1.0,       # dt / dt_CFL in cfl mode
+    "cfl": 0.25,            # dt <= cfl h / (c + U) (WCSPH) or cfl h / U (ISPH)
+    "visc_cfl": None,       # dt <= visc_cfl h^2 / nu; None = the operator's (0.03 | 0.125)
+    "skin_factor": 0.15,    # Verlet skin / h (speed only: results do not depend on it)
+    "n_samples": 100,       # time-series samples between 0 and t_end
+    "poisson_solver": "spectral",  # spectral (exact, fast) | sor (the paper's iterative)
+    "poisson_tol": 1e-6,    # SOR relative-residual tolerance
+    "poisson_max_iter": 20000,
+    "sor_omega": 0.0,       # SOR relaxation; 0 = the optimum for the grid
+    "grid_factor": 0.5,     # Poisson grid nodes per side / particles per side (N/4 nodes)
+    "rho_dev_max": 0.2,     # guard: |rho/rho0 - 1| bound (WCSPH)
+    "ke_factor": 4.0,       # guard: kinetic energy bound / (M U^2 / 2)
+    "threads": 0,           # numba threads; 0 = all cores
+}
+BOOLEAN = {"viscous_normalise"}
+CHOICES = {"viscous": tuple(VISCOUS), "density": ("continuity", "summation"),
+           "corner": tuple(CORNERS), "dt_mode": ("paper", "cfl"),
+           "poisson_solver": ("spectral", "sor")}
+POSITIVE = {"h_factor", "c_factor", "gamma", "rho0", "Re", "t_end", "dt", "dt_factor", "cfl",
+            "visc_cfl", "skin_factor", "poisson_tol", "grid_factor", "rho_dev_max",
+            "ke_factor", "n_samples", "poisson_max_iter"}
+INTEGER = {"n_samples", "poisson_max_iter", "threads"}
+
+
+class ParameterError(ValueError):
+    """Bad input; the message names the parameter."""
+
+
+def convert(key, value):
+    """Parse a --set string (or check a Python value) for parameter ``key``."""
+    if key not in DEFAULTS:
+        raise ParameterError(f"unknown parameter '{key}' (known: {', '.join(DEFAULTS)})")
+    if key in CHOICES:
+        if value not in CHOICES[key]:
+            raise ParameterError(f"{key} must be one of {', '.join(CHOICES[key])}, got {value!r}")
+        return value
+    if key in BOOLEAN:
+        text = str(value).lower()
+        if text not in ("true", "false", "1", "0", "yes", "no"):
+            raise ParameterError(f"{key} must be true or false, got {value!r}")
+        return text in ("true", "1", "yes")
+    if key == "t_out":
+        items = value.split(",") if isinstance(value, str) else list(value)
+        try:
+            return tuple(float(v) for v in items)
+        except (TypeError, ValueError):
+            raise ParameterError(f"t_out must be numbers separated by commas, got {value!r}")
+    if value is None or (isinstance(value, str) and value.lower() == "none"):
+        if DEFAULTS[key] is None:
+            return None
+        raise ParameterError(f"{key} needs a value")
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{key} must be a number, got {value!r}")
+    if isinstance(value, bool) or not math.isfinite(number):
+        raise ParameterError(f"{key} must be a finite number, got {value!r}")
+    if key in INTEGER:
+        if number != int(number):
+            raise ParameterError(f"{key} must be an integer, got {value!r}")
+        number = int(number)
+    if key in POSITIVE and number <= 0:
+        raise ParameterError(f"{key} must be > 0, got {value!r}")
+    if key == "threads" and number < 0:
+        raise ParameterError(f"threads must be >= 0, got {value!r}")
+    return number
+
+
+def resolve(scene, method, n, params):
+    """Validated (scene object, particles per side, full parameter dict)."""
+    if scene not in SCENES:
+        raise ParameterError(f"unknown scene '{scene}' (known: {', '.join(SCENES)})")
+    if method not in METHODS:
+        raise ParameterError(f"unknown method '{method}' (known: {', '.join(METHODS)})")
+    try:
+        n = int(n)
+    except (TypeError, ValueError):
+        raise ParameterError(f"n must be an integer, got {n!r}")
+    side = math.isqrt(n) if n >= 0 else 0
+    if n < 16 or side * side != n:
+        raise ParameterError(f"n must be a perfect square >= 16, got {n}")
+    sc = SCENES[scene]
+    prm = dict(DEFAULTS)
+    for key, value in params.items():
+        prm[key] = convert(key, value)
+    prm["Re"] = prm["Re"] or sc.Re
+    prm["t_end"] = prm["t_end"] or sc.t_end
+    t_out = prm["t_out"] if prm["t_out"] is not None else sc.t_out
+    t_out = tuple(t for t in t_out if t <= prm["t_end"] + 1e-12)
+    if prm["t_out"] is not None and len(t_out) < len(prm["t_out"]):
+        raise ParameterError(f"t_out must not exceed t_end = {prm['t_end']:g}")
+    if any(t < 0 for t in t_out):
+        raise ParameterError("t_out must be >= 0")
+    prm["t_out"] = tuple(sorted(set(t_out) | {prm["t_end"]}))
+    return sc, side, prm
+
+
+def run(scene="couette", method="wcsph", n=1600, progress=False, **params):
+    """Run one simulation and return its xarray Dataset (see README: Output)."""
+    sc, side, prm = resolve(scene, method, n, params)
+    if prm["threads"]:
+        numba.set_num_threads(min(prm["threads"], numba.config.NUMBA_NUM_THREADS))
+    cpu0, wall0 = time.process_time(), time.perf_counter()
+    sim = Simulation(sc, method, side, prm)
+    rec = Recorder(sim)
+    bar = None
+    if progress:
+        from tqdm import tqdm
+        bar = tqdm(total=prm["t_end"], unit="t", delay=2.0, leave=False,
+                   bar_format="{l_bar}{bar}| t={n:.4g}/{total:.4g} [{elapsed}<{remaining}]")
+    try:
+        loop_s = integrate(sim, prm["t_end"], prm["t_out"], prm["n_samples"], rec, bar)
+    finally:
+        if bar is not None:
+            bar.close()
+    ds = rec.dataset()
+    attrs = {
+        "scene": sc.name, "method": method, "n_particles": sim.n, "dt": sim.dt,
+        "n_steps": sim.steps, "t_end": prm["t_end"], "t_reached": sim.t, "h": sim.h,
+        "dx": sim.dx, "nu": sim.nu, "Re": prm["Re"], "U": sc.U, "L": sc.L,
+        "cpu_time_s": time.process_time() - cpu0, "wall_time_s": time.perf_counter() - wall0,
+        "loop_wall_time_s": loop_s, "status": sim.status, "sphstudy_version": __version__,
+        "numba_version": numba.__version__, "numpy_version": np.__version__,
+        "python_version": platform.python_version(), "threads": numba.get_num_threads(),
+        "description": sc.description,
+    }
+    if method == "wcsph":
+        attrs["c"] = sim.c
+    attrs.update(sim.method.attributes(sim))
+    attrs.update({f"param_{k}": attr_value(v) for k, v in prm.items()})
+    ds.attrs.update(attrs)
+    if sc.summary is not None and sim.status == "completed":
+        ds.attrs.update(sc.summary(ds))
+    return annotate(ds)
+
+
+class Recorder:
+    """Collects the time series at every sample and the scene's profiles at output times."""
+
+    def __init__(self, sim):
+        self.sim = sim
+        self.series = {"time": [], "density_mean": [], "density_rms": [], "kinetic_energy": []}
+        self.extra = {}
+        self.out_t, self.profiles, self.coords = [], [], {}
+
+    def __call__(self, sim, is_output):
+        mean, rms = diagnostics.density_stats(sim)
+        for k, v in (("time", sim.t), ("density_mean", mean), ("density_rms", rms),
+                     ("kinetic_energy", diagnostics.kinetic_energy(sim))):
+            self.series[k].append(v)
+        for k, v in sim.method.sample(sim).items():
+            self.extra.setdefault(k, []).append(v)
+        if is_output and sim.scene.profile is not None:
+            self.coords, prof = sim.scene.profile(sim)
+            self.out_t.append(sim.t)
+            self.profiles.append(prof)
+
+    def dataset(self):
+        sim = self.sim
+        t = np.array(self.series["time"])
+        data = {k: (("time",), np.array(v)) for k, v in self.series.items() if k != "time"}
+        data.update({k: (("time",), np.array(v)) for k, v in self.extra.items()})
+        coords = {"time": t, "particle": np.arange(sim.n)}
+        if self.profiles:
+            coords["t_out"] = np.array(self.out_t)
+            coords.update(self.coords)
+            for name, (dims, _) in self.profiles[0].items():
+                data[name] = (("t_out",) + dims, np.stack([p[name][1] for p in self.profiles]))
+        st = sim.fluid_state()
+        for name, values in (("x", st["pos"][:, 0]), ("y", st["pos"][:, 1]),
+                             ("u", st["vel"][:, 0]), ("v", st["vel"][:, 1]),
+                             ("rho", st["rho"] / sim.rho0), ("p", st["p"])):
+            data[name] = (("particle",), values)
+        return xr.Dataset(data, coords=coords)

@@ -1,0 +1,92 @@
+"""Scenes are data: geometry, walls, defaults and reference solutions of each test case.
+
+A scene never touches the solver: it declares its box, which sides are walls (and their
+velocities) and which are periodic, an optional body force, its default parameters (the
+paper's), the initial lattice, and what it measures at output times.
+"""
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import diagnostics
+from .boundary import BOTTOM, LEFT, RIGHT, TOP
+
+SIDES = {"left": LEFT, "right": RIGHT, "bottom": BOTTOM, "top": TOP}
+
+
+@dataclass(frozen=True)
+class Scene:
+    name: str
+    description: str
+    walls: dict                      # side name -> wall velocity (ux, uy); others periodic
+    U: float = 1.0                   # reference velocity (lid / wall speed)
+    L: float = 1.0                   # box side and reference length
+    Re: float = 1.0
+    t_end: float = 1.0
+    t_out: tuple = ()
+    paper_dt: dict = field(default_factory=dict)   # method -> the paper's time step
+    force: tuple = (0.0, 0.0)
+    profile: object = None           # sim -> (coords, {name: (dims, values)}) at t_out
+    summary: object = None           # Dataset -> {attribute: value} at the end
+    exact: object = None             # (y, t, U, L, nu) -> exact solution, where known
+
+    @property
+    def periodic(self):
+        px = "left" not in self.walls and "right" not in self.walls
+        py = "bottom" not in self.walls and "top" not in self.walls
+        return np.array([px, py])
+
+    def wall_arrays(self):
+        on = np.zeros(4, np.bool_)
+        vel = np.zeros((4, 2))
+        for side, uw in self.walls.items():
+            on[SIDES[side]] = True
+            vel[SIDES[side]] = uw
+        return on, vel
+
+    def lattice(self, n):
+        """n x n particles on the square lattice of spacing dx = L/n, cell-centred."""
+        dx = self.L / n
+        c = (np.arange(n) + 0.5) * dx
+        x, y = np.meshgrid(c, c)
+        return np.column_stack([x.ravel(), y.ravel()]), dx
+
+
+def couette_exact(y, t, w=1.0, L=1.0, nu=1.0, tol=1e-12):
+    """Start-up Couette flow, eq. (6.5): the series summed until its terms fall below tol.
+
+    At t <= 0 the initial state (fluid at rest, wall at y = L moving at w) is returned.
+    """
+    y = np.asarray(y, float)
+    if t <= 0.0:
+        return np.where(y >= L, w, 0.0)
+    u = w * y / L
+    k = 1
+    while True:
+        amp = 2.0 * w / (k * math.pi) * math.exp(-nu * k * k * math.pi ** 2 * t / L ** 2)
+        if amp < tol:
+            return u
+        u = u + amp * (-1) ** k * np.sin(k * math.pi * y / L)
+        k += 1
+
+
+COUETTE = Scene(
+    name="couette",
+    description="start-up Couette flow between a resting wall (y=0) and a wall moving at "
+                "w=1 (y=1), periodic in x, Re=1 (section 6.1)",
+    walls={"bottom": (0.0, 0.0), "top": (1.0, 0.0)},
+    Re=1.0, t_end=0.25, t_out=(0.01, 0.02, 0.05, 0.1, 0.25),
+    profile=diagnostics.couette_profile, summary=diagnostics.couette_summary,
+    exact=couette_exact,
+)
+
+CAVITY = Scene(
+    name="cavity",
+    description="lid-driven cavity, lid y=1 moving at w=1, Re=1000 (section 6.2)",
+    walls={"left": (0.0, 0.0), "right": (0.0, 0.0), "bottom": (0.0, 0.0), "top": (1.0, 0.0)},
+    Re=1000.0, t_end=55.0, t_out=tuple(float(t) for t in range(5, 56, 5)),
+    paper_dt={"wcsph": 3.25e-5, "isph": 3.25e-3},
+)
+
+SCENES = {s.name: s for s in (COUETTE, CAVITY)}

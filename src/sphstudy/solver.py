@@ -1,0 +1,132 @@
+"""The time loop both methods share: set-up, output schedule, diagnostics, guard, timing.
+
+The steps themselves run inside compiled ``advance`` functions (``wcsph.py``,
+``isph.py``) that take many steps per call, so Python only wakes at sample and output times.
+"""
+import math
+import time
+
+import numpy as np
+
+from . import diagnostics, guard, wcsph
+from .boundary import CORNER_LID, CORNER_PAPER
+from .equations import CLEARY, MORRIS, lattice_laplacian
+from .verlet import rebuild
+
+METHODS = {"wcsph": wcsph}
+# operator -> (code, default visc_cfl). The limits come from the largest eigenvalue of each
+# operator on the lattice (h = 2dx): lambda h^2/nu ~ 33 for (3.13), whose grad-div part is
+# stiff, and ~6.6 for Morris's; the mid-step viscous predictor is stable for lambda dt < 1.
+VISCOUS = {"cleary": (CLEARY, 0.03), "morris": (MORRIS, 0.125)}
+CORNERS = {"paper": CORNER_PAPER, "lid": CORNER_LID}
+
+
+class Simulation:
+    """State of one run: fluid arrays, ghosts and neighbour list, parameters."""
+
+    def __init__(self, scene, method, n_side, prm):
+        self.scene, self.method_name, self.prm = scene, method, prm
+        self.method = METHODS[method]
+        pos, dx = scene.lattice(n_side)
+        self.n_side, self.dx = n_side, dx
+        self.n = n = pos.shape[0]
+        self.h = prm["h_factor"] * dx
+        self.rho0 = prm["rho0"]
+        self.nu = scene.U * scene.L / prm["Re"]
+        self.eta2 = prm["eta2_factor"] * self.h ** 2
+        self.c = prm["c_factor"] * scene.U
+        self.skin = prm["skin_factor"] * self.h
+        self.viscous_form, visc_cfl = VISCOUS[prm["viscous"]]
+        self.visc_cfl = prm["visc_cfl"] or visc_cfl
+        # optional consistency fix: scale the operator so it is exact for quadratic fields
+        # on the particle lattice (removes the fixed-h/dx and eta^2 deficit, see equations)
+        self.viscous_scale = 1.0
+        if prm["viscous_normalise"]:
+            self.viscous_scale = 2.0 / lattice_laplacian(self.viscous_form, prm["h_factor"],
+                                                        prm["eta2_factor"])
+        self.nu_visc = self.nu * self.viscous_scale
+        self.corner_mode = CORNERS[prm["corner"]]
+        self.lo = np.zeros(2)
+        self.hi = np.array([scene.L, scene.L])
+        self.periodic = scene.periodic
+        self.wall_on, self.wall_vel = scene.wall_arrays()
+        self.force = np.array(scene.force, float)
+        self.has_force = bool(np.any(self.force != 0.0))
+        self.pos = pos
+        self.vel = np.zeros((n, 2))
+        self.rho = np.full(n, self.rho0)
+        self.p = np.zeros(n)
+        self.m = np.full(n, self.rho0 * dx * dx)
+        self.pid = np.arange(n)
+        self.acc_p = np.zeros((n, 2))
+        self.acc_v = np.zeros((n, 2))
+        self.drho = np.zeros(n)
+        self.pos_ref = pos.copy()
+        self.nb = rebuild(self.pos, self.vel, self.rho, self.p, self.m, n, self.lo, self.hi,
+                          self.periodic, self.wall_on, self.wall_vel, self.corner_mode,
+                          2.0 * self.h + self.skin)
+        self.nodes = pos.copy()            # as many regular nodes as particles (5.3)
+        self.ke_max = prm["ke_factor"] * 0.5 * self.m.sum() * scene.U ** 2
+        self.t = 0.0
+        self.steps = 0
+        self.status = "completed"
+        self.method.setup(self)
+
+    def time_step(self):
+        """The paper's dt (dt_mode = paper, where the scene has one), else the CFL limits."""
+        prm = self.prm
+        if prm["dt"] is not None:
+            return prm["dt"]
+        paper = self.scene.paper_dt.get(self.method_name)
+        if prm["dt_mode"] == "paper" and paper is not None:
+            return paper
+        return prm["dt_factor"] * self.cfl_time_step()
+
+    def cfl_time_step(self):
+        """min(cfl h / v_signal, visc_cfl h^2 / nu_eff), v_signal = c + U (WCSPH) or U (ISPH)."""
+        v = self.scene.U + (self.c if self.method_name == "wcsph" else 0.0)
+        return min(self.prm["cfl"] * self.h / v, self.visc_cfl * self.h ** 2 / self.nu_visc)
+
+    def fluid_state(self):
+        """Fluid arrays in the original particle order."""
+        order = np.argsort(self.pid)
+        st = {k: getattr(self, k)[order] for k in ("pos", "vel", "rho", "p")}
+        guard.wrap(st["pos"], self.n, self.lo, self.hi, self.periodic)
+        return st
+
+
+def schedule(t_end, t_out, n_samples):
+    """Sorted stopping times: evenly spaced samples, the output times and t_end."""
+    ts = set(np.round(np.linspace(0.0, t_end, n_samples + 1), 12)) | set(t_out) | {t_end}
+    return np.array(sorted(t for t in ts if 0.0 < t <= t_end))
+
+
+def integrate(sim, t_end, t_out, n_samples, on_sample, progress=None):
+    """Advance sim to t_end, calling on_sample(sim, is_output) at each stopping time.
+
+    Each interval between stopping times is split into equal steps no longer than dt, so
+    outputs fall exactly on their times. Stops early (status 'diverged: ...') if the guard
+    trips. Returns the wall-clock seconds spent in the step loop.
+    """
+    dt_max = sim.time_step()
+    sim.dt = dt_max
+    sim.method.prime(sim)
+    on_sample(sim, 0.0 in t_out)
+    outputs = set(t_out)
+    spent = 0.0
+    for t_next in schedule(t_end, t_out, n_samples):
+        k = max(1, math.ceil((t_next - sim.t) / dt_max - 1e-9))
+        dt = (t_next - sim.t) / k
+        t0 = time.perf_counter()
+        status, done = sim.method.advance(sim, k, dt)
+        spent += time.perf_counter() - t0
+        sim.steps += done
+        sim.t = t_next if done == k else sim.t + done * dt
+        if progress is not None:
+            progress.update(sim.t - progress.n)
+        if status != guard.OK:
+            sim.status = f"diverged: {guard.REASONS[status]} at t={sim.t:.6g}"
+            on_sample(sim, False)
+            break
+        on_sample(sim, t_next in outputs)
+    return spent

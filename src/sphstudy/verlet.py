@@ -1,0 +1,61 @@
+"""Verlet-list bookkeeping shared by both methods: when to rebuild, and the rebuild itself.
+
+A rebuild sorts the fluid by cell (cache locality), lists the ghosts of every particle within
+rc = 2h + skin of the box edges, and builds the fluid neighbour list with radius rc. Between
+rebuilds the same ghosts and pairs are reused; only their values are refreshed
+(``boundary.update_ghosts``). A rebuild is due when some particle has moved more than skin/2
+since the last one, so no pair closer than 2h is ever missed.
+"""
+import numba
+import numpy as np
+
+from .boundary import make_ghosts, update_ghosts
+from .neighbours import cell_order, neighbour_list
+
+
+@numba.njit(cache=True)
+def moved_too_far(pos, pos_ref, n, half_skin):
+    lim2 = half_skin * half_skin
+    for i in range(n):
+        dx = pos[i, 0] - pos_ref[i, 0]
+        dy = pos[i, 1] - pos_ref[i, 1]
+        # a particle wrapped across a periodic edge has "moved" by a period: rebuild then
+        if dx * dx + dy * dy > lim2:
+            return True
+    return False
+
+
+@numba.njit(cache=True)
+def sort_by_cell(arrays2, arrays1, iarr, n, lo, hi, rc):
+    """Reorder the fluid rows of every array in place by cell of arrays2[0] (positions)."""
+    pos = arrays2[0]
+    order = cell_order(pos, n, lo[0] - rc, lo[1] - rc, hi[0] + rc, hi[1] + rc, rc)
+    for a in arrays2:
+        tmp = a[order]
+        a[:n] = tmp
+    for a in arrays1:
+        tmp = a[order]
+        a[:n] = tmp
+    tmp_i = iarr[order]
+    iarr[:n] = tmp_i
+
+
+@numba.njit(cache=True)
+def rebuild(pos, vel, rho, p, m, n, lo, hi, periodic, wall_on, wall_vel, corner_mode, rc):
+    """Ghost list, value arrays for fluid + ghosts, and the fluid neighbour list."""
+    src, shift, mirror = make_ghosts(pos, n, lo, hi, periodic, wall_on, rc)
+    ntot = n + src.shape[0]
+    pos_all = np.empty((ntot, 2))
+    vk_all = np.empty((ntot, 2))
+    vv_all = np.empty((ntot, 2))
+    rho_all = np.empty(ntot)
+    p_all = np.empty(ntot)
+    m_all = np.empty(ntot)
+    m_all[:n] = m[:n]
+    for g in range(src.shape[0]):
+        m_all[n + g] = m[src[g]]
+    update_ghosts(pos, vel, rho, p, n, src, shift, mirror, lo, hi, wall_vel, corner_mode,
+                  pos_all, vk_all, vv_all, rho_all, p_all)
+    start, idx = neighbour_list(pos_all, n, pos_all, ntot, lo[0] - rc, lo[1] - rc,
+                                hi[0] + rc, hi[1] + rc, rc, True)
+    return src, shift, mirror, start, idx, pos_all, vk_all, vv_all, rho_all, p_all, m_all
