@@ -63,3 +63,69 @@ def couette_summary(ds):
     out = {f"max_error_t{t:g}": float(e) for t, e in zip(ds["t_out"].values, err.values)}
     out["max_error"] = float(err.values[-1])
     return out
+
+
+N_LINE = 129
+
+
+def cavity_profile(sim):
+    """u along x = 0.5 and v along y = 0.5, 129 points wall to wall, SPH-interpolated."""
+    s = np.linspace(0.0, sim.scene.L, N_LINE)
+    half = np.full(N_LINE, 0.5 * sim.scene.L)
+    u = interpolate_velocity(sim, np.column_stack([half, s]))[:, 0]
+    v = interpolate_velocity(sim, np.column_stack([s, half]))[:, 1]
+    return ({"y_line": s, "x_line": s},
+            {"u_vertical": (("y_line",), u), "v_horizontal": (("x_line",), v)})
+
+
+def ghia_errors(ds, re):
+    """rms and max error of the final centreline profiles at Ghia's usable interior points."""
+    from .reference import ghia
+    out = {}
+    for var, coord, table in (("u_vertical", "y_line", "u"), ("v_horizontal", "x_line", "v")):
+        c, ref, ok = ghia(re, table)
+        prof = np.interp(c[ok], ds[coord].values, ds[var].values[-1])
+        err = prof - ref[ok]
+        out[f"ghia_{table}_rms"] = float(np.sqrt(np.mean(err ** 2)))
+        out[f"ghia_{table}_max"] = float(np.max(np.abs(err)))
+    return out
+
+
+def vortex_centre(sim, n_grid=101):
+    """Primary-vortex centre: the minimum of the stream function psi = int_0^y u dy' of the
+    interpolated velocity on a regular grid, refined by a quadratic fit."""
+    g = np.linspace(0.0, sim.scene.L, n_grid)
+    X, Y = np.meshgrid(g, g)
+    u = interpolate_velocity(sim, np.column_stack([X.ravel(), Y.ravel()]))[:, 0]
+    u = u.reshape(n_grid, n_grid)
+    dy = g[1] - g[0]
+    psi = np.concatenate([np.zeros((1, n_grid)),
+                          np.cumsum(0.5 * (u[1:] + u[:-1]) * dy, axis=0)])
+    j, i = np.unravel_index(np.argmin(psi[1:-1, 1:-1]), (n_grid - 2, n_grid - 2))
+    j, i = j + 1, i + 1
+
+    def vertex(fm, f0, fp):
+        d = fm - 2 * f0 + fp
+        return 0.0 if d == 0 else 0.5 * (fm - fp) / d
+
+    x = g[i] + dy * vertex(psi[j, i - 1], psi[j, i], psi[j, i + 1])
+    y = g[j] + dy * vertex(psi[j - 1, i], psi[j, i], psi[j + 1, i])
+    return float(x), float(y), float(psi[j, i])
+
+
+def steady_indicator(time, ke):
+    """|dE/dt| / E from the kinetic-energy series (centred differences)."""
+    if len(time) < 3:
+        return np.full(len(time), np.nan)
+    return np.abs(np.gradient(ke, time)) / np.maximum(ke, 1e-300)
+
+
+def cavity_summary(ds):
+    from .reference import REYNOLDS
+    out = {}
+    re = ds.attrs["Re"]
+    if int(re) in REYNOLDS and float(re) == int(re):
+        out.update(ghia_errors(ds, re))
+    si = ds["steady_indicator"].values
+    out["steady_indicator_final"] = float(si[-1])
+    return out

@@ -38,3 +38,28 @@ def wrap(pos, n, lo, hi, periodic):
             length = hi[ax] - lo[ax]
             for i in range(n):
                 pos[i, ax] = lo[ax] + (pos[i, ax] - lo[ax]) % length
+
+
+@numba.njit(cache=True)
+def reflect(pos, vel, n, lo, hi, wall_on):
+    """Mirror back any particle that stepped through a wall (normal velocity reversed);
+    returns how many did.
+
+    Ghost images hold particles off walls by pressure, but the kernel gradient vanishes at
+    r = 0, so a particle driven into a wall (the lid corners of the cavity) meets a
+    vanishing repulsion from its own image in the last fraction of dx. This is the safety
+    net; the count is recorded in the output (``wall_reflections``).
+    """
+    count = 0
+    for i in range(n):
+        for ax in range(2):
+            w_lo = 2 * ax
+            if wall_on[w_lo] and pos[i, ax] < lo[ax]:
+                pos[i, ax] = 2.0 * lo[ax] - pos[i, ax]
+                vel[i, ax] = -vel[i, ax]
+                count += 1
+            elif wall_on[w_lo + 1] and pos[i, ax] > hi[ax]:
+                pos[i, ax] = 2.0 * hi[ax] - pos[i, ax]
+                vel[i, ax] = -vel[i, ax]
+                count += 1
+    return count

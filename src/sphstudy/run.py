@@ -146,6 +146,8 @@ def run(scene="couette", method="wcsph", n=1600, progress=False, **params):
         if bar is not None:
             bar.close()
     ds = rec.dataset()
+    ds["steady_indicator"] = (("time",), diagnostics.steady_indicator(
+        ds["time"].values, ds["kinetic_energy"].values))
     attrs = {
         "scene": sc.name, "method": method, "n_particles": sim.n, "dt": sim.dt,
         "n_steps": sim.steps, "t_end": prm["t_end"], "t_reached": sim.t, "h": sim.h,
@@ -163,6 +165,9 @@ def run(scene="couette", method="wcsph", n=1600, progress=False, **params):
     ds.attrs.update(attrs)
     if sc.summary is not None and sim.status == "completed":
         ds.attrs.update(sc.summary(ds))
+    if sc.name == "cavity" and sim.status == "completed":
+        ds.attrs["vortex_x"], ds.attrs["vortex_y"], ds.attrs["vortex_psi"] = \
+            diagnostics.vortex_centre(sim)
     return annotate(ds)
 
 

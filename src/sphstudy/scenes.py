@@ -87,6 +87,7 @@ CAVITY = Scene(
     walls={"left": (0.0, 0.0), "right": (0.0, 0.0), "bottom": (0.0, 0.0), "top": (1.0, 0.0)},
     Re=1000.0, t_end=55.0, t_out=tuple(float(t) for t in range(5, 56, 5)),
     paper_dt={"wcsph": 3.25e-5, "isph": 3.25e-3},
+    profile=diagnostics.cavity_profile, summary=diagnostics.cavity_summary,
 )
 
 SCENES = {s.name: s for s in (COUETTE, CAVITY)}

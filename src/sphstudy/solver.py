@@ -70,6 +70,7 @@ class Simulation:
         self.t = 0.0
         self.steps = 0
         self.status = "completed"
+        self.reflections = 0
         self.method.setup(self)
 
     def time_step(self):

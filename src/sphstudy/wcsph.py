@@ -83,12 +83,14 @@ def _prime(pos, vel, rho, p, m, pid, acc_p, acc_v, drho, pos_ref, nb, lo, hi, pe
 def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_p, acc_v, drho, pos_ref, nb, lo, hi,
             periodic, wall_on, wall_vel, corner_mode, force, has_force, h, nu, eta2,
             viscous_form, rho0, c, gamma, skin, summation, rho_dev_max, ke_max):
-    """Take n_steps steps of size dt in place. Returns (nb, status, steps_taken)."""
+    """Take n_steps steps of size dt in place.
+    Returns (nb, status, steps_taken, wall reflections)."""
     n = pos.shape[0]
     uh = np.empty((n, 2))
     xh = np.empty((n, 2))
     acc_new = np.empty((n, 2))
     half = 0.5 * dt
+    reflections = 0
     for step in range(n_steps):
         nb = _maybe_rebuild(False, pos, vel, rho, p, m, pid, acc_p, acc_v, drho, pos_ref, nb,
                             n, lo, hi, periodic, wall_on, wall_vel, corner_mode, h, skin)
@@ -106,6 +108,7 @@ def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_p, acc_v, drho, pos_ref,
         for i in range(n):
             for d in range(2):
                 pos[i, d] += dt * uh[i, d]
+        reflections += guard.reflect(pos, vel, n, lo, hi, wall_on)
         if summation:
             _refresh(pos, vel, rho, p, m, n, nb, lo, hi, wall_vel, corner_mode)
             _summation(rho, n, nb, h)
@@ -124,8 +127,8 @@ def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_p, acc_v, drho, pos_ref,
             status = guard.check(pos, vel, rho, m, n, lo, hi, periodic, rho0, rho_dev_max,
                                  ke_max)
             if status != guard.OK:
-                return nb, status, step + 1
-    return nb, guard.OK, n_steps
+                return nb, status, step + 1, reflections
+    return nb, guard.OK, n_steps, reflections
 
 
 
@@ -147,10 +150,11 @@ def prime(sim):
 
 def advance(sim, n_steps, dt):
     """n_steps steps of dt; returns (guard status, steps taken)."""
-    sim.nb, status, done = _advance(
+    sim.nb, status, done, refl = _advance(
         n_steps, dt, *_state(sim), sim.has_force, sim.h, sim.nu_visc, sim.eta2, sim.viscous_form,
         sim.rho0, sim.c, sim.prm["gamma"], sim.skin, sim.summation, sim.prm["rho_dev_max"],
         sim.ke_max)
+    sim.reflections += refl
     return status, done
 
 
@@ -160,4 +164,4 @@ def sample(sim):
 
 
 def attributes(sim):
-    return {}
+    return {"wall_reflections": sim.reflections}

@@ -1,0 +1,43 @@
+"""Ghia, Ghia & Shin (1982) centreline velocities of the lid-driven cavity.
+
+Source: U. Ghia, K. N. Ghia, C. T. Shin, "High-Re solutions for incompressible flow using
+the Navier-Stokes equations and a multigrid method", J. Comput. Phys. 48 (1982) 387-411,
+Table I (u along x = 0.5) and Table II (v along y = 0.5), the published five-decimal values
+unchanged (package data ``data/ghia1982_*.csv``). Entries that do not fit their neighbours
+(misprints) are flagged and left out of error norms.
+"""
+from importlib import resources
+
+import numpy as np
+import pandas as pd
+
+REYNOLDS = (100, 400, 1000, 3200, 5000, 7500, 10000)
+# (table, Re, coordinate) of printed entries that are almost certainly misprints
+SUSPECT = {("u", 3200, 0.4531), ("u", 10000, 0.5000), ("v", 400, 0.9063)}
+
+
+def _table(name):
+    with resources.files("sphstudy").joinpath(f"data/{name}").open() as fh:
+        return pd.read_csv(fh)
+
+
+def ghia(re, table):
+    """(coordinate, value, usable) for table 'u' (u at x = 0.5 against y) or 'v' (v at
+    y = 0.5 against x); ``usable`` is False at the walls and at the suspect entries."""
+    if int(re) not in REYNOLDS:
+        raise ValueError(f"Ghia et al. tabulate Re in {REYNOLDS}, not {re}")
+    if table == "u":
+        df, coord = _table("ghia1982_u_vertical_centerline.csv"), "y"
+    elif table == "v":
+        df, coord = _table("ghia1982_v_horizontal_centerline.csv"), "x"
+    else:
+        raise ValueError("table must be 'u' or 'v'")
+    c = df[coord].to_numpy(float)
+    val = df[f"Re{int(re)}"].to_numpy(float)
+    usable = (c > 0.0) & (c < 1.0)
+    usable &= ~np.array([(table, int(re), round(x, 4)) in SUSPECT for x in c])
+    return c, val, usable
+
+
+# Primary-vortex centre at Re = 1000 (Ghia et al. 1982, Table V)
+VORTEX_RE1000 = (0.5313, 0.5625)
