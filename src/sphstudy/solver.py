@@ -8,12 +8,12 @@ import time
 
 import numpy as np
 
-from . import diagnostics, guard, wcsph
+from . import diagnostics, guard, isph, wcsph
 from .boundary import CORNER_LID, CORNER_PAPER
 from .equations import CLEARY, MORRIS, lattice_laplacian
 from .verlet import rebuild
 
-METHODS = {"wcsph": wcsph}
+METHODS = {"wcsph": wcsph, "isph": isph}
 # operator -> (code, default visc_cfl). The limits come from the largest eigenvalue of each
 # operator on the lattice (h = 2dx): lambda h^2/nu ~ 33 for (3.13), whose grad-div part is
 # stiff, and ~6.6 for Morris's; the mid-step viscous predictor is stable for lambda dt < 1.

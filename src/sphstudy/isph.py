@@ -1,0 +1,171 @@
+"""Truly incompressible SPH (section 4.2): the projection method of the paper's
+Incompressible Predictor-Corrector, with the pressure Poisson equation (4.7) on a regular
+grid of N/4 nodes (``poisson.py``).
+
+One step, in this order (all at the positions x^n):
+
+1. predictor (4.4): u* = u^n + dt (nu lap u^n + f), viscous term (3.13) with the no-slip
+   ghost velocities of u^n;
+2. u* to the grid: Shepard-normalised SPH interpolation (2.8) at the nodes, fluid and ghost
+   particles included (ghosts with the kinematic mirror velocity of u*, so the normal
+   velocity vanishes at walls);
+3. divergence of u* as the flux balance of each grid cell (node velocities averaged onto
+   faces, zero normal velocity on wall faces), then (4.7) with rho = rho0:
+   lap p = rho0 div u* / dt, Neumann at walls, periodic where the scene is;
+4. correction (4.5): u^(n+1) = u* - dt/rho0 grad p, the face gradients interpolated
+   bilinearly to the particles (exact for linear gradients);
+5. move with the corrected velocity: x^(n+1) = x^n + dt u^(n+1).
+
+The particles keep rho = rho0; the density deviations the method allows show in the node
+density (5.3). The pressure written out is the grid pressure interpolated to particles.
+"""
+import numba
+import numpy as np
+
+from . import guard
+from .boundary import update_ghosts
+from .equations import kernel_sums, particle_rates
+from .neighbours import neighbour_list
+from .poisson import (bilinear, face_gradient, face_divergence, solve_sor, solve_spectral,
+                      sor_omega, spectral_setup)
+from .verlet import moved_too_far, rebuild, sort_by_cell
+
+SPECTRAL, SOR = 0, 1
+
+
+@numba.njit(cache=True)
+def _maybe_rebuild(pos, vel, rho, p, m, pid, acc_v, pos_ref, nb, n, lo, hi, periodic,
+                   wall_on, wall_vel, corner_mode, h, skin):
+    rc = 2.0 * h + skin
+    if moved_too_far(pos, pos_ref, n, 0.5 * skin):
+        guard.wrap(pos, n, lo, hi, periodic)
+        sort_by_cell((pos, vel, acc_v, pos_ref), (rho, p, m), pid, n, lo, hi, rc)
+        nb = rebuild(pos, vel, rho, p, m, n, lo, hi, periodic, wall_on, wall_vel,
+                     corner_mode, rc)
+        pos_ref[:n] = pos[:n]
+    return nb
+
+
+@numba.njit(cache=True)
+def project(pos, ustar, n, nb, nodes, ngx, ngy, dgx, dgy, lo, hi, px, py, h, rho0, dt,
+            solver, pg, qx, lx, qy, ly, omega, tol, max_iter, vel_out):
+    """Steps 2-4 for velocities ustar at pos (ghost arrays in nb already refreshed):
+    fills vel_out and the grid pressure pg; returns (iterations, residual)."""
+    pos_all = nb[5]
+    ntot = pos_all.shape[0]
+    r = 2.0 * h
+    start, idx = neighbour_list(nodes, nodes.shape[0], pos_all, ntot, lo[0] - r, lo[1] - r,
+                                hi[0] + r, hi[1] + r, r, False)
+    vol = nb[10] / nb[8]
+    s0, s = kernel_sums(nodes, nodes.shape[0], start, idx, pos_all, vol, nb[6], h)
+    ug = (s[:, 0] / s0).reshape(ngy, ngx)
+    vg = (s[:, 1] / s0).reshape(ngy, ngx)
+    rhs = face_divergence(ug, vg, dgx, dgy, px, py) * (rho0 / dt)
+    rhs -= rhs.mean()
+    if solver == SPECTRAL:
+        pg[:] = solve_spectral(rhs, qx, lx, qy, ly)
+        iters, res = 1, 0.0
+    else:
+        iters, res = solve_sor(pg, rhs, dgx, dgy, px, py, omega, tol, max_iter)
+    gx, gy = face_gradient(pg, dgx, dgy, px, py)
+    grad = np.empty((n, 2))
+    bilinear(gx, lo[0], lo[1] + 0.5 * dgy, dgx, dgy, ngx if px else ngx + 1, ngy, px, py,
+             pos, n, grad, 0)
+    bilinear(gy, lo[0] + 0.5 * dgx, lo[1], dgx, dgy, ngx, ngy if py else ngy + 1, px, py,
+             pos, n, grad, 1)
+    c = dt / rho0
+    for a in range(n):
+        vel_out[a, 0] = ustar[a, 0] - c * grad[a, 0]
+        vel_out[a, 1] = ustar[a, 1] - c * grad[a, 1]
+    return iters, res
+
+
+@numba.njit(cache=True)
+def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_v, pos_ref, nb, lo, hi, periodic,
+             wall_on, wall_vel, corner_mode, force, has_force, h, nu, eta2, viscous_form,
+             rho0, skin, ke_max, nodes, ngx, ngy, dgx, dgy, solver, pg, qx, lx, qy, ly,
+             omega, tol, max_iter):
+    """n_steps projection steps in place.
+    Returns (nb, status, steps, reflections, last iterations, last residual, cap hits)."""
+    n = pos.shape[0]
+    ustar = np.empty((n, 2))
+    drho = np.empty(0)
+    px, py = periodic[0], periodic[1]
+    reflections = 0
+    iters, res, caps = 0, 0.0, 0
+    for step in range(n_steps):
+        nb = _maybe_rebuild(pos, vel, rho, p, m, pid, acc_v, pos_ref, nb, n, lo, hi,
+                            periodic, wall_on, wall_vel, corner_mode, h, skin)
+        update_ghosts(pos, vel, rho, p, n, nb[0], nb[1], nb[2], lo, hi, wall_vel,
+                      corner_mode, nb[5], nb[6], nb[7], nb[8], nb[9])
+        particle_rates(nb[5], nb[6], nb[7], nb[8], nb[9], nb[10], n, nb[3], nb[4], h, nu,
+                       eta2, viscous_form, False, True, False, drho, acc_v)
+        for a in range(n):
+            ustar[a, 0] = vel[a, 0] + dt * (acc_v[a, 0] + force[0])
+            ustar[a, 1] = vel[a, 1] + dt * (acc_v[a, 1] + force[1])
+        update_ghosts(pos, ustar, rho, p, n, nb[0], nb[1], nb[2], lo, hi, wall_vel,
+                      corner_mode, nb[5], nb[6], nb[7], nb[8], nb[9])
+        iters, res = project(pos, ustar, n, nb, nodes, ngx, ngy, dgx, dgy, lo, hi, px, py,
+                             h, rho0, dt, solver, pg, qx, lx, qy, ly, omega, tol, max_iter,
+                             vel)
+        if iters >= max_iter:
+            caps += 1
+        for a in range(n):
+            pos[a, 0] += dt * vel[a, 0]
+            pos[a, 1] += dt * vel[a, 1]
+        reflections += guard.reflect(pos, vel, n, lo, hi, wall_on)
+        if (step + 1) % 16 == 0 or step == n_steps - 1:
+            status = guard.check(pos, vel, rho, m, n, lo, hi, periodic, rho0, 1.0, ke_max)
+            if status != guard.OK:
+                return nb, status, step + 1, reflections, iters, res, caps
+    # pressure on the particles, for output
+    grid_p = np.empty((n, 1))
+    bilinear(pg, lo[0] + 0.5 * dgx, lo[1] + 0.5 * dgy, dgx, dgy, ngx, ngy, px, py, pos, n,
+             grid_p, 0)
+    p[:n] = grid_p[:, 0]
+    return nb, guard.OK, n_steps, reflections, iters, res, caps
+
+
+def setup(sim):
+    """The Poisson grid (grid_factor x particles per side, N/4 nodes by default)."""
+    prm = sim.prm
+    ng = max(2, int(round(prm["grid_factor"] * sim.n_side)))
+    sim.ngx = sim.ngy = ng
+    sim.dgx, sim.dgy = (sim.hi - sim.lo) / ng
+    cx = sim.lo[0] + (np.arange(ng) + 0.5) * sim.dgx
+    cy = sim.lo[1] + (np.arange(ng) + 0.5) * sim.dgy
+    gx, gy = np.meshgrid(cx, cy)
+    sim.grid_nodes = np.column_stack([gx.ravel(), gy.ravel()])
+    sim.pg = np.zeros((ng, ng))
+    sim.solver = SPECTRAL if prm["poisson_solver"] == "spectral" else SOR
+    sim.spectral = spectral_setup(ng, ng, sim.dgx, sim.dgy, sim.periodic)
+    sim.omega = prm["sor_omega"] or sor_omega(ng, ng)
+    sim.last_iters, sim.last_res, sim.cap_hits = 0, 0.0, 0
+
+
+def prime(sim):
+    """Nothing to prime: each projection step starts from u^n alone."""
+
+
+def advance(sim, n_steps, dt):
+    prm = sim.prm
+    (sim.nb, status, done, refl, sim.last_iters, sim.last_res, caps) = _advance(
+        n_steps, dt, sim.pos, sim.vel, sim.rho, sim.p, sim.m, sim.pid, sim.acc_v,
+        sim.pos_ref, sim.nb, sim.lo, sim.hi, sim.periodic, sim.wall_on, sim.wall_vel,
+        sim.corner_mode, sim.force, sim.has_force, sim.h, sim.nu_visc, sim.eta2,
+        sim.viscous_form, sim.rho0, sim.skin, sim.ke_max, sim.grid_nodes, sim.ngx, sim.ngy,
+        sim.dgx, sim.dgy, sim.solver, sim.pg, *sim.spectral, sim.omega, prm["poisson_tol"],
+        int(prm["poisson_max_iter"]))
+    sim.reflections += refl
+    sim.cap_hits += caps
+    return status, done
+
+
+def sample(sim):
+    return {"poisson_iterations": sim.last_iters, "poisson_residual": sim.last_res}
+
+
+def attributes(sim):
+    return {"poisson_solver": sim.prm["poisson_solver"],
+            "poisson_grid": f"{sim.ngx}x{sim.ngy}", "poisson_cap_hits": sim.cap_hits,
+            "wall_reflections": sim.reflections}

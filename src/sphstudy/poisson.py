@@ -1,0 +1,209 @@
+"""Pressure Poisson equation (4.7) on a regular cell-centred grid, and the grid <-> particle
+transfer used by ISPH.
+
+Grid: ngx x ngy nodes at the cell centres ((i+1/2) dgx, (j+1/2) dgy) of the box; arrays are
+indexed [j, i]. Velocities at the nodes are averaged onto the cell faces; the divergence is
+the flux balance of a cell and the pressure gradient lives on the faces, so the five-point
+Laplacian is exactly div(grad): after the correction the face velocities are discretely
+divergence-free to the solver's tolerance.
+
+Boundary conditions: a wall face carries the wall's normal velocity (zero: walls only
+slide) and no pressure gradient -- homogeneous Neumann, imposed by dropping the missing
+neighbour from the stencil. Periodic sides wrap. The problem is then singular (constants
+are in the null space); it is made well posed by removing the mean of the right-hand side
+(for compatible data it is already zero up to round-off) and pinning the mean pressure to 0.
+
+Solvers (``poisson_solver``):
+* ``spectral`` (default): the operator is separable and constant during a run, so it is
+  diagonalised once by the eigenvectors of the two 1-D second-difference matrices (the
+  DCT-II basis for Neumann sides, the Fourier basis for periodic ones); a solve is two
+  small dense transforms per direction, exact to round-off.
+* ``sor``: the paper's five-point iterative solver, lexicographic Gauss-Seidel with
+  over-relaxation, warm-started from the previous pressure, stopped at the relative
+  residual ``poisson_tol`` or ``poisson_max_iter`` iterations (reported).
+"""
+import math
+
+import numba
+import numpy as np
+
+
+def second_difference(n, d, periodic):
+    """1-D five-point-stencil factor: (p[i+1] - 2 p[i] + p[i-1]) / d^2, Neumann or periodic."""
+    a = np.zeros((n, n))
+    for i in range(n):
+        for k in (i - 1, i + 1):
+            if periodic:
+                k %= n
+            elif not 0 <= k < n:
+                continue
+            a[i, k] += 1.0
+            a[i, i] -= 1.0
+    return a / (d * d)
+
+
+def spectral_setup(ngx, ngy, dgx, dgy, periodic):
+    """Eigen-decomposition of the separable grid Laplacian: (Qx, lam_x, Qy, lam_y)."""
+    lx, qx = np.linalg.eigh(second_difference(ngx, dgx, bool(periodic[0])))
+    ly, qy = np.linalg.eigh(second_difference(ngy, dgy, bool(periodic[1])))
+    return np.ascontiguousarray(qx), lx, np.ascontiguousarray(qy), ly
+
+
+@numba.njit(cache=True)
+def solve_spectral(rhs, qx, lx, qy, ly):
+    """Solve L p = rhs exactly; the null (constant) mode of the rhs is dropped, so p has
+    zero mean."""
+    ph = np.dot(np.dot(qy.T, rhs), qx)
+    tiny = 1e-10 * (np.abs(lx).max() + np.abs(ly).max())
+    for j in range(ly.shape[0]):
+        for i in range(lx.shape[0]):
+            den = ly[j] + lx[i]
+            ph[j, i] = 0.0 if abs(den) < tiny else ph[j, i] / den
+    return np.dot(np.dot(qy, ph), qx.T)
+
+
+@numba.njit(cache=True)
+def laplacian(p, dgx, dgy, px, py):
+    """Five-point Laplacian with Neumann (walls) or periodic sides."""
+    ngy, ngx = p.shape
+    out = np.zeros_like(p)
+    for j in range(ngy):
+        for i in range(ngx):
+            s = 0.0
+            for di, dj, d2 in ((-1, 0, dgx * dgx), (1, 0, dgx * dgx), (0, -1, dgy * dgy),
+                               (0, 1, dgy * dgy)):
+                ii = i + di
+                jj = j + dj
+                if px:
+                    ii %= ngx
+                if py:
+                    jj %= ngy
+                if 0 <= ii < ngx and 0 <= jj < ngy:
+                    s += (p[jj, ii] - p[j, i]) / d2
+            out[j, i] = s
+    return out
+
+
+@numba.njit(cache=True)
+def solve_sor(p, rhs, dgx, dgy, px, py, omega, tol, max_iter):
+    """SOR on L p = rhs in place (warm start from p). Returns (iterations, rel. residual)."""
+    ngy, ngx = p.shape
+    norm = math.sqrt(np.sum(rhs * rhs))
+    if norm == 0.0:
+        p[:] = 0.0
+        return 0, 0.0
+    cx = 1.0 / (dgx * dgx)
+    cy = 1.0 / (dgy * dgy)
+    res = 1.0
+    it = 0
+    while it < max_iter:
+        for j in range(ngy):
+            for i in range(ngx):
+                s = 0.0
+                diag = 0.0
+                for di, dj, c in ((-1, 0, cx), (1, 0, cx), (0, -1, cy), (0, 1, cy)):
+                    ii = i + di
+                    jj = j + dj
+                    if px:
+                        ii %= ngx
+                    if py:
+                        jj %= ngy
+                    if 0 <= ii < ngx and 0 <= jj < ngy:
+                        s += c * p[jj, ii]
+                        diag += c
+                p[j, i] += omega * ((s - rhs[j, i]) / diag - p[j, i])
+        it += 1
+        if it % 4 == 0 or it == max_iter:
+            r = laplacian(p, dgx, dgy, px, py) - rhs
+            res = math.sqrt(np.sum(r * r)) / norm
+            if res < tol:
+                break
+    p -= p.mean()
+    return it, res
+
+
+def sor_omega(ngx, ngy):
+    """Optimal over-relaxation for the five-point Laplacian on an n x n grid."""
+    n = max(ngx, ngy)
+    return 2.0 / (1.0 + math.sin(math.pi / n))
+
+
+@numba.njit(cache=True)
+def face_divergence(ug, vg, dgx, dgy, px, py):
+    """Cell flux balance of the node velocities averaged onto faces (wall faces carry 0)."""
+    ngy, ngx = ug.shape
+    fx, fy = node_to_faces(ug, vg, px, py)
+    div = np.empty((ngy, ngx))
+    for j in range(ngy):
+        for i in range(ngx):
+            div[j, i] = (fx[j, i + 1] - fx[j, i]) / dgx + (fy[j + 1, i] - fy[j, i]) / dgy
+    return div
+
+
+@numba.njit(cache=True)
+def node_to_faces(ug, vg, px, py):
+    """Face-normal velocities: x-faces fx[j, k] (k = 0..ngx), y-faces fy[k, i]."""
+    ngy, ngx = ug.shape
+    fx = np.zeros((ngy, ngx + 1))
+    fy = np.zeros((ngy + 1, ngx))
+    for j in range(ngy):
+        for k in range(ngx + 1):
+            if 0 < k < ngx:
+                fx[j, k] = 0.5 * (ug[j, k - 1] + ug[j, k])
+            elif px:
+                fx[j, k] = 0.5 * (ug[j, ngx - 1] + ug[j, 0])
+    for k in range(ngy + 1):
+        for i in range(ngx):
+            if 0 < k < ngy:
+                fy[k, i] = 0.5 * (vg[k - 1, i] + vg[k, i])
+            elif py:
+                fy[k, i] = 0.5 * (vg[ngy - 1, i] + vg[0, i])
+    return fx, fy
+
+
+@numba.njit(cache=True)
+def face_gradient(p, dgx, dgy, px, py):
+    """Pressure gradient on the faces (zero on wall faces: Neumann)."""
+    ngy, ngx = p.shape
+    gx = np.zeros((ngy, ngx + 1))
+    gy = np.zeros((ngy + 1, ngx))
+    for j in range(ngy):
+        for k in range(ngx + 1):
+            if 0 < k < ngx:
+                gx[j, k] = (p[j, k] - p[j, k - 1]) / dgx
+            elif px:
+                gx[j, k] = (p[j, 0] - p[j, ngx - 1]) / dgx
+    for k in range(ngy + 1):
+        for i in range(ngx):
+            if 0 < k < ngy:
+                gy[k, i] = (p[k, i] - p[k - 1, i]) / dgy
+            elif py:
+                gy[k, i] = (p[0, i] - p[ngy - 1, i]) / dgy
+    return gx, gy
+
+
+@numba.njit(cache=True, inline="always")
+def _lerp_index(s, n, periodic):
+    """Cell index and weight for linear interpolation between samples at 0..n-1 (unit
+    spacing); outside the samples the end value is held (walls) or wrapped (periodic)."""
+    k = math.floor(s)
+    t = s - k
+    if periodic:
+        return k % n, (k + 1) % n, t
+    if k < 0:
+        return 0, 0, 0.0
+    if k >= n - 1:
+        return n - 1, n - 1, 0.0
+    return k, k + 1, t
+
+
+@numba.njit(cache=True)
+def bilinear(field, x0, y0, dgx, dgy, nx, ny, px, py, pos, n, out, col):
+    """Bilinear interpolation of samples field[j, i] at (x0 + i dgx, y0 + j dgy),
+    i < nx, j < ny distinct samples (a periodic duplicate end column is not counted), to
+    pos[:n], into out[:n, col]."""
+    for a in range(n):
+        i0, i1, tx = _lerp_index((pos[a, 0] - x0) / dgx, nx, px)
+        j0, j1, ty = _lerp_index((pos[a, 1] - y0) / dgy, ny, py)
+        out[a, col] = ((1 - ty) * ((1 - tx) * field[j0, i0] + tx * field[j0, i1])
+                       + ty * ((1 - tx) * field[j1, i0] + tx * field[j1, i1]))
