@@ -1,0 +1,80 @@
+"""Ghost images obey (5.1) and (5.2); corner images and no-slip."""
+import numpy as np
+
+from sphstudy.boundary import (BOTTOM, CORNER_LID, CORNER_PAPER, LEFT, RIGHT, TOP,
+                               make_ghosts, update_ghosts)
+
+LO, HI = np.zeros(2), np.ones(2)
+
+
+def ghosts(pos, vel, wall_on, wall_vel, periodic=(False, False), corner=CORNER_PAPER,
+           reach=0.2):
+    n = len(pos)
+    rho = np.linspace(1.0, 1.1, n)
+    p = np.linspace(0.0, 0.5, n)
+    src, shift, mirror = make_ghosts(pos, n, LO, HI, np.array(periodic), wall_on, reach)
+    tot = n + len(src)
+    arrs = [np.zeros((tot, 2)), np.zeros((tot, 2)), np.zeros((tot, 2)), np.zeros(tot),
+            np.zeros(tot)]
+    update_ghosts(pos, vel, rho, p, n, src, shift, mirror, LO, HI, wall_vel, corner, *arrs)
+    return src, arrs, rho, p
+
+
+def test_single_wall_image_5_1():
+    pos = np.array([[0.5, 0.95], [0.5, 0.5]])
+    vel = np.array([[0.3, -0.2], [0.1, 0.1]])
+    wall_on = np.array([False, False, False, True])
+    wall_vel = np.zeros((4, 2))
+    wall_vel[TOP] = (1.0, 0.0)
+    src, (pa, vk, vv, ra, pr), rho, p = ghosts(pos, vel, wall_on, wall_vel)
+    assert list(src) == [0]                       # only the particle within reach
+    g = 2
+    assert np.allclose(pa[g], [0.5, 1.05])        # r' = r + 2d
+    assert np.allclose(vv[g], 2 * wall_vel[TOP] - vel[0])   # u' = 2 u_w - u_a
+    assert np.allclose(vk[g], [0.3, 0.2])         # kinematic: tangential kept, normal flipped
+    assert ra[g] == rho[0] and pr[g] == p[0]
+
+
+def test_corner_images_5_2_resting_walls_are_no_slip_on_both():
+    pos = np.array([[0.05, 0.08]])
+    vel = np.array([[0.4, -0.3]])
+    wall_on = np.array([True, False, True, False])
+    src, (pa, vk, vv, ra, pr), rho, p = ghosts(pos, vel, wall_on, np.zeros((4, 2)))
+    assert len(src) == 3
+    img = {tuple(np.round(pa[k], 6)): vv[k] for k in range(1, 4)}
+    a1 = img[(-0.05, 0.08)]          # across the left wall
+    a2 = img[(0.05, -0.08)]          # across the bottom
+    a3 = img[(-0.05, -0.08)]         # double image
+    assert np.allclose(a1, -vel[0]) and np.allclose(a2, -vel[0]) and np.allclose(a3, vel[0])
+    # no slip on the left wall: pairs mirrored across it average to zero
+    assert np.allclose(0.5 * (vel[0] + a1), 0) and np.allclose(0.5 * (a2 + a3), 0)
+    # and on the bottom wall
+    assert np.allclose(0.5 * (vel[0] + a2), 0) and np.allclose(0.5 * (a1 + a3), 0)
+    assert np.all(ra[1:] == rho[0]) and np.all(pr[1:] == p[0])
+
+
+def test_lid_corner_compromise_and_lid_mode():
+    pos = np.array([[0.95, 0.93]])
+    vel = np.array([[0.2, -0.1]])
+    wall_on = np.array([False, True, False, True])
+    wall_vel = np.zeros((4, 2))
+    wall_vel[TOP] = (1.0, 0.0)
+    for corner, expect in ((CORNER_PAPER, vel[0]), (CORNER_LID, vel[0] + [2.0, 0.0])):
+        src, (pa, vk, vv, ra, pr), _, _ = ghosts(pos, vel, wall_on, wall_vel, corner=corner)
+        img = {tuple(np.round(pa[k], 6)): vv[k] for k in range(1, 4)}
+        a_lid, a_side, a3 = img[(0.95, 1.07)], img[(1.05, 0.93)], img[(1.05, 1.07)]
+        assert np.allclose(a3, expect)
+        # the lid's own image and the side image always honour their walls
+        assert np.allclose(0.5 * (vel[0] + a_lid), wall_vel[TOP])
+        assert np.allclose(0.5 * (vel[0] + a_side), 0)
+    # lid mode: exact no slip on the lid for the pair straddling it
+    assert np.allclose(0.5 * (a_side + a3), wall_vel[TOP])
+
+
+def test_periodic_copies_and_no_images_without_walls():
+    pos = np.array([[0.02, 0.5], [0.5, 0.5]])
+    vel = np.array([[1.0, 2.0], [0.0, 0.0]])
+    src, (pa, vk, vv, ra, pr), _, _ = ghosts(pos, vel, np.zeros(4, np.bool_),
+                                             np.zeros((4, 2)), periodic=(True, False))
+    assert list(src) == [0]
+    assert np.allclose(pa[2], [1.02, 0.5]) and np.allclose(vv[2], vel[0])

@@ -1,0 +1,32 @@
+"""Lid-driven cavity: Ghia loader, and a short run that keeps particles in and moves fluid."""
+import numpy as np
+import pytest
+
+import sphstudy
+from sphstudy.reference import ghia
+
+
+def test_ghia_loader_returns_published_values():
+    y, u, ok = ghia(1000, "u")
+    assert len(y) == 17 and y[0] == 0 and y[-1] == 1 and u[-1] == 1.0
+    assert u[list(y).index(0.1719)] == -0.38289           # Table I, Re = 1000
+    x, v, ok_v = ghia(1000, "v")
+    assert v[list(x).index(0.9063)] == -0.51550            # Table II, Re = 1000
+    assert ok.sum() == 15 and ok_v.sum() == 15             # walls left out
+    _, _, ok400 = ghia(400, "v")
+    assert ok400.sum() == 14                                # suspect x = 0.9063 left out
+    with pytest.raises(ValueError):
+        ghia(123, "u")
+
+
+@pytest.mark.parametrize("method", ["wcsph", "isph"])
+def test_short_cavity_run(method):
+    ds = sphstudy.run("cavity", method, 400, t_end=1.0, dt_mode="cfl", n_samples=10)
+    assert ds.attrs["status"] == "completed"
+    x, y, u = ds["x"].values, ds["y"].values, ds["u"].values
+    assert np.all((x > 0) & (x < 1) & (y > 0) & (y < 1))
+    assert np.mean(u[y > 0.9]) > 0.1                      # fluid under the lid moves in +x
+    assert np.mean(u[y < 0.5]) < np.mean(u[y > 0.9])     # and less so below
+    assert ds["density_mean"].values[-1] == pytest.approx(1.0, abs=0.03)
+    prof = ds["u_vertical"].values[-1]
+    assert prof.shape == (129,) and prof[-1] > 0.5        # lid speed seen at y = 1

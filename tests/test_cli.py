@@ -1,0 +1,49 @@
+"""Bad input: one line naming the parameter, exit status 2, no traceback, no file."""
+import subprocess
+import sys
+
+import pytest
+
+BAD = [
+    (["--scene", "foo"], "scene"),
+    (["--method", "sph"], "method"),
+    (["--n", "401"], "n must be a perfect square"),
+    (["--n", "9"], "n must be a perfect square"),
+    (["--n", "abc"], "n must be an integer"),
+    (["--dt", "0"], "dt"),
+    (["--dt", "-1e-3"], "dt"),
+    (["--t-end", "0"], "t_end"),
+    (["--t-end", "-2"], "t_end"),
+    (["--set", "bogus=1"], "bogus"),
+    (["--set", "c_factor=abc"], "c_factor"),
+    (["--set", "viscous=laplace"], "viscous"),
+    (["--threads", "x"], "threads"),
+]
+
+
+@pytest.mark.parametrize("args,name", BAD)
+def test_bad_input(tmp_path, args, name):
+    out = tmp_path / "run.nc"
+    r = subprocess.run([sys.executable, "-m", "sphstudy.cli", "run", "--quiet",
+                        "--out", str(out), *args], capture_output=True, text=True)
+    assert r.returncode == 2
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and name in lines[0] and "Traceback" not in r.stderr
+    assert not out.exists()
+
+
+def test_good_run_writes_annotated_netcdf(tmp_path):
+    import xarray as xr
+    out = tmp_path / "c.nc"
+    r = subprocess.run([sys.executable, "-m", "sphstudy.cli", "run", "--quiet", "--n", "256",
+                        "--t-end", "0.02", "--out", str(out)], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    ds = xr.open_dataset(out)
+    for key in ("scene", "method", "n_particles", "dt", "n_steps", "t_end", "h", "nu", "Re",
+                "c", "cpu_time_s", "wall_time_s", "status", "sphstudy_version"):
+        assert key in ds.attrs, key
+    assert ds.attrs["status"] == "completed" and ds.attrs["n_particles"] == 256
+    for name in ("density_mean", "density_rms", "kinetic_energy", "ux", "ux_exact", "x", "y",
+                 "u", "v", "rho", "p"):
+        assert "units" in ds[name].attrs and "long_name" in ds[name].attrs, name
+    assert not [f for f in tmp_path.iterdir() if f.name.startswith(".tmp-")]
