@@ -22,7 +22,8 @@ density (5.3). The pressure written out is the grid pressure interpolated to par
 import numba
 import numpy as np
 
-from . import guard
+from . import guard, timers
+from .timers import INTERACTIONS, NEIGHBOURS, OTHER, POISSON, lap
 from .boundary import update_ghosts
 from .equations import kernel_sums, particle_rates
 from .neighbours import neighbour_list
@@ -47,55 +48,89 @@ def _maybe_rebuild(pos, vel, rho, p, m, pid, acc_v, pos_ref, nb, n, lo, hi, peri
 
 
 @numba.njit(cache=True)
-def project(pos, ustar, n, nb, nodes, ngx, ngy, dgx, dgy, lo, hi, px, py, h, rho0, dt,
-            solver, pg, qx, lx, qy, ly, omega, tol, max_iter, vel_out):
-    """Steps 2-4 for velocities ustar at pos (ghost arrays in nb already refreshed):
-    fills vel_out and the grid pressure pg; returns (iterations, residual)."""
+def node_list(nodes, nb, lo, hi, h):
+    """Particles (fluid and ghosts) within 2h of each grid node."""
     pos_all = nb[5]
-    ntot = pos_all.shape[0]
     r = 2.0 * h
-    start, idx = neighbour_list(nodes, nodes.shape[0], pos_all, ntot, lo[0] - r, lo[1] - r,
-                                hi[0] + r, hi[1] + r, r, False)
+    return neighbour_list(nodes, nodes.shape[0], pos_all, pos_all.shape[0], lo[0] - r,
+                          lo[1] - r, hi[0] + r, hi[1] + r, r, False)
+
+
+@numba.njit(cache=True)
+def project(pos, ustar, n, nb, nodes, start, idx, ngx, ngy, dgx, dgy, lo, hi, px, py, h,
+            rho0, dt, solver, pg, qx, lx, qy, ly, omega, tol, max_iter, vel_out, on, tacc,
+            t0):
+    """Steps 2-4 for velocities ustar at pos (ghost arrays in nb already refreshed, node
+    list start/idx): fills vel_out and the grid pressure pg; returns (iterations,
+    residual, timer start)."""
+    pos_all = nb[5]
     vol = nb[10] / nb[8]
     s0, s = kernel_sums(nodes, nodes.shape[0], start, idx, pos_all, vol, nb[6], h)
     ug = (s[:, 0] / s0).reshape(ngy, ngx)
     vg = (s[:, 1] / s0).reshape(ngy, ngx)
     rhs = face_divergence(ug, vg, dgx, dgy, px, py) * (rho0 / dt)
     rhs -= rhs.mean()
+    t0 = lap(on, tacc, INTERACTIONS, t0)
     if solver == SPECTRAL:
         pg[:] = solve_spectral(rhs, qx, lx, qy, ly)
         iters, res = 1, 0.0
     else:
         iters, res = solve_sor(pg, rhs, dgx, dgy, px, py, omega, tol, max_iter)
-    gx, gy = face_gradient(pg, dgx, dgy, px, py)
-    grad = np.empty((n, 2))
-    bilinear(gx, lo[0], lo[1] + 0.5 * dgy, dgx, dgy, ngx if px else ngx + 1, ngy, px, py,
-             pos, n, grad, 0)
-    bilinear(gy, lo[0] + 0.5 * dgx, lo[1], dgx, dgy, ngx, ngy if py else ngy + 1, px, py,
-             pos, n, grad, 1)
+    t0 = lap(on, tacc, POISSON, t0)
+    # correction on the faces: -dt/rho0 grad p inside; on a wall face the correction
+    # removes the normal velocity the adjacent node carried, so that particles next to a
+    # wall get their normal velocity cancelled (the wall's no-penetration), not left as is
     c = dt / rho0
+    gx, gy = face_gradient(pg, dgx, dgy, px, py)
+    gx *= -c
+    gy *= -c
+    if not px:
+        gx[:, 0] = -ug[:, 0]
+        gx[:, ngx] = -ug[:, ngx - 1]
+    if not py:
+        gy[0, :] = -vg[0, :]
+        gy[ngy, :] = -vg[ngy - 1, :]
+    corr = np.empty((n, 2))
+    bilinear(gx, lo[0], lo[1] + 0.5 * dgy, dgx, dgy, ngx if px else ngx + 1, ngy, px, py,
+             pos, n, corr, 0)
+    bilinear(gy, lo[0] + 0.5 * dgx, lo[1], dgx, dgy, ngx, ngy if py else ngy + 1, px, py,
+             pos, n, corr, 1)
     for a in range(n):
-        vel_out[a, 0] = ustar[a, 0] - c * grad[a, 0]
-        vel_out[a, 1] = ustar[a, 1] - c * grad[a, 1]
-    return iters, res
+        vel_out[a, 0] = ustar[a, 0] + corr[a, 0]
+        vel_out[a, 1] = ustar[a, 1] + corr[a, 1]
+    return iters, res, t0
+
+
+@numba.njit(cache=True)
+def _particle_pressure(pg, lo, dgx, dgy, ngx, ngy, px, py, pos, n, p):
+    """Grid pressure interpolated bilinearly to the particles."""
+    out = np.empty((n, 1))
+    bilinear(pg, lo[0] + 0.5 * dgx, lo[1] + 0.5 * dgy, dgx, dgy, ngx, ngy, px, py, pos, n,
+             out, 0)
+    p[:n] = out[:, 0]
 
 
 @numba.njit(cache=True)
 def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_v, pos_ref, nb, lo, hi, periodic,
              wall_on, wall_vel, corner_mode, force, has_force, h, nu, eta2, viscous_form,
              rho0, skin, ke_max, nodes, ngx, ngy, dgx, dgy, solver, pg, qx, lx, qy, ly,
-             omega, tol, max_iter):
+             omega, tol, max_iter, sph_gradient, tacc):
     """n_steps projection steps in place.
     Returns (nb, status, steps, reflections, last iterations, last residual, cap hits)."""
     n = pos.shape[0]
     ustar = np.empty((n, 2))
+    acc_p = np.empty((n, 2))
     drho = np.empty(0)
     px, py = periodic[0], periodic[1]
     reflections = 0
     iters, res, caps = 0, 0.0, 0
     for step in range(n_steps):
+        on = step % timers.EVERY == 0
+        t0 = timers.clock(on)
         nb = _maybe_rebuild(pos, vel, rho, p, m, pid, acc_v, pos_ref, nb, n, lo, hi,
                             periodic, wall_on, wall_vel, corner_mode, h, skin)
+        start, idx = node_list(nodes, nb, lo, hi, h)
+        t0 = lap(on, tacc, NEIGHBOURS, t0)
         update_ghosts(pos, vel, rho, p, n, nb[0], nb[1], nb[2], lo, hi, wall_vel,
                       corner_mode, nb[5], nb[6], nb[7], nb[8], nb[9])
         particle_rates(nb[5], nb[6], nb[7], nb[8], nb[9], nb[10], n, nb[3], nb[4], h, nu,
@@ -105,9 +140,19 @@ def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_v, pos_ref, nb, lo, hi, 
             ustar[a, 1] = vel[a, 1] + dt * (acc_v[a, 1] + force[1])
         update_ghosts(pos, ustar, rho, p, n, nb[0], nb[1], nb[2], lo, hi, wall_vel,
                       corner_mode, nb[5], nb[6], nb[7], nb[8], nb[9])
-        iters, res = project(pos, ustar, n, nb, nodes, ngx, ngy, dgx, dgy, lo, hi, px, py,
-                             h, rho0, dt, solver, pg, qx, lx, qy, ly, omega, tol, max_iter,
-                             vel)
+        iters, res, t0 = project(pos, ustar, n, nb, nodes, start, idx, ngx, ngy, dgx, dgy,
+                                 lo, hi, px, py, h, rho0, dt, solver, pg, qx, lx, qy, ly,
+                                 omega, tol, max_iter, vel, on, tacc, t0)
+        if sph_gradient:
+            # (3.12) on the particles, p interpolated from the grid and copied to ghosts
+            _particle_pressure(pg, lo, dgx, dgy, ngx, ngy, px, py, pos, n, p)
+            update_ghosts(pos, ustar, rho, p, n, nb[0], nb[1], nb[2], lo, hi, wall_vel,
+                          corner_mode, nb[5], nb[6], nb[7], nb[8], nb[9])
+            particle_rates(nb[5], nb[6], nb[7], nb[8], nb[9], nb[10], n, nb[3], nb[4], h, nu,
+                           eta2, viscous_form, False, False, True, drho, acc_p)
+            for a in range(n):
+                vel[a, 0] = ustar[a, 0] + dt * acc_p[a, 0]
+                vel[a, 1] = ustar[a, 1] + dt * acc_p[a, 1]
         if iters >= max_iter:
             caps += 1
         for a in range(n):
@@ -118,11 +163,8 @@ def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_v, pos_ref, nb, lo, hi, 
             status = guard.check(pos, vel, rho, m, n, lo, hi, periodic, rho0, 1.0, ke_max)
             if status != guard.OK:
                 return nb, status, step + 1, reflections, iters, res, caps
-    # pressure on the particles, for output
-    grid_p = np.empty((n, 1))
-    bilinear(pg, lo[0] + 0.5 * dgx, lo[1] + 0.5 * dgy, dgx, dgy, ngx, ngy, px, py, pos, n,
-             grid_p, 0)
-    p[:n] = grid_p[:, 0]
+        lap(on, tacc, OTHER, t0)
+    _particle_pressure(pg, lo, dgx, dgy, ngx, ngy, px, py, pos, n, p)
     return nb, guard.OK, n_steps, reflections, iters, res, caps
 
 
@@ -155,7 +197,7 @@ def advance(sim, n_steps, dt):
         sim.corner_mode, sim.force, sim.has_force, sim.h, sim.nu_visc, sim.eta2,
         sim.viscous_form, sim.rho0, sim.skin, sim.ke_max, sim.grid_nodes, sim.ngx, sim.ngy,
         sim.dgx, sim.dgy, sim.solver, sim.pg, *sim.spectral, sim.omega, prm["poisson_tol"],
-        int(prm["poisson_max_iter"]))
+        int(prm["poisson_max_iter"]), prm["isph_gradient"] == "sph", sim.phase_time)
     sim.reflections += refl
     sim.cap_hits += caps
     return status, done
@@ -169,3 +211,6 @@ def attributes(sim):
     return {"poisson_solver": sim.prm["poisson_solver"],
             "poisson_grid": f"{sim.ngx}x{sim.ngy}", "poisson_cap_hits": sim.cap_hits,
             "wall_reflections": sim.reflections}
+
+
+PHASES = (timers.NEIGHBOURS, timers.INTERACTIONS, timers.POISSON, timers.OTHER)

@@ -8,7 +8,7 @@ import numba
 import numpy as np
 import xarray as xr
 
-from . import __version__, diagnostics
+from . import __version__, diagnostics, timers
 from .io import annotate, attr_value
 from .scenes import SCENES
 from .solver import CORNERS, METHODS, VISCOUS, Simulation, integrate
@@ -39,6 +39,7 @@ DEFAULTS = {
     "poisson_tol": 1e-6,    # SOR relative-residual tolerance
     "poisson_max_iter": 20000,
     "sor_omega": 0.0,       # SOR relaxation; 0 = the optimum for the grid
+    "isph_gradient": "grid",  # grid (face gradients, bilinear) | sph ((3.12), p from grid)
     "grid_factor": 0.5,     # Poisson grid nodes per side / particles per side (N/4 nodes)
     "rho_dev_max": 0.2,     # guard: |rho/rho0 - 1| bound (WCSPH)
     "ke_factor": 4.0,       # guard: kinetic energy bound / (M U^2 / 2)
@@ -47,7 +48,7 @@ DEFAULTS = {
 BOOLEAN = {"viscous_normalise"}
 CHOICES = {"viscous": tuple(VISCOUS), "density": ("continuity", "summation"),
            "corner": tuple(CORNERS), "dt_mode": ("paper", "cfl"),
-           "poisson_solver": ("spectral", "sor")}
+           "poisson_solver": ("spectral", "sor"), "isph_gradient": ("grid", "sph")}
 POSITIVE = {"h_factor", "c_factor", "gamma", "rho0", "Re", "t_end", "dt", "dt_factor", "cfl",
             "visc_cfl", "skin_factor", "poisson_tol", "grid_factor", "rho_dev_max",
             "ke_factor", "n_samples", "poisson_max_iter"}
@@ -161,6 +162,7 @@ def run(scene="couette", method="wcsph", n=1600, progress=False, **params):
     if method == "wcsph":
         attrs["c"] = sim.c
     attrs.update(sim.method.attributes(sim))
+    attrs.update(timers.split(sim.phase_time, sim.loop_cpu, sim.method.PHASES))
     attrs.update({f"param_{k}": attr_value(v) for k, v in prm.items()})
     ds.attrs.update(attrs)
     if sc.summary is not None and sim.status == "completed":

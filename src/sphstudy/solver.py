@@ -71,6 +71,7 @@ class Simulation:
         self.steps = 0
         self.status = "completed"
         self.reflections = 0
+        self.phase_time = np.zeros(4)      # sampled seconds per phase (timers.py)
         self.method.setup(self)
 
     def time_step(self):
@@ -115,12 +116,14 @@ def integrate(sim, t_end, t_out, n_samples, on_sample, progress=None):
     on_sample(sim, 0.0 in t_out)
     outputs = set(t_out)
     spent = 0.0
+    cpu = 0.0
     for t_next in schedule(t_end, t_out, n_samples):
         k = max(1, math.ceil((t_next - sim.t) / dt_max - 1e-9))
         dt = (t_next - sim.t) / k
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         status, done = sim.method.advance(sim, k, dt)
         spent += time.perf_counter() - t0
+        cpu += time.process_time() - c0
         sim.steps += done
         sim.t = t_next if done == k else sim.t + done * dt
         if progress is not None:
@@ -130,4 +133,5 @@ def integrate(sim, t_end, t_out, n_samples, on_sample, progress=None):
             on_sample(sim, False)
             break
         on_sample(sim, t_next in outputs)
+    sim.loop_cpu = cpu
     return spent

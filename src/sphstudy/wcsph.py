@@ -20,7 +20,8 @@ drifts (docs/architecture.md). The viscous term is midpoint-centred with a lagge
 import numba
 import numpy as np
 
-from . import guard
+from . import guard, timers
+from .timers import INTERACTIONS, NEIGHBOURS, OTHER, lap
 from .boundary import update_ghosts
 from .eos import tait
 from .equations import kernel_sums, particle_rates
@@ -82,7 +83,7 @@ def _prime(pos, vel, rho, p, m, pid, acc_p, acc_v, drho, pos_ref, nb, lo, hi, pe
 @numba.njit(cache=True)
 def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_p, acc_v, drho, pos_ref, nb, lo, hi,
             periodic, wall_on, wall_vel, corner_mode, force, has_force, h, nu, eta2,
-            viscous_form, rho0, c, gamma, skin, summation, rho_dev_max, ke_max):
+            viscous_form, rho0, c, gamma, skin, summation, rho_dev_max, ke_max, tacc):
     """Take n_steps steps of size dt in place.
     Returns (nb, status, steps_taken, wall reflections)."""
     n = pos.shape[0]
@@ -92,15 +93,20 @@ def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_p, acc_v, drho, pos_ref,
     half = 0.5 * dt
     reflections = 0
     for step in range(n_steps):
+        on = step % timers.EVERY == 0
+        t0 = timers.clock(on)
         nb = _maybe_rebuild(False, pos, vel, rho, p, m, pid, acc_p, acc_v, drho, pos_ref, nb,
                             n, lo, hi, periodic, wall_on, wall_vel, corner_mode, h, skin)
+        t0 = lap(on, tacc, NEIGHBOURS, t0)
         for i in range(n):
             for d in range(2):
                 uh[i, d] = vel[i, d] + half * (acc_p[i, d] + acc_v[i, d])
                 xh[i, d] = pos[i, d] + half * uh[i, d]
+        t0 = lap(on, tacc, OTHER, t0)
         _refresh(xh, uh, rho, p, m, n, nb, lo, hi, wall_vel, corner_mode)
         particle_rates(nb[5], nb[6], nb[7], nb[8], nb[9], nb[10], n, nb[3], nb[4], h, nu,
                        eta2, viscous_form, not summation, True, False, drho, acc_v)
+        t0 = lap(on, tacc, INTERACTIONS, t0)
         if has_force:
             for i in range(n):
                 acc_v[i, 0] += force[0]
@@ -116,9 +122,11 @@ def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_p, acc_v, drho, pos_ref,
             for i in range(n):
                 rho[i] += dt * drho[i]
         tait(rho, p, n, rho0, c, gamma)
+        t0 = lap(on, tacc, OTHER, t0)
         _refresh(pos, vel, rho, p, m, n, nb, lo, hi, wall_vel, corner_mode)
         particle_rates(nb[5], nb[6], nb[7], nb[8], nb[9], nb[10], n, nb[3], nb[4], h, nu,
                        eta2, viscous_form, False, False, True, drho, acc_new)
+        t0 = lap(on, tacc, INTERACTIONS, t0)
         for i in range(n):
             for d in range(2):
                 vel[i, d] += half * (acc_p[i, d] + acc_new[i, d]) + dt * acc_v[i, d]
@@ -128,6 +136,7 @@ def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_p, acc_v, drho, pos_ref,
                                  ke_max)
             if status != guard.OK:
                 return nb, status, step + 1, reflections
+        lap(on, tacc, OTHER, t0)
     return nb, guard.OK, n_steps, reflections
 
 
@@ -153,7 +162,7 @@ def advance(sim, n_steps, dt):
     sim.nb, status, done, refl = _advance(
         n_steps, dt, *_state(sim), sim.has_force, sim.h, sim.nu_visc, sim.eta2, sim.viscous_form,
         sim.rho0, sim.c, sim.prm["gamma"], sim.skin, sim.summation, sim.prm["rho_dev_max"],
-        sim.ke_max)
+        sim.ke_max, sim.phase_time)
     sim.reflections += refl
     return status, done
 
@@ -165,3 +174,6 @@ def sample(sim):
 
 def attributes(sim):
     return {"wall_reflections": sim.reflections}
+
+
+PHASES = (timers.NEIGHBOURS, timers.INTERACTIONS, timers.OTHER)
