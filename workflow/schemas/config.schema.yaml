@@ -1,0 +1,72 @@
+$schema: "https://json-schema.org/draft/2020-12/schema"
+description: sphstudy study configuration (config.yaml)
+type: object
+additionalProperties: false
+required: [results, sweep, scenes, dt_mode, threads, poisson_solver, params, resources]
+$defs:
+  scene_name:
+    enum: [couette, cavity]
+  method_name:
+    enum: [wcsph, isph]
+  scene_times:
+    type: object
+    additionalProperties: false
+    required: [t_end, t_out]
+    properties:
+      t_end: {type: number, exclusiveMinimum: 0}
+      t_out:
+        type: array
+        items: {type: number, minimum: 0}
+  param_set:
+    type: object
+    additionalProperties: {type: [number, string, boolean]}
+properties:
+  results: {type: string, minLength: 1}
+  sweep:
+    type: object
+    additionalProperties: false
+    required: [scenes, methods, n]
+    properties:
+      scenes:
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items: {$ref: "#/$defs/scene_name"}
+      methods:
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items: {$ref: "#/$defs/method_name"}
+      n:
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items: {type: integer, minimum: 16}
+  scenes:
+    type: object
+    additionalProperties: false
+    properties:
+      couette: {$ref: "#/$defs/scene_times"}
+      cavity: {$ref: "#/$defs/scene_times"}
+  dt_mode:
+    enum: [paper, cfl]
+  dt:
+    anyOf:
+      - type: "null"
+      - {type: number, exclusiveMinimum: 0}
+  threads: {type: integer, minimum: 1}
+  poisson_solver:
+    enum: [spectral, sor]
+  params:
+    type: object
+    additionalProperties: false
+    properties:
+      all: {$ref: "#/$defs/param_set"}
+      wcsph: {$ref: "#/$defs/param_set"}
+      isph: {$ref: "#/$defs/param_set"}
+  resources:
+    type: object
+    additionalProperties: false
+    properties:
+      runtime_min: {type: integer, minimum: 1}
+      mem_mb: {type: integer, minimum: 1}

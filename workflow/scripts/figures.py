@@ -1,0 +1,32 @@
+"""Rule figures: the paper's Figs. 4-6, 8-11 and the cavity flow field."""
+import os
+import sys
+
+import xarray as xr
+
+from sphstudy import plots
+
+sys.stderr = open(snakemake.log[0], "w")
+runs = [xr.load_dataset(p) for p in snakemake.input]
+by_scene = {s: [d for d in runs if d.attrs["scene"] == s] for s in ("couette", "cavity")}
+couette, cavity = by_scene["couette"], by_scene["cavity"]
+largest = max((d.attrs["n_particles"] for d in couette), default=0)
+made = {
+    "fig04_couette_profiles": lambda: plots.couette_profiles(
+        [d for d in couette if d.attrs["n_particles"] == largest]),
+    "fig05_couette_density": lambda: plots.density_history(couette, "Couette"),
+    "fig06_couette_cpu_time": lambda: plots.cpu_time(couette, "Couette, t = t_end"),
+    "fig08_cavity_wcsph_ghia": lambda: plots.cavity_ghia(
+        [d for d in cavity if d.attrs["method"] == "wcsph"], "wcsph"),
+    "fig09_cavity_isph_ghia": lambda: plots.cavity_ghia(
+        [d for d in cavity if d.attrs["method"] == "isph"], "isph"),
+    "fig10_cavity_density": lambda: plots.density_history(cavity, "Lid-driven cavity"),
+    "fig11_cavity_cpu_time": lambda: plots.cpu_time(cavity, "Lid-driven cavity, t = t_end"),
+    "cavity_flow": lambda: plots.cavity_flow(cavity),
+}
+for path in snakemake.output:
+    name = os.path.splitext(os.path.basename(path))[0]
+    fig = made[name]()
+    tmp = path + ".tmp.png"
+    fig.savefig(tmp, dpi=110)
+    os.replace(tmp, path)
