@@ -1,0 +1,106 @@
+"""The study pipeline: quick study end to end, caching, config validation."""
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+ROOT = Path(__file__).resolve().parents[1]
+SNAKEMAKE = [sys.executable, "-m", "snakemake", "-s", str(ROOT / "Snakefile")]
+FIGURES = ["fig04_couette_profiles", "fig05_couette_density", "fig06_couette_cpu_time",
+           "fig08_cavity_wcsph_ghia", "fig09_cavity_isph_ghia", "fig10_cavity_density",
+           "fig11_cavity_cpu_time", "cavity_flow"]
+
+
+def snakemake(workdir, *args, configfile=ROOT / "workflow" / "quick.yaml"):
+    return subprocess.run([*SNAKEMAKE, "-d", str(workdir), "--configfile", str(configfile),
+                           *args], capture_output=True, text=True, timeout=900)
+
+
+@pytest.fixture(scope="module")
+def quick_study(tmp_path_factory):
+    work = tmp_path_factory.mktemp("quick")
+    r = snakemake(work, "--cores", "2")
+    assert r.returncode == 0, r.stderr[-3000:]
+    return work
+
+
+def test_quick_study_produces_every_figure_and_summary(quick_study):
+    import pandas as pd
+    out = quick_study / "results" / "quick"
+    for name in FIGURES:
+        assert (out / "figures" / f"{name}.png").stat().st_size > 10000, name
+    df = pd.read_csv(out / "summary.csv")
+    assert len(df) == 8 and set(df["status"]) == {"completed"}
+    assert df[["scene", "method", "n_particles", "dt", "n_steps", "cpu_time_s",
+               "density_rms_final"]].notna().all().all()
+    assert df.loc[df.scene == "couette", "max_error"].notna().all()
+    assert df.loc[df.scene == "cavity", ["ghia_u_rms", "ghia_v_rms", "vortex_x"]].notna().all().all()
+
+
+def test_second_invocation_runs_nothing(quick_study):
+    r = snakemake(quick_study, "--cores", "2", "-n")
+    assert r.returncode == 0 and "Nothing to be done" in r.stdout + r.stderr
+
+
+def test_changing_one_method_parameter_reruns_only_that_method(quick_study, tmp_path):
+    cfg = yaml.safe_load((ROOT / "workflow" / "quick.yaml").read_text())
+    cfg["params"] = {"isph": {"grid_factor": 0.25}}
+    path = tmp_path / "changed.yaml"
+    path.write_text(yaml.safe_dump(cfg))
+    r = snakemake(quick_study, "--cores", "1", "-n", "--printshellcmds", configfile=path)
+    assert r.returncode == 0, r.stderr[-2000:]
+    text = r.stdout + r.stderr
+    cmds = [line for line in text.splitlines() if "sphstudy run --quiet" in line]
+    assert len(cmds) == 4 and all("--method isph" in c for c in cmds), cmds
+    assert "rule summary" in text and "rule figures" in text
+
+
+BAD = {
+    "unknown scene": ({"sweep": {"scenes": ["poiseuille"]}}, "scenes"),
+    "unknown method": ({"sweep": {"methods": ["mps"]}}, "methods"),
+    "n not a square": ({"sweep": {"n": [300]}}, "sweep.n"),
+    "negative t_end": ({"scenes": {"couette": {"t_end": -1, "t_out": [0.01]}}}, "t_end"),
+    "dt not positive": ({"dt": 0}, "dt"),
+    "misspelled key": ({"dt_mod": "paper"}, "dt_mod"),
+    "wrong type": ({"threads": "two"}, "threads"),
+    "empty sweep": ({"sweep": {"n": []}}, "n"),
+    "unknown dt mode": ({"dt_mode": "adaptive"}, "dt_mode"),
+    "threads below 1": ({"threads": 0}, "threads"),
+    "output beyond t_end": ({"scenes": {"couette": {"t_end": 0.05, "t_out": [0.1]}}}, "t_out"),
+    "unknown Poisson solver": ({"poisson_solver": "multigrid"}, "poisson_solver"),
+}
+
+
+def _merge(base, change):
+    out = dict(base)
+    for k, v in change.items():
+        out[k] = _merge(base.get(k, {}), v) if isinstance(v, dict) and k != "scenes" else v
+    return out
+
+
+@pytest.mark.parametrize("case", sorted(BAD))
+def test_bad_config_stops_before_any_job(case, tmp_path):
+    change, key = BAD[case]
+    cfg = _merge(yaml.safe_load((ROOT / "workflow" / "quick.yaml").read_text()), change)
+    if "scenes" in change:
+        cfg["scenes"] = {**yaml.safe_load((ROOT / "workflow" / "quick.yaml").read_text())["scenes"],
+                         **change["scenes"]}
+    path = tmp_path / "bad.yaml"
+    path.write_text(yaml.safe_dump(cfg))
+    r = snakemake(tmp_path, "--cores", "1", configfile=path)
+    text = r.stdout + r.stderr
+    assert r.returncode != 0, case
+    assert key in text, (case, text[-1500:])
+    assert "Traceback" not in text
+    assert not (tmp_path / "results").exists()
+
+
+def test_slurm_profile_dry_run_parses(tmp_path):
+    r = subprocess.run([*SNAKEMAKE, "-d", str(tmp_path), "-n", "--profile",
+                        str(ROOT / "workflow" / "profiles" / "slurm")],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert "simulate" in r.stdout + r.stderr
