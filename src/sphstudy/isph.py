@@ -58,17 +58,27 @@ def node_list(nodes, nb, lo, hi, h):
 
 @numba.njit(cache=True)
 def project(pos, ustar, n, nb, nodes, start, idx, ngx, ngy, dgx, dgy, lo, hi, px, py, h,
-            rho0, dt, solver, pg, qx, lx, qy, ly, omega, tol, max_iter, vel_out, on, tacc,
-            t0):
+            rho0, dt, solver, pg, qx, lx, qy, ly, omega, tol, max_iter, density_relax,
+            vel_out, on, tacc, t0):
     """Steps 2-4 for velocities ustar at pos (ghost arrays in nb already refreshed, node
     list start/idx): fills vel_out and the grid pressure pg; returns (iterations,
     residual, timer start)."""
     pos_all = nb[5]
-    vol = nb[10] / nb[8]
+    # Shepard interpolation from the fluid alone: mirrored ghosts would cancel the normal
+    # velocity of the particles next to a wall, hiding from the projection the very flux
+    # into the wall it must remove
+    vol = np.zeros(pos_all.shape[0])
+    vol[:n] = nb[10][:n] / nb[8][:n]
     s0, s = kernel_sums(nodes, nodes.shape[0], start, idx, pos_all, vol, nb[6], h)
     ug = (s[:, 0] / s0).reshape(ngy, ngx)
     vg = (s[:, 1] / s0).reshape(ngy, ngx)
     rhs = face_divergence(ug, vg, dgx, dgy, px, py) * (rho0 / dt)
+    if density_relax > 0.0:
+        # Pozorski & Wawrenczuk (2002) second, density-invariant source: pushes the node
+        # density (fluid and ghosts) back to rho0 over ~1/density_relax steps
+        rho_node, _ = kernel_sums(nodes, nodes.shape[0], start, idx, pos_all, nb[10],
+                                  np.zeros((pos_all.shape[0], 0)), h)
+        rhs -= (density_relax / (dt * dt)) * (rho_node.reshape(ngy, ngx) - rho0)
     rhs -= rhs.mean()
     t0 = lap(on, tacc, INTERACTIONS, t0)
     if solver == SPECTRAL:
@@ -77,19 +87,13 @@ def project(pos, ustar, n, nb, nodes, start, idx, ngx, ngy, dgx, dgy, lo, hi, px
     else:
         iters, res = solve_sor(pg, rhs, dgx, dgy, px, py, omega, tol, max_iter)
     t0 = lap(on, tacc, POISSON, t0)
-    # correction on the faces: -dt/rho0 grad p inside; on a wall face the correction
-    # removes the normal velocity the adjacent node carried, so that particles next to a
-    # wall get their normal velocity cancelled (the wall's no-penetration), not left as is
+    # correction -dt/rho0 grad p on the faces (zero on wall faces: Neumann), interpolated
+    # bilinearly to the particles. (Cancelling the wall-adjacent node velocity on wall faces
+    # instead was tried: it feeds back on itself and grows step by step.)
     c = dt / rho0
     gx, gy = face_gradient(pg, dgx, dgy, px, py)
     gx *= -c
     gy *= -c
-    if not px:
-        gx[:, 0] = -ug[:, 0]
-        gx[:, ngx] = -ug[:, ngx - 1]
-    if not py:
-        gy[0, :] = -vg[0, :]
-        gy[ngy, :] = -vg[ngy - 1, :]
     corr = np.empty((n, 2))
     bilinear(gx, lo[0], lo[1] + 0.5 * dgy, dgx, dgy, ngx if px else ngx + 1, ngy, px, py,
              pos, n, corr, 0)
@@ -114,12 +118,11 @@ def _particle_pressure(pg, lo, dgx, dgy, ngx, ngy, px, py, pos, n, p):
 def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_v, pos_ref, nb, lo, hi, periodic,
              wall_on, wall_vel, corner_mode, force, has_force, h, nu, eta2, viscous_form,
              rho0, skin, ke_max, nodes, ngx, ngy, dgx, dgy, solver, pg, qx, lx, qy, ly,
-             omega, tol, max_iter, sph_gradient, tacc):
+             omega, tol, max_iter, density_relax, tacc):
     """n_steps projection steps in place.
     Returns (nb, status, steps, reflections, last iterations, last residual, cap hits)."""
     n = pos.shape[0]
     ustar = np.empty((n, 2))
-    acc_p = np.empty((n, 2))
     drho = np.empty(0)
     px, py = periodic[0], periodic[1]
     reflections = 0
@@ -142,17 +145,7 @@ def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_v, pos_ref, nb, lo, hi, 
                       corner_mode, nb[5], nb[6], nb[7], nb[8], nb[9])
         iters, res, t0 = project(pos, ustar, n, nb, nodes, start, idx, ngx, ngy, dgx, dgy,
                                  lo, hi, px, py, h, rho0, dt, solver, pg, qx, lx, qy, ly,
-                                 omega, tol, max_iter, vel, on, tacc, t0)
-        if sph_gradient:
-            # (3.12) on the particles, p interpolated from the grid and copied to ghosts
-            _particle_pressure(pg, lo, dgx, dgy, ngx, ngy, px, py, pos, n, p)
-            update_ghosts(pos, ustar, rho, p, n, nb[0], nb[1], nb[2], lo, hi, wall_vel,
-                          corner_mode, nb[5], nb[6], nb[7], nb[8], nb[9])
-            particle_rates(nb[5], nb[6], nb[7], nb[8], nb[9], nb[10], n, nb[3], nb[4], h, nu,
-                           eta2, viscous_form, False, False, True, drho, acc_p)
-            for a in range(n):
-                vel[a, 0] = ustar[a, 0] + dt * acc_p[a, 0]
-                vel[a, 1] = ustar[a, 1] + dt * acc_p[a, 1]
+                                 omega, tol, max_iter, density_relax, vel, on, tacc, t0)
         if iters >= max_iter:
             caps += 1
         for a in range(n):
@@ -197,7 +190,8 @@ def advance(sim, n_steps, dt):
         sim.corner_mode, sim.force, sim.has_force, sim.h, sim.nu_visc, sim.eta2,
         sim.viscous_form, sim.rho0, sim.skin, sim.ke_max, sim.grid_nodes, sim.ngx, sim.ngy,
         sim.dgx, sim.dgy, sim.solver, sim.pg, *sim.spectral, sim.omega, prm["poisson_tol"],
-        int(prm["poisson_max_iter"]), prm["isph_gradient"] == "sph", sim.phase_time)
+        int(prm["poisson_max_iter"]), prm["density_correction"],
+        sim.phase_time)
     sim.reflections += refl
     sim.cap_hits += caps
     return status, done

@@ -39,7 +39,7 @@ DEFAULTS = {
     "poisson_tol": 1e-6,    # SOR relative-residual tolerance
     "poisson_max_iter": 20000,
     "sor_omega": 0.0,       # SOR relaxation; 0 = the optimum for the grid
-    "isph_gradient": "grid",  # grid (face gradients, bilinear) | sph ((3.12), p from grid)
+    "density_correction": 0.0,  # ISPH: Pozorski-Wawrenczuk density source, relaxation/step
     "grid_factor": 0.5,     # Poisson grid nodes per side / particles per side (N/4 nodes)
     "rho_dev_max": 0.2,     # guard: |rho/rho0 - 1| bound (WCSPH)
     "ke_factor": 4.0,       # guard: kinetic energy bound / (M U^2 / 2)
@@ -48,7 +48,7 @@ DEFAULTS = {
 BOOLEAN = {"viscous_normalise"}
 CHOICES = {"viscous": tuple(VISCOUS), "density": ("continuity", "summation"),
            "corner": tuple(CORNERS), "dt_mode": ("paper", "cfl"),
-           "poisson_solver": ("spectral", "sor"), "isph_gradient": ("grid", "sph")}
+           "poisson_solver": ("spectral", "sor")}
 POSITIVE = {"h_factor", "c_factor", "gamma", "rho0", "Re", "t_end", "dt", "dt_factor", "cfl",
             "visc_cfl", "skin_factor", "poisson_tol", "grid_factor", "rho_dev_max",
             "ke_factor", "n_samples", "poisson_max_iter"}
