@@ -19,6 +19,14 @@ Terms (grad_a W_ab = F_ab r_ab, see ``kernel.py``):
   Both tend to nu lap u for a divergence-free field; on a lattice at fixed h/dx they carry a
   consistency error that does not vanish with N (docs/architecture.md has the numbers).
 * summation density (3.9): rho_a = sum_b m_b W_ab (self term included).
+
+Options beyond the paper (off in paper mode):
+
+* delta-SPH density diffusion (Molteni & Colagrossi 2009), added to the continuity rate:
+  2 delta h c sum_b V_b (rho_a - rho_b) F_ab, i.e. psi_ab . grad_a W_ab with
+  psi_ab = 2 (rho_b - rho_a) r_ba / r_ab^2; it vanishes for a uniform density and is
+  antisymmetric in a, b (conserves mass);
+* the concentration gradient grad C_a = sum_b V_b grad_a W_ab used by particle shifting.
 """
 import math
 
@@ -32,8 +40,9 @@ CLEARY, MORRIS = 0, 1
 
 @numba.njit(cache=True, parallel=True)
 def particle_rates(pos, vk, vv, rho, p, m, n, start, idx, h, nu, eta2, viscous_form,
-                   do_continuity, do_viscous, do_pressure, drho, acc):
-    """Fill drho[:n] (if do_continuity) and acc[:n] with the selected terms."""
+                   do_continuity, do_viscous, do_pressure, diffusion, drho, acc):
+    """Fill drho[:n] (if do_continuity) and acc[:n] with the selected terms; ``diffusion``
+    is the delta-SPH coefficient 2 delta h c (0: off)."""
     support2 = 4.0 * h * h
     for i in numba.prange(n):
         xi = pos[i, 0]
@@ -59,6 +68,8 @@ def particle_rates(pos, vk, vv, rho, p, m, n, start, idx, h, nu, eta2, viscous_f
             rhoj = rho[j]
             if do_continuity:
                 sd += mj * ((uxi - vk[j, 0]) * gx + (uyi - vk[j, 1]) * gy)
+                if diffusion != 0.0:
+                    sd += diffusion * mj / rhoj * (rhoi - rhoj) * fij
             if do_pressure:
                 c = mj * (pi_r2 + p[j] / (rhoj * rhoj))
                 ax -= c * gx
@@ -123,3 +134,24 @@ def lattice_laplacian(viscous_form, h_factor, eta2_factor, reach=8):
     if viscous_form == CLEARY:
         return float(np.sum(16.0 * 0.5 * uab * x * x / (r2 + eta2_factor * h * h) * fr))
     return float(np.sum(2.0 * uab * fr * r2 / (r2 + eta2_factor * h * h)))
+
+
+@numba.njit(cache=True, parallel=True)
+def concentration_gradient(pos, m, rho, n, start, idx, h, out):
+    """grad C_a = sum_b (m_b/rho_b) grad_a W_ab over fluid and ghosts (zero on a perfect,
+    complete lattice); particle shifting moves particles down this gradient."""
+    support2 = 4.0 * h * h
+    for i in numba.prange(n):
+        gx = 0.0
+        gy = 0.0
+        for k in range(start[i], start[i + 1]):
+            j = idx[k]
+            dx = pos[i, 0] - pos[j, 0]
+            dy = pos[i, 1] - pos[j, 1]
+            r2 = dx * dx + dy * dy
+            if r2 < support2:
+                c = m[j] / rho[j] * f(math.sqrt(r2), h)
+                gx += c * dx
+                gy += c * dy
+        out[i, 0] = gx
+        out[i, 1] = gy

@@ -25,7 +25,7 @@ import numpy as np
 from . import guard, timers
 from .timers import INTERACTIONS, NEIGHBOURS, OTHER, POISSON, lap
 from .boundary import update_ghosts
-from .equations import kernel_sums, particle_rates
+from .equations import concentration_gradient, kernel_sums, particle_rates
 from .neighbours import neighbour_list
 from .poisson import (bilinear, face_gradient, face_divergence, solve_sor, solve_spectral,
                       sor_omega, spectral_setup)
@@ -118,11 +118,12 @@ def _particle_pressure(pg, lo, dgx, dgy, ngx, ngy, px, py, pos, n, p):
 def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_v, pos_ref, nb, lo, hi, periodic,
              wall_on, wall_vel, corner_mode, force, has_force, h, nu, eta2, viscous_form,
              rho0, skin, ke_max, nodes, ngx, ngy, dgx, dgy, solver, pg, qx, lx, qy, ly,
-             omega, tol, max_iter, density_relax, tacc):
+             omega, tol, max_iter, density_relax, shift_coef, tacc):
     """n_steps projection steps in place.
     Returns (nb, status, steps, reflections, last iterations, last residual, cap hits)."""
     n = pos.shape[0]
     ustar = np.empty((n, 2))
+    shift = np.zeros((n, 2))
     drho = np.empty(0)
     px, py = periodic[0], periodic[1]
     reflections = 0
@@ -137,7 +138,9 @@ def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_v, pos_ref, nb, lo, hi, 
         update_ghosts(pos, vel, rho, p, n, nb[0], nb[1], nb[2], lo, hi, wall_vel,
                       corner_mode, nb[5], nb[6], nb[7], nb[8], nb[9])
         particle_rates(nb[5], nb[6], nb[7], nb[8], nb[9], nb[10], n, nb[3], nb[4], h, nu,
-                       eta2, viscous_form, False, True, False, drho, acc_v)
+                       eta2, viscous_form, False, True, False, 0.0, drho, acc_v)
+        if shift_coef > 0.0:
+            concentration_gradient(nb[5], nb[10], nb[8], n, nb[3], nb[4], h, shift)
         for a in range(n):
             ustar[a, 0] = vel[a, 0] + dt * (acc_v[a, 0] + force[0])
             ustar[a, 1] = vel[a, 1] + dt * (acc_v[a, 1] + force[1])
@@ -148,9 +151,16 @@ def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_v, pos_ref, nb, lo, hi, 
                                  omega, tol, max_iter, density_relax, vel, on, tacc, t0)
         if iters >= max_iter:
             caps += 1
+        # move; with shifting (Xu, Stansby & Laurence 2009; Skillen et al. 2013) also down
+        # the concentration gradient by -D grad C, D = shifting h U dt (ghosts included, so
+        # walls push back); the velocity is not re-interpolated (O(dr) correction skipped)
+        dshift = shift_coef * h * dt
         for a in range(n):
             pos[a, 0] += dt * vel[a, 0]
             pos[a, 1] += dt * vel[a, 1]
+            if shift_coef > 0.0:
+                pos[a, 0] -= dshift * shift[a, 0]
+                pos[a, 1] -= dshift * shift[a, 1]
         reflections += guard.reflect(pos, vel, n, lo, hi, wall_on)
         if (step + 1) % 16 == 0 or step == n_steps - 1:
             status = guard.check(pos, vel, rho, m, n, lo, hi, periodic, rho0, 1.0, ke_max)
@@ -191,7 +201,7 @@ def advance(sim, n_steps, dt):
         sim.viscous_form, sim.rho0, sim.skin, sim.ke_max, sim.grid_nodes, sim.ngx, sim.ngy,
         sim.dgx, sim.dgy, sim.solver, sim.pg, *sim.spectral, sim.omega, prm["poisson_tol"],
         int(prm["poisson_max_iter"]), prm["density_correction"],
-        sim.phase_time)
+        prm["shifting"] * sim.scene.U, sim.phase_time)
     sim.reflections += refl
     sim.cap_hits += caps
     return status, done

@@ -39,6 +39,8 @@ DEFAULTS = {
     "poisson_tol": 1e-6,    # SOR relative-residual tolerance
     "poisson_max_iter": 20000,
     "sor_omega": 0.0,       # SOR relaxation; 0 = the optimum for the grid
+    "delta": 0.0,           # WCSPH: delta-SPH density diffusion coefficient (0.1 typical)
+    "shifting": 0.0,        # ISPH: particle shifting, D = shifting h U dt (2 typical)
     "density_correction": 0.0,  # ISPH: Pozorski-Wawrenczuk density source, relaxation/step
     "grid_factor": 0.5,     # Poisson grid nodes per side / particles per side (N/4 nodes)
     "rho_dev_max": 0.2,     # guard: |rho/rho0 - 1| bound (WCSPH)

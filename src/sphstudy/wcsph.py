@@ -63,7 +63,7 @@ def _maybe_rebuild(force_rebuild, pos, vel, rho, p, m, pid, acc_p, acc_v, drho, 
 @numba.njit(cache=True)
 def _prime(pos, vel, rho, p, m, pid, acc_p, acc_v, drho, pos_ref, nb, lo, hi, periodic,
           wall_on, wall_vel, corner_mode, force, h, nu, eta2, viscous_form, rho0, c, gamma,
-          skin):
+          skin, diffusion):
     """Rates at the initial state (a_p^0, a_v^0) and a fresh neighbour list."""
     n = pos.shape[0]
     nb = _maybe_rebuild(True, pos, vel, rho, p, m, pid, acc_p, acc_v, drho, pos_ref, nb, n,
@@ -71,19 +71,19 @@ def _prime(pos, vel, rho, p, m, pid, acc_p, acc_v, drho, pos_ref, nb, lo, hi, pe
     tait(rho, p, n, rho0, c, gamma)
     _refresh(pos, vel, rho, p, m, n, nb, lo, hi, wall_vel, corner_mode)
     particle_rates(nb[5], nb[6], nb[7], nb[8], nb[9], nb[10], n, nb[3], nb[4], h, nu, eta2,
-                   viscous_form, True, True, False, drho, acc_v)
+                   viscous_form, True, True, False, diffusion, drho, acc_v)
     for i in range(n):
         acc_v[i, 0] += force[0]
         acc_v[i, 1] += force[1]
     particle_rates(nb[5], nb[6], nb[7], nb[8], nb[9], nb[10], n, nb[3], nb[4], h, nu, eta2,
-                   viscous_form, False, False, True, drho, acc_p)
+                   viscous_form, False, False, True, 0.0, drho, acc_p)
     return nb
 
 
 @numba.njit(cache=True)
 def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_p, acc_v, drho, pos_ref, nb, lo, hi,
             periodic, wall_on, wall_vel, corner_mode, force, has_force, h, nu, eta2,
-            viscous_form, rho0, c, gamma, skin, summation, rho_dev_max, ke_max, tacc):
+            viscous_form, rho0, c, gamma, skin, summation, rho_dev_max, ke_max, diffusion, tacc):
     """Take n_steps steps of size dt in place.
     Returns (nb, status, steps_taken, wall reflections)."""
     n = pos.shape[0]
@@ -105,7 +105,7 @@ def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_p, acc_v, drho, pos_ref,
         t0 = lap(on, tacc, OTHER, t0)
         _refresh(xh, uh, rho, p, m, n, nb, lo, hi, wall_vel, corner_mode)
         particle_rates(nb[5], nb[6], nb[7], nb[8], nb[9], nb[10], n, nb[3], nb[4], h, nu,
-                       eta2, viscous_form, not summation, True, False, drho, acc_v)
+                       eta2, viscous_form, not summation, True, False, diffusion, drho, acc_v)
         t0 = lap(on, tacc, INTERACTIONS, t0)
         if has_force:
             for i in range(n):
@@ -125,7 +125,7 @@ def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_p, acc_v, drho, pos_ref,
         t0 = lap(on, tacc, OTHER, t0)
         _refresh(pos, vel, rho, p, m, n, nb, lo, hi, wall_vel, corner_mode)
         particle_rates(nb[5], nb[6], nb[7], nb[8], nb[9], nb[10], n, nb[3], nb[4], h, nu,
-                       eta2, viscous_form, False, False, True, drho, acc_new)
+                       eta2, viscous_form, False, False, True, 0.0, drho, acc_new)
         t0 = lap(on, tacc, INTERACTIONS, t0)
         for i in range(n):
             for d in range(2):
@@ -142,8 +142,9 @@ def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_p, acc_v, drho, pos_ref,
 
 
 def setup(sim):
-    """Nothing beyond the shared state: WCSPH carries rho and p on the particles."""
+    """Density update (continuity or summation) and the delta-SPH coefficient."""
     sim.summation = sim.prm["density"] == "summation"
+    sim.diffusion = 2.0 * sim.prm["delta"] * sim.h * sim.c
 
 
 def _state(sim):
@@ -154,7 +155,7 @@ def _state(sim):
 
 def prime(sim):
     sim.nb = _prime(*_state(sim), sim.h, sim.nu_visc, sim.eta2, sim.viscous_form, sim.rho0, sim.c,
-                    sim.prm["gamma"], sim.skin)
+                    sim.prm["gamma"], sim.skin, sim.diffusion)
 
 
 def advance(sim, n_steps, dt):
@@ -162,7 +163,7 @@ def advance(sim, n_steps, dt):
     sim.nb, status, done, refl = _advance(
         n_steps, dt, *_state(sim), sim.has_force, sim.h, sim.nu_visc, sim.eta2, sim.viscous_form,
         sim.rho0, sim.c, sim.prm["gamma"], sim.skin, sim.summation, sim.prm["rho_dev_max"],
-        sim.ke_max, sim.phase_time)
+        sim.ke_max, sim.diffusion, sim.phase_time)
     sim.reflections += refl
     return status, done
 
