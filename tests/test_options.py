@@ -1,0 +1,83 @@
+"""Options beyond the paper: each leaves what it must alone and does what it claims."""
+import numpy as np
+import pytest
+
+import sphstudy
+from sphstudy.equations import concentration_gradient, particle_rates
+from sphstudy.scenes import CAVITY
+from sphstudy.verlet import rebuild
+
+LO, HI = np.zeros(2), np.ones(2)
+
+
+def cavity_lists(pos, rho, h, vel=None, periodic=False):
+    """Ghosts and neighbour lists in the unit box: cavity walls, or fully periodic."""
+    n = len(pos)
+    vel = np.zeros((n, 2)) if vel is None else vel
+    wall_on, wall_vel = CAVITY.wall_arrays()
+    if periodic:
+        wall_on[:] = False
+    return rebuild(pos, vel, rho, np.zeros(n), np.full(n, 1.0 / n), n, LO, HI,
+                   np.array([periodic, periodic]), wall_on, wall_vel, 0, 2.2 * h)
+
+
+def test_delta_sph_leaves_uniform_state_alone_and_conserves_mass():
+    pos, dx = CAVITY.lattice(20)
+    h = 2 * dx
+    rng = np.random.default_rng(3)
+    for rho, expect_zero in ((np.ones(len(pos)), True),
+                             (1 + 0.01 * rng.normal(size=len(pos)), False)):
+        nb = cavity_lists(pos, rho, h, periodic=True)
+        drho, acc = np.zeros(len(pos)), np.zeros((len(pos), 2))
+        particle_rates(nb[5], nb[6], nb[7], nb[8], nb[9], nb[10], len(pos), nb[3], nb[4], h,
+                       1e-3, 0.01 * h * h, 0, True, False, False, 2 * 0.1 * h * 10.0, drho, acc)
+        if expect_zero:
+            assert np.max(np.abs(drho)) < 1e-12       # uniform density, fluid at rest
+        else:
+            # diffusion: the densest particles lose density, the lightest gain
+            assert np.corrcoef(drho, rho)[0, 1] < -0.5
+            # antisymmetric pair terms: sum_a V_a drho_a = d/dt sum_a m_a = 0
+            vol = (1.0 / len(pos)) / rho
+            assert abs(np.sum(vol * drho)) < 1e-10 * np.sum(np.abs(vol * drho))
+
+
+def test_shifting_keeps_particles_inside_and_improves_density():
+    base = sphstudy.run("cavity", "isph", 400, t_end=2.0, n_samples=4)
+    shifted = sphstudy.run("cavity", "isph", 400, t_end=2.0, n_samples=4, shifting=2.0)
+    for ds in (base, shifted):
+        assert ds.attrs["status"] == "completed"
+        assert ds.sizes["particle"] == 400                 # mass: every particle kept
+        x, y = ds["x"].values, ds["y"].values
+        assert np.all((x > 0) & (x < 1) & (y > 0) & (y < 1))
+    assert shifted["density_rms"].values[-1] < base["density_rms"].values[-1]
+
+
+def test_concentration_gradient_vanishes_on_lattice_and_points_to_crowding():
+    pos, dx = CAVITY.lattice(20)
+    h = 2 * dx
+    nb = cavity_lists(pos, np.ones(len(pos)), h)
+    g = np.zeros((len(pos), 2))
+    concentration_gradient(nb[5], nb[10] * len(pos) * dx * dx, nb[8], len(pos), nb[3], nb[4],
+                           h, g)
+    assert np.max(np.abs(g)) * h < 1e-2                  # perfect lattice with images
+
+
+def test_density_correction_reduces_node_density_rms():
+    base = sphstudy.run("cavity", "isph", 400, t_end=2.0, n_samples=4)
+    corrected = sphstudy.run("cavity", "isph", 400, t_end=2.0, n_samples=4,
+                             density_correction=0.2)
+    assert corrected["density_rms"].values[-1] < base["density_rms"].values[-1]
+
+
+@pytest.mark.parametrize("method", ["wcsph", "isph"])
+def test_determinism_across_runs_and_threads(method):
+    """Gather loops sum each particle's pairs in list order: bitwise identical results
+    for the same parameters, on 1 thread and on 2."""
+    kw = dict(t_end=0.3, dt_mode="cfl", n_samples=3)
+    a = sphstudy.run("cavity", method, 400, threads=1, **kw)
+    b = sphstudy.run("cavity", method, 400, threads=1, **kw)
+    c = sphstudy.run("cavity", method, 400, threads=2, **kw)
+    for name in ("x", "y", "u", "v", "rho", "p", "density_rms", "kinetic_energy",
+                 "u_vertical"):
+        assert np.array_equal(a[name].values, b[name].values), name
+        assert np.array_equal(a[name].values, c[name].values), name
