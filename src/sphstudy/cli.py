@@ -1,5 +1,6 @@
 """Command line: ``sphstudy run --scene couette --method wcsph --n 1600 --out FILE.nc``."""
 import argparse
+import os
 import sys
 
 from .run import DEFAULTS, ParameterError
@@ -26,6 +27,10 @@ def parser():
     r.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help=f"any parameter: {', '.join(DEFAULTS)}")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
+    r.add_argument("--checkpoint-every", dest="checkpoint_every", type=float, metavar="SECONDS",
+                   help="write a checkpoint (next to --out) every SECONDS of wall time")
+    r.add_argument("--resume", action="store_true",
+                   help="continue from the checkpoint of --out if there is one")
     return p
 
 
@@ -41,18 +46,33 @@ def main(argv=None):
     for key in ("t_end", "dt", "threads"):
         if getattr(args, key) is not None:
             params[key] = getattr(args, key)
+    if args.checkpoint_every is not None and not args.checkpoint_every > 0:
+        print("sphstudy: error: --checkpoint-every must be > 0", file=sys.stderr)
+        return 2
+    from . import checkpoint
     from .io import write_netcdf
-    from .run import resolve, run
+    from .run import Interrupted, resolve, run
+    ckpt = checkpoint.path_for(args.out)
+    use_ckpt = args.resume or args.checkpoint_every is not None
+    if use_ckpt and not args.resume and os.path.exists(ckpt):
+        os.remove(ckpt)                                   # a fresh start was asked for
     try:
         resolve(args.scene, args.method, args.n, params)   # fail fast, before any work
-        ds = run(args.scene, args.method, args.n, progress=not args.quiet, **params)
-    except ParameterError as err:
+        ds = run(args.scene, args.method, args.n, progress=not args.quiet,
+                 checkpoint=ckpt if use_ckpt else None,
+                 checkpoint_every=args.checkpoint_every, **params)
+    except (ParameterError, ValueError) as err:
         print(f"sphstudy: error: {err}", file=sys.stderr)
         return 2
+    except Interrupted as err:
+        print(f"sphstudy: {err}; rerun with --resume to continue", file=sys.stderr)
+        return 130
     except KeyboardInterrupt:
         print("sphstudy: interrupted; no output written", file=sys.stderr)
         return 130
     write_netcdf(ds, args.out)
+    if use_ckpt and os.path.exists(ckpt):
+        os.remove(ckpt)
     print(f"{args.out}: {ds.attrs['status']}, {ds.attrs['n_steps']} steps, "
           f"{ds.attrs['wall_time_s']:.1f} s")
     return 0

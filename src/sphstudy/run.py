@@ -9,6 +9,7 @@ import numpy as np
 import xarray as xr
 
 from . import __version__, diagnostics, timers
+from . import checkpoint as ckpt
 from .io import annotate, attr_value
 from .scenes import SCENES
 from .solver import CORNERS, METHODS, VISCOUS, Simulation, integrate
@@ -130,22 +131,42 @@ def resolve(scene, method, n, params):
     return sc, side, prm
 
 
-def run(scene="couette", method="wcsph", n=1600, progress=False, **params):
-    """Run one simulation and return its xarray Dataset (see README: Output)."""
+class Interrupted(Exception):
+    """SIGINT/SIGTERM arrived; a checkpoint was written (if checkpointing)."""
+
+
+def run(scene="couette", method="wcsph", n=1600, progress=False, checkpoint=None,
+        checkpoint_every=None, **params):
+    """Run one simulation and return its xarray Dataset (see README: Output).
+
+    With ``checkpoint`` (a file path) the run resumes from that checkpoint if it exists,
+    writes it every ``checkpoint_every`` wall seconds, on SIGINT/SIGTERM (then raises
+    Interrupted), and removes it once the run is complete.
+    """
     sc, side, prm = resolve(scene, method, n, params)
     if prm["threads"]:
         numba.set_num_threads(min(prm["threads"], numba.config.NUMBA_NUM_THREADS))
     cpu0, wall0 = time.process_time(), time.perf_counter()
     sim = Simulation(sc, method, side, prm)
     rec = Recorder(sim)
+    key = repr((sc.name, method, side, sorted(prm.items())))
+    resumed = False
+    if checkpoint is not None:
+        blob = ckpt.load(checkpoint, key)
+        if blob is not None:
+            ckpt.restore(blob, sim, rec)
+            resumed = True
+    on_chunk, stop = _checkpointer(checkpoint, checkpoint_every, sim, rec, key)
     bar = None
     if progress:
         from tqdm import tqdm
         bar = tqdm(total=prm["t_end"], unit="t", delay=2.0, leave=False,
                    bar_format="{l_bar}{bar}| t={n:.4g}/{total:.4g} [{elapsed}<{remaining}]")
     try:
-        loop_s = integrate(sim, prm["t_end"], prm["t_out"], prm["n_samples"], rec, bar)
+        loop_s = integrate(sim, prm["t_end"], prm["t_out"], prm["n_samples"], rec, bar,
+                           resumed, on_chunk)
     finally:
+        stop()
         if bar is not None:
             bar.close()
     ds = rec.dataset()
@@ -159,7 +180,7 @@ def run(scene="couette", method="wcsph", n=1600, progress=False, **params):
         "loop_wall_time_s": loop_s, "status": sim.status, "sphstudy_version": __version__,
         "numba_version": numba.__version__, "numpy_version": np.__version__,
         "python_version": platform.python_version(), "threads": numba.get_num_threads(),
-        "description": sc.description,
+        "description": sc.description, "resumed": str(resumed),
     }
     if method == "wcsph":
         attrs["c"] = sim.c
@@ -175,8 +196,43 @@ def run(scene="couette", method="wcsph", n=1600, progress=False, **params):
     return annotate(ds)
 
 
+def _checkpointer(path, every, sim, rec, key):
+    """(on_chunk callback, cleanup): periodic and on-signal checkpoints."""
+    import signal
+
+    if path is None:
+        return None, lambda: None
+    state = {"last": time.perf_counter(), "signal": None}
+
+    def handler(signum, frame):
+        state["signal"] = signum
+
+    old = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
+
+    def on_chunk(sim):
+        due = every is not None and time.perf_counter() - state["last"] >= every
+        if due or state["signal"] is not None:
+            ckpt.save(path, sim, rec, key)
+            state["last"] = time.perf_counter()
+        if state["signal"] is not None:
+            raise Interrupted(f"stopped by signal {state['signal']} at t={sim.t:.6g}; "
+                              f"checkpoint {path}")
+
+    def stop():
+        for s, h in old.items():
+            signal.signal(s, h)
+
+    return on_chunk, stop
+
+
 class Recorder:
     """Collects the time series at every sample and the scene's profiles at output times."""
+
+    def __getstate__(self):
+        return {k: v for k, v in self.__dict__.items() if k != "sim"}
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
 
     def __init__(self, sim):
         self.sim = sim

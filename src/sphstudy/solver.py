@@ -103,21 +103,29 @@ def schedule(t_end, t_out, n_samples):
     return np.array(sorted(t for t in ts if 0.0 < t <= t_end))
 
 
-def integrate(sim, t_end, t_out, n_samples, on_sample, progress=None):
-    """Advance sim to t_end, calling on_sample(sim, is_output) at each stopping time.
+def integrate(sim, t_end, t_out, n_samples, on_sample, progress=None, resumed=False,
+              on_chunk=None):
+    """Advance sim to t_end, calling on_sample(sim, is_output) at each stopping time and
+    on_chunk(sim) after it (checkpoints, signals).
 
     Each interval between stopping times is split into equal steps no longer than dt, so
     outputs fall exactly on their times. Stops early (status 'diverged: ...') if the guard
-    trips. Returns the wall-clock seconds spent in the step loop.
+    trips. A resumed sim continues from its own clock. Returns the wall-clock seconds spent
+    in the step loop.
     """
-    dt_max = sim.time_step()
-    sim.dt = dt_max
-    sim.method.prime(sim)
-    on_sample(sim, 0.0 in t_out)
+    if not resumed:
+        sim.dt = sim.time_step()
+        sim.method.prime(sim)
+        on_sample(sim, 0.0 in t_out)
+    dt_max = sim.dt
     outputs = set(t_out)
     spent = 0.0
     cpu = 0.0
+    if progress is not None:
+        progress.update(sim.t)
     for t_next in schedule(t_end, t_out, n_samples):
+        if t_next <= sim.t:
+            continue
         k = max(1, math.ceil((t_next - sim.t) / dt_max - 1e-9))
         dt = (t_next - sim.t) / k
         t0, c0 = time.perf_counter(), time.process_time()
@@ -133,5 +141,7 @@ def integrate(sim, t_end, t_out, n_samples, on_sample, progress=None):
             on_sample(sim, False)
             break
         on_sample(sim, t_next in outputs)
+        if on_chunk is not None:
+            on_chunk(sim)
     sim.loop_cpu = cpu
     return spent

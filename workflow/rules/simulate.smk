@@ -42,4 +42,5 @@ rule simulate:
         n="[0-9]+",
     shell:
         "sphstudy run --quiet --scene {wildcards.scene} --method {wildcards.method} "
-        "--n {wildcards.n} --threads {threads} {params.sets} --out {output} > {log} 2>&1"
+        "--n {wildcards.n} --threads {threads} {params.sets} --checkpoint-every 60 --resume "
+        "--out {output} > {log} 2>&1"

@@ -1,0 +1,47 @@
+"""Throughput: fluid particle-updates per second (N x steps / loop wall seconds; the first,
+compiling call excluded and reported) for WCSPH and ISPH on the cavity, with the CPU split
+by phase. Usage: python benchmarks/throughput.py [threads ...] (default: 1 2).
+Writes results/benchmarks/throughput.csv. Run on a quiet machine; ratios within one run
+are what to compare.
+"""
+import os
+import sys
+import time
+
+import numpy as np
+import pandas as pd
+
+import sphstudy
+
+THREADS = [int(t) for t in sys.argv[1:]] or [1, 2]
+SIZES = [400, 1600, 3600, 14400, 57600]
+STEPS = {"wcsph": 400, "isph": 100}
+rows = []
+t0 = time.perf_counter()
+sphstudy.run("cavity", "wcsph", 400, t_end=1e-3, n_samples=1)
+sphstudy.run("cavity", "isph", 400, t_end=1e-2, n_samples=1)
+compile_s = time.perf_counter() - t0
+for threads in THREADS:
+    for method in ("wcsph", "isph"):
+        for n in SIZES:
+            dt = sphstudy.scenes.CAVITY.paper_dt[method]
+            ds = sphstudy.run("cavity", method, n, dt=dt, t_end=STEPS[method] * dt,
+                              n_samples=1, threads=threads)
+            a = ds.attrs
+            row = {"method": method, "N": n, "threads": threads, "steps": a["n_steps"],
+                   "loop_wall_s": a["loop_wall_time_s"],
+                   "ms_per_step": 1e3 * a["loop_wall_time_s"] / a["n_steps"],
+                   "updates_per_s": n * a["n_steps"] / a["loop_wall_time_s"]}
+            row.update({k: a.get(k, 0.0) for k in ("cpu_neighbours_s", "cpu_interactions_s",
+                                                    "cpu_poisson_s", "cpu_other_s")})
+            rows.append(row)
+            print(row, flush=True)
+df = pd.DataFrame(rows)
+df["compile_s"] = compile_s
+for (method, threads), g in df.groupby(["method", "threads"]):
+    big = g[g.N >= 1600]
+    slope = np.polyfit(np.log(big.N), np.log(big.ms_per_step), 1)[0]
+    df.loc[g.index, "cost_exponent_1600_57600"] = slope
+os.makedirs("results/benchmarks", exist_ok=True)
+df.to_csv("results/benchmarks/throughput.csv", index=False)
+print(df.to_string(index=False))

@@ -1,0 +1,56 @@
+"""Checkpoints: the full state of a run, written atomically, so a run can resume exactly.
+
+A checkpoint holds every array the step loop reads (fluid state, stored rates, ghost and
+neighbour lists -- their order fixes the summation order, so a resumed run is bitwise the
+run that was never stopped), the clock, counters and everything recorded so far. It is
+taken between output chunks; it is refused on resume if the run's parameters differ.
+"""
+import os
+import pickle
+import tempfile
+
+from . import __version__
+
+STATE = ("pos", "vel", "rho", "p", "m", "pid", "acc_p", "acc_v", "drho", "pos_ref", "nb",
+         "t", "steps", "reflections", "phase_time", "dt", "status")
+METHOD_STATE = ("pg", "last_iters", "last_res", "cap_hits")
+
+
+def path_for(out):
+    """Checkpoint file of the run writing ``out``."""
+    folder, name = os.path.split(os.path.abspath(os.fspath(out)))
+    return os.path.join(folder, f".{name}.checkpoint")
+
+
+def save(path, sim, recorder, key):
+    state = {k: getattr(sim, k) for k in STATE}
+    state.update({k: getattr(sim, k) for k in METHOD_STATE if hasattr(sim, k)})
+    blob = {"version": __version__, "key": key, "sim": state,
+            "recorder": recorder.__getstate__()}
+    folder = os.path.dirname(path)
+    fd, tmp = tempfile.mkstemp(prefix=".tmp-ckpt-", dir=folder)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            pickle.dump(blob, fh, protocol=pickle.HIGHEST_PROTOCOL)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+        raise
+
+
+def load(path, key):
+    """The saved blob, or None if there is none; ValueError if it belongs to another run."""
+    if not os.path.exists(path):
+        return None
+    with open(path, "rb") as fh:
+        blob = pickle.load(fh)
+    if blob.get("version") != __version__ or blob.get("key") != key:
+        raise ValueError(f"checkpoint {path} belongs to another run or version; delete it")
+    return blob
+
+
+def restore(blob, sim, recorder):
+    for k, v in blob["sim"].items():
+        setattr(sim, k, v)
+    recorder.__setstate__(blob["recorder"])

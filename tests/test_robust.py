@@ -1,0 +1,60 @@
+"""Robust runs: kill and resume bitwise, signals, no half-written results."""
+import os
+import random
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import xarray as xr
+
+RUN = [sys.executable, "-m", "sphstudy.cli", "run", "--scene", "cavity", "--n", "400",
+       "--t-end", "12", "--set", "dt_mode=cfl", "--threads", "1", "--quiet"]
+
+
+def _start(out, *extra):
+    return subprocess.Popen([*RUN, *extra, "--out", str(out)], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+
+
+def _wait_for(path, proc, timeout=120):
+    t0 = time.time()
+    while not path.exists():
+        assert proc.poll() is None, proc.communicate()
+        assert time.time() - t0 < timeout
+        time.sleep(0.05)
+
+
+def test_sigkill_then_resume_is_bitwise_the_uninterrupted_run(tmp_path):
+    out = tmp_path / "run.nc"
+    ckpt = tmp_path / ".run.nc.checkpoint"
+    proc = _start(out, "--checkpoint-every", "0.3")
+    _wait_for(ckpt, proc)
+    time.sleep(random.uniform(0.0, 1.0))          # a random moment after the first one
+    proc.kill()
+    proc.wait()
+    assert not out.exists()                       # a killed run leaves no result
+    r = subprocess.run([*RUN, "--resume", "--checkpoint-every", "0.3", "--out", str(out)],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    ref = tmp_path / "ref.nc"
+    assert subprocess.run([*RUN, "--out", str(ref)]).returncode == 0
+    a, b = xr.load_dataset(out), xr.load_dataset(ref)
+    assert a.attrs["resumed"] == "True"
+    for name in a.data_vars:
+        assert np.array_equal(a[name].values, b[name].values), name
+    assert not ckpt.exists()                      # removed once complete
+
+
+def test_sigterm_writes_checkpoint_and_exits_cleanly(tmp_path):
+    out = tmp_path / "run.nc"
+    ckpt = tmp_path / ".run.nc.checkpoint"
+    proc = _start(out, "--checkpoint-every", "1000")
+    time.sleep(4.0)
+    assert proc.poll() is None
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130
+    assert "checkpoint" in err and "--resume" in err and "Traceback" not in err
+    assert ckpt.exists() and not out.exists()
