@@ -46,12 +46,14 @@ DEFAULTS = {
     "grid_factor": 0.5,     # Poisson grid nodes per side / particles per side (N/4 nodes)
     "rho_dev_max": 0.2,     # guard: |rho/rho0 - 1| bound (WCSPH)
     "ke_factor": 4.0,       # guard: kinetic energy bound / (M U^2 / 2)
+    "stop_at_steady": 0.0,  # end once |dE/dt|/E < this over 3 samples (0 = run to t_end)
     "threads": 0,           # numba threads; 0 = all cores
 }
 BOOLEAN = {"viscous_normalise"}
 CHOICES = {"viscous": tuple(VISCOUS), "density": ("continuity", "summation"),
            "corner": tuple(CORNERS), "dt_mode": ("paper", "cfl"),
            "poisson_solver": ("spectral", "sor")}
+NONNEGATIVE = {"stop_at_steady", "delta", "shifting", "density_correction", "threads"}
 POSITIVE = {"h_factor", "c_factor", "gamma", "rho0", "Re", "t_end", "dt", "dt_factor", "cfl",
             "visc_cfl", "skin_factor", "poisson_tol", "grid_factor", "rho_dev_max",
             "ke_factor", "n_samples", "poisson_max_iter"}
@@ -97,8 +99,8 @@ def convert(key, value):
         number = int(number)
     if key in POSITIVE and number <= 0:
         raise ParameterError(f"{key} must be > 0, got {value!r}")
-    if key == "threads" and number < 0:
-        raise ParameterError(f"threads must be >= 0, got {value!r}")
+    if key in NONNEGATIVE and number < 0:
+        raise ParameterError(f"{key} must be >= 0, got {value!r}")
     return number
 
 
@@ -164,7 +166,7 @@ def run(scene="couette", method="wcsph", n=1600, progress=False, checkpoint=None
                    bar_format="{l_bar}{bar}| t={n:.4g}/{total:.4g} [{elapsed}<{remaining}]")
     try:
         loop_s = integrate(sim, prm["t_end"], prm["t_out"], prm["n_samples"], rec, bar,
-                           resumed, on_chunk)
+                           resumed, on_chunk, rec.steady_test(prm["stop_at_steady"]))
     finally:
         stop()
         if bar is not None:
@@ -181,6 +183,7 @@ def run(scene="couette", method="wcsph", n=1600, progress=False, checkpoint=None
         "numba_version": numba.__version__, "numpy_version": np.__version__,
         "python_version": platform.python_version(), "threads": numba.get_num_threads(),
         "description": sc.description, "resumed": str(resumed),
+        "stopped_at_steady": getattr(sim, "stopped_steady_at", -1.0),
     }
     if method == "wcsph":
         attrs["c"] = sim.c
@@ -227,6 +230,20 @@ def _checkpointer(path, every, sim, rec, key):
 
 class Recorder:
     """Collects the time series at every sample and the scene's profiles at output times."""
+
+    def steady_test(self, tol, window=3):
+        """None, or a test: the last ``window`` sample intervals all had |dE/dt|/E < tol."""
+        if not tol:
+            return None
+        t, e = self.series["time"], self.series["kinetic_energy"]
+
+        def is_steady():
+            if len(t) < window + 2:
+                return False
+            rates = [abs(e[-k] - e[-k - 1]) / ((t[-k] - t[-k - 1]) * max(e[-k], 1e-300))
+                     for k in range(1, window + 1)]
+            return max(rates) < tol
+        return is_steady
 
     def __getstate__(self):
         return {k: v for k, v in self.__dict__.items() if k != "sim"}

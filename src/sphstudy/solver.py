@@ -104,14 +104,14 @@ def schedule(t_end, t_out, n_samples):
 
 
 def integrate(sim, t_end, t_out, n_samples, on_sample, progress=None, resumed=False,
-              on_chunk=None):
+              on_chunk=None, is_steady=None):
     """Advance sim to t_end, calling on_sample(sim, is_output) at each stopping time and
     on_chunk(sim) after it (checkpoints, signals).
 
     Each interval between stopping times is split into equal steps no longer than dt, so
     outputs fall exactly on their times. Stops early (status 'diverged: ...') if the guard
-    trips. A resumed sim continues from its own clock. Returns the wall-clock seconds spent
-    in the step loop.
+    trips, or once is_steady() holds (the run then ends there, status 'completed'). A resumed
+    sim continues from its own clock. Returns the wall-clock seconds spent in the step loop.
     """
     if not resumed:
         sim.dt = sim.time_step()
@@ -140,8 +140,12 @@ def integrate(sim, t_end, t_out, n_samples, on_sample, progress=None, resumed=Fa
             sim.status = f"diverged: {guard.REASONS[status]} at t={sim.t:.6g}"
             on_sample(sim, False)
             break
-        on_sample(sim, t_next in outputs)
+        steady = is_steady is not None and is_steady()
+        on_sample(sim, t_next in outputs or steady)
         if on_chunk is not None:
             on_chunk(sim)
+        if steady:
+            sim.stopped_steady_at = sim.t
+            break
     sim.loop_cpu = cpu
     return spent

@@ -1,0 +1,102 @@
+"""Property-based tests (hypothesis): conservation, kernel sums, and clean errors for random
+bad input (CLI and config)."""
+import contextlib
+import io
+import math
+from pathlib import Path
+
+import numpy as np
+import yaml
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from sphstudy import cli
+from sphstudy.config import error as config_error
+from sphstudy.equations import particle_rates
+from sphstudy.kernel import w
+from sphstudy.verlet import rebuild
+
+ROOT = Path(__file__).resolve().parents[1]
+SCHEMA = ROOT / "workflow" / "schemas" / "config.schema.yaml"
+BASE = yaml.safe_load((ROOT / "config.yaml").read_text())
+FAST = settings(max_examples=120, deadline=None,
+                suppress_health_check=[HealthCheck.too_slow])
+
+
+@FAST
+@given(st.integers(20, 120), st.integers(0, 2**31 - 1), st.floats(0.05, 0.2))
+def test_pair_forces_conserve_linear_momentum_in_periodic_box(n, seed, h):
+    rng = np.random.default_rng(seed)
+    pos = rng.random((n, 2))
+    vel = rng.normal(size=(n, 2))
+    rho = 1 + 0.05 * rng.random(n)
+    p = rng.normal(size=n)
+    m = np.full(n, 1.0 / n)
+    lo, hi = np.zeros(2), np.ones(2)
+    nb = rebuild(pos, vel, rho, p, m, n, lo, hi, np.array([True, True]), np.zeros(4, bool),
+                 np.zeros((4, 2)), 0, 2.1 * h)
+    for form in (0, 1):
+        acc = np.zeros((n, 2))
+        particle_rates(nb[5], nb[6], nb[7], nb[8], nb[9], nb[10], n, nb[3], nb[4], h, 0.1,
+                       0.01 * h * h, form, False, True, True, 0.0, np.zeros(n), acc)
+        total = (m[:, None] * acc).sum(axis=0)
+        scale = (m[:, None] * np.abs(acc)).sum() + 1e-300
+        assert np.all(np.abs(total) <= 1e-10 * scale)
+
+
+@FAST
+@given(st.floats(1.3, 3.0), st.floats(0, 1), st.floats(0, 1))
+def test_random_lattice_kernel_sum(h_factor, sx, sy):
+    """sum_b W dx^2 = 1 (2.4) on any shifted lattice, to an error that falls at least as
+    (dx/h)^5 (measured: 1.0e-2 at h = 1.3 dx, 1.3e-3 at 2 dx, 4e-4 at 2.5 dx)."""
+    k = np.arange(-8, 9, dtype=float)
+    x, y = (a.ravel() for a in np.meshgrid(k + sx, k + sy))
+    total = sum(w(math.hypot(a, b), h_factor) for a, b in zip(x, y))
+    assert abs(total - 1.0) < 0.015 * (1.3 / h_factor) ** 5
+
+
+TOKENS = st.sampled_from(["--scene", "--method", "--n", "--dt", "--t-end", "--threads",
+                          "--set", "--out", "--checkpoint-every", "--bogus", "run", "x",
+                          "-1", "0", "1e-3", "nan", "inf", "16", "17", "400", "cavity",
+                          "wcsph", "h_factor=abc", "c_factor=-2", "viscous=foo", "dt=0",
+                          "n_samples=1.5", "bad_key=1", "threads=-1", "=", ""])
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.lists(TOKENS, max_size=8))
+def test_random_cli_arguments_fail_cleanly(tmp_path_factory, args):
+    out = tmp_path_factory.mktemp("cli") / "never.nc"
+    argv = ["run", *args, "--t-end", "-1", "--out", str(out)]   # never runs a simulation
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+        try:
+            code = cli.main(argv)
+        except SystemExit as exc:
+            code = exc.code
+    assert code == 2
+    text = err.getvalue()
+    assert "Traceback" not in text and len(text.strip().splitlines()) == 1
+    assert not out.exists()
+
+
+VALUES = st.one_of(st.none(), st.booleans(), st.integers(-5, 5000), st.floats(-1e3, 1e3),
+                   st.text(max_size=5), st.lists(st.integers(-2, 3000), max_size=3),
+                   st.dictionaries(st.text(max_size=4), st.integers(), max_size=2))
+PATHS = st.sampled_from([("sweep", "n"), ("sweep", "scenes"), ("sweep", "methods"),
+                         ("dt_mode",), ("dt",), ("threads",), ("poisson_solver",),
+                         ("scenes", "cavity", "t_end"), ("scenes", "couette", "t_out"),
+                         ("params", "wcsph"), ("params", "isph", "h_factor"),
+                         ("resources", "mem_mb"), ("results",), ("typo_key",)])
+
+
+@settings(max_examples=150, deadline=None)
+@given(PATHS, VALUES)
+def test_random_config_values_give_one_line_or_pass(path, value):
+    cfg = yaml.safe_load(yaml.safe_dump(BASE))
+    node = cfg
+    for key in path[:-1]:
+        node = node[key]
+    node[path[-1]] = value
+    msg = config_error(cfg, SCHEMA)     # never raises: a message or None
+    if msg is not None:
+        assert "\n" not in msg and len(msg) < 400
