@@ -62,25 +62,37 @@ def solve_spectral(rhs, qx, lx, qy, ly):
     return np.dot(np.dot(qy, ph), qx.T)
 
 
+@numba.njit(cache=True, inline="always")
+def _stencil(p, j, i, cx, cy, px, py):
+    """Five-point neighbours of node (j, i): (sum of c_k p_k, sum of c_k), with the missing
+    neighbours of a wall side dropped (Neumann) and periodic sides wrapped."""
+    ngy, ngx = p.shape
+    s = 0.0
+    diag = 0.0
+    for di, dj, c in ((-1, 0, cx), (1, 0, cx), (0, -1, cy), (0, 1, cy)):
+        ii = i + di
+        jj = j + dj
+        if px:
+            ii %= ngx
+        if py:
+            jj %= ngy
+        if 0 <= ii < ngx and 0 <= jj < ngy:
+            s += c * p[jj, ii]
+            diag += c
+    return s, diag
+
+
 @numba.njit(cache=True)
 def laplacian(p, dgx, dgy, px, py):
     """Five-point Laplacian with Neumann (walls) or periodic sides."""
     ngy, ngx = p.shape
-    out = np.zeros_like(p)
+    cx = 1.0 / (dgx * dgx)
+    cy = 1.0 / (dgy * dgy)
+    out = np.empty_like(p)
     for j in range(ngy):
         for i in range(ngx):
-            s = 0.0
-            for di, dj, d2 in ((-1, 0, dgx * dgx), (1, 0, dgx * dgx), (0, -1, dgy * dgy),
-                               (0, 1, dgy * dgy)):
-                ii = i + di
-                jj = j + dj
-                if px:
-                    ii %= ngx
-                if py:
-                    jj %= ngy
-                if 0 <= ii < ngx and 0 <= jj < ngy:
-                    s += (p[jj, ii] - p[j, i]) / d2
-            out[j, i] = s
+            s, diag = _stencil(p, j, i, cx, cy, px, py)
+            out[j, i] = s - diag * p[j, i]
     return out
 
 
@@ -99,18 +111,7 @@ def solve_sor(p, rhs, dgx, dgy, px, py, omega, tol, max_iter):
     while it < max_iter:
         for j in range(ngy):
             for i in range(ngx):
-                s = 0.0
-                diag = 0.0
-                for di, dj, c in ((-1, 0, cx), (1, 0, cx), (0, -1, cy), (0, 1, cy)):
-                    ii = i + di
-                    jj = j + dj
-                    if px:
-                        ii %= ngx
-                    if py:
-                        jj %= ngy
-                    if 0 <= ii < ngx and 0 <= jj < ngy:
-                        s += c * p[jj, ii]
-                        diag += c
+                s, diag = _stencil(p, j, i, cx, cy, px, py)
                 p[j, i] += omega * ((s - rhs[j, i]) / diag - p[j, i])
         it += 1
         if it % 4 == 0 or it == max_iter:
