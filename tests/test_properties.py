@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 
 from sphstudy import cli
 from sphstudy.config import error as config_error
-from sphstudy.equations import particle_rates
+from sphstudy.equations import pair_buffer, pair_rates, particle_rates
 from sphstudy.kernel import w
 from sphstudy.verlet import rebuild
 
@@ -42,6 +42,35 @@ def test_pair_forces_conserve_linear_momentum_in_periodic_box(n, seed, h):
         total = (m[:, None] * acc).sum(axis=0)
         scale = (m[:, None] * np.abs(acc)).sum() + 1e-300
         assert np.all(np.abs(total) <= 1e-10 * scale)
+
+
+@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.integers(30, 150), st.integers(0, 2**31 - 1), st.sampled_from([0, 1]),
+       st.booleans())
+def test_symmetric_pair_loop_equals_gather_reference(n, seed, form, walls):
+    """The solvers' half-list loop (each pair once, both partners updated) gives the
+    reference gather sums of every term, ghosts included, to round-off."""
+    rng = np.random.default_rng(seed)
+    pos = 0.02 + 0.96 * rng.random((n, 2))
+    vel = rng.normal(size=(n, 2))
+    rho = 1 + 0.05 * rng.random(n)
+    p = rng.normal(size=n)
+    m = rng.uniform(0.5, 1.5, n) / n
+    h = 0.1
+    wall_on = np.array([walls] * 4)
+    nb = rebuild(pos, vel, rho, p, m, n, np.zeros(2), np.ones(2),
+                 np.array([not walls, not walls]), wall_on, np.array([[0, 0], [0, 0], [0, 0],
+                                                                      [1.0, 0]]), 0, 2.1 * h)
+    args = (nb[5], nb[6], nb[7], nb[8], nb[9], nb[10], n)
+    for flags, diffusion in (((True, True, False), 0.3), ((False, False, True), 0.0)):
+        ref_d, ref_a = np.zeros(n), np.zeros((n, 2))
+        particle_rates(*args, nb[3], nb[4], h, 0.1, 0.01 * h * h, form, *flags, diffusion,
+                       ref_d, ref_a)
+        d, a = np.zeros(n), np.zeros((n, 2))
+        pair_rates(*args, nb[11], nb[12], h, 0.1, 0.01 * h * h, form, *flags, diffusion, d,
+                   a, pair_buffer(n), nb[13])
+        assert np.allclose(a, ref_a, rtol=1e-11, atol=1e-11 * np.abs(ref_a).max())
+        assert np.allclose(d, ref_d, rtol=1e-11, atol=1e-11 * np.abs(ref_d).max() + 1e-300)
 
 
 @FAST

@@ -50,7 +50,8 @@ def test_sigkill_then_resume_is_bitwise_the_uninterrupted_run(tmp_path):
 def test_sigterm_writes_checkpoint_and_exits_cleanly(tmp_path):
     out = tmp_path / "run.nc"
     ckpt = tmp_path / ".run.nc.checkpoint"
-    proc = _start(out, "--checkpoint-every", "1000")
+    # long enough (t = 200) never to finish before the signal; the last --t-end wins
+    proc = _start(out, "--checkpoint-every", "1000", "--t-end", "200")
     time.sleep(4.0)
     assert proc.poll() is None
     proc.send_signal(signal.SIGTERM)

@@ -38,19 +38,52 @@ from .kernel import f, w
 CLEARY, MORRIS = 0, 1
 
 
+@numba.njit(cache=True, inline="always")
+def _pair(dx, dy, r2, fij, vix, viy, vkx, vky, vvx, vvy, rhoi, rhoj, pri, prj, nu, eta2,
+          viscous_form, do_continuity, do_viscous, do_pressure, diffusion):
+    """The terms of pair (a, b) per unit mass of the partner: a gains m_b (cont + dif/rho_b)
+    in d rho/dt and m_b (fx, fy) in acceleration; a fluid b gains m_a (cont - dif/rho_a)
+    and -m_a (fx, fy). pri, prj = p/rho^2 of a and b."""
+    gx = fij * dx
+    gy = fij * dy
+    cont = 0.0
+    dif = 0.0
+    fx = 0.0
+    fy = 0.0
+    if do_continuity:
+        cont = (vix - vkx) * gx + (viy - vky) * gy
+        if diffusion != 0.0:
+            dif = diffusion * (rhoi - rhoj) * fij
+    if do_pressure:
+        c = pri + prj
+        fx -= c * gx
+        fy -= c * gy
+    if do_viscous:
+        vx = vix - vvx
+        vy = viy - vvy
+        if viscous_form == CLEARY:
+            c = 16.0 * nu * (vx * dx + vy * dy) / ((rhoi + rhoj) * (r2 + eta2))
+            fx += c * gx
+            fy += c * gy
+        else:
+            c = nu * (rhoi + rhoj) * fij * r2 / (rhoi * rhoj * (r2 + eta2))
+            fx += c * vx
+            fy += c * vy
+    return cont, dif, fx, fy
+
+
 @numba.njit(cache=True, parallel=True)
 def particle_rates(pos, vk, vv, rho, p, m, n, start, idx, h, nu, eta2, viscous_form,
                    do_continuity, do_viscous, do_pressure, diffusion, drho, acc):
-    """Fill drho[:n] (if do_continuity) and acc[:n] with the selected terms; ``diffusion``
-    is the delta-SPH coefficient 2 delta h c (0: off)."""
+    """Reference gather form: fill drho[:n] (if do_continuity) and acc[:n] with the
+    selected terms, each particle summing over its full neighbour list; ``diffusion`` is
+    the delta-SPH coefficient 2 delta h c (0: off). The solvers use ``pair_rates``."""
     support2 = 4.0 * h * h
     for i in numba.prange(n):
         xi = pos[i, 0]
         yi = pos[i, 1]
-        uxi = vv[i, 0]
-        uyi = vv[i, 1]
         rhoi = rho[i]
-        pi_r2 = p[i] / (rhoi * rhoi)
+        pri = p[i] / (rhoi * rhoi)
         sd = 0.0
         ax = 0.0
         ay = 0.0
@@ -61,30 +94,98 @@ def particle_rates(pos, vk, vv, rho, p, m, n, start, idx, h, nu, eta2, viscous_f
             r2 = dx * dx + dy * dy
             if r2 >= support2:
                 continue
-            fij = f(math.sqrt(r2), h)
-            gx = fij * dx
-            gy = fij * dy
-            mj = m[j]
             rhoj = rho[j]
-            if do_continuity:
-                sd += mj * ((uxi - vk[j, 0]) * gx + (uyi - vk[j, 1]) * gy)
-                if diffusion != 0.0:
-                    sd += diffusion * mj / rhoj * (rhoi - rhoj) * fij
-            if do_pressure:
-                c = mj * (pi_r2 + p[j] / (rhoj * rhoj))
-                ax -= c * gx
-                ay -= c * gy
-            if do_viscous:
-                vx = uxi - vv[j, 0]
-                vy = uyi - vv[j, 1]
-                if viscous_form == CLEARY:
-                    c = 16.0 * mj * nu / (rhoi + rhoj) * (vx * dx + vy * dy) / (r2 + eta2)
-                    ax += c * gx
-                    ay += c * gy
-                else:
-                    c = mj * nu * (rhoi + rhoj) / (rhoi * rhoj) * fij * r2 / (r2 + eta2)
-                    ax += c * vx
-                    ay += c * vy
+            cont, dif, fx, fy = _pair(dx, dy, r2, f(math.sqrt(r2), h), vv[i, 0], vv[i, 1],
+                                      vk[j, 0], vk[j, 1], vv[j, 0], vv[j, 1], rhoi, rhoj,
+                                      pri, p[j] / (rhoj * rhoj), nu, eta2, viscous_form,
+                                      do_continuity, do_viscous, do_pressure, diffusion)
+            mj = m[j]
+            sd += mj * cont
+            if diffusion != 0.0:
+                sd += mj * dif / rhoj
+            ax += mj * fx
+            ay += mj * fy
+        if do_continuity:
+            drho[i] = sd
+        acc[i, 0] = ax
+        acc[i, 1] = ay
+
+
+def pair_buffer(n, chunks=4):
+    """Scratch space for ``pair_rates``: one (d rho/dt, a_x, a_y) row set per chunk."""
+    return np.zeros((chunks, n, 3))
+
+
+@numba.njit(cache=True, parallel=True)
+def pair_rates(pos, vk, vv, rho, p, m, n, start, idx, h, nu, eta2, viscous_form,
+               do_continuity, do_viscous, do_pressure, diffusion, drho, acc, buf, pr):
+    """``particle_rates`` over the half list (``verlet.half_list``: each fluid pair once,
+    every fluid-ghost pair), the pair terms added to both partners: half the kernel
+    evaluations of the gather form.
+
+    The three term flags must be constants (the loop is compiled for each combination).
+    The fluid is cut into buf.shape[0] fixed chunks, each adding into its own rows of buf;
+    the rows are then summed in chunk order. The chunks do not depend on the thread count,
+    so neither do the results (bitwise). pr (fluid + ghosts) is scratch for p/rho^2.
+    """
+    numba.literally(do_continuity)
+    numba.literally(do_viscous)
+    numba.literally(do_pressure)
+    support2 = 4.0 * h * h
+    if do_pressure:
+        for j in numba.prange(pos.shape[0]):
+            pr[j] = p[j] / (rho[j] * rho[j])
+    nchunk = buf.shape[0]
+    for c in numba.prange(nchunk):
+        b = buf[c]
+        b[:n] = 0.0
+        for i in range(c * n // nchunk, (c + 1) * n // nchunk):
+            xi = pos[i, 0]
+            yi = pos[i, 1]
+            vix = vv[i, 0]
+            viy = vv[i, 1]
+            rhoi = rho[i]
+            mi = m[i]
+            pri = pr[i]
+            sd = 0.0
+            ax = 0.0
+            ay = 0.0
+            for k in range(start[i], start[i + 1]):
+                j = idx[k]
+                dx = xi - pos[j, 0]
+                dy = yi - pos[j, 1]
+                r2 = dx * dx + dy * dy
+                if r2 >= support2:
+                    continue
+                rhoj = rho[j]
+                cont, dif, fx, fy = _pair(dx, dy, r2, f(math.sqrt(r2), h), vix, viy,
+                                          vk[j, 0], vk[j, 1], vv[j, 0], vv[j, 1], rhoi, rhoj,
+                                          pri, pr[j], nu, eta2, viscous_form,
+                                          do_continuity, do_viscous, do_pressure, diffusion)
+                mj = m[j]
+                ax += mj * fx
+                ay += mj * fy
+                if do_continuity:
+                    sd += mj * cont
+                    if diffusion != 0.0:
+                        sd += mj * dif / rhoj
+                        cont -= dif / rhoi
+                if j < n:
+                    if do_continuity:
+                        b[j, 0] += mi * cont
+                    b[j, 1] -= mi * fx
+                    b[j, 2] -= mi * fy
+            b[i, 0] += sd
+            b[i, 1] += ax
+            b[i, 2] += ay
+    for i in numba.prange(n):
+        sd = 0.0
+        ax = 0.0
+        ay = 0.0
+        for c in range(nchunk):
+            sd += buf[c, i, 0]
+            ax += buf[c, i, 1]
+            ay += buf[c, i, 2]
         if do_continuity:
             drho[i] = sd
         acc[i, 0] = ax

@@ -25,7 +25,7 @@ import numpy as np
 from . import guard, timers
 from .timers import INTERACTIONS, NEIGHBOURS, OTHER, POISSON, lap
 from .boundary import update_ghosts
-from .equations import concentration_gradient, kernel_sums, particle_rates
+from .equations import concentration_gradient, kernel_sums, pair_buffer, pair_rates
 from .neighbours import neighbour_list
 from .poisson import (bilinear, face_gradient, face_divergence, solve_sor, solve_spectral,
                       sor_omega, spectral_setup)
@@ -35,25 +35,21 @@ SPECTRAL, SOR = 0, 1
 
 
 @numba.njit(cache=True)
-def _maybe_rebuild(pos, vel, rho, p, m, pid, acc_v, pos_ref, nb, n, lo, hi, periodic,
-                   wall_on, wall_vel, corner_mode, h, skin):
+def _maybe_rebuild(force_rebuild, pos, vel, rho, p, m, pid, acc_v, pos_ref, nb, node_nb, n,
+                   lo, hi, periodic, wall_on, wall_vel, corner_mode, h, skin, nodes):
+    """Rebuild the particle lists and the node list together when due (see verlet.py);
+    the node list has the same radius rc = 2h + skin, so it stays valid as long."""
     rc = 2.0 * h + skin
-    if moved_too_far(pos, pos_ref, n, 0.5 * skin):
+    if force_rebuild or moved_too_far(pos, pos_ref, n, 0.5 * skin):
         guard.wrap(pos, n, lo, hi, periodic)
         sort_by_cell((pos, vel, acc_v, pos_ref), (rho, p, m), pid, n, lo, hi, rc)
         nb = rebuild(pos, vel, rho, p, m, n, lo, hi, periodic, wall_on, wall_vel,
                      corner_mode, rc)
         pos_ref[:n] = pos[:n]
-    return nb
-
-
-@numba.njit(cache=True)
-def node_list(nodes, nb, lo, hi, h):
-    """Particles (fluid and ghosts) within 2h of each grid node."""
-    pos_all = nb[5]
-    r = 2.0 * h
-    return neighbour_list(nodes, nodes.shape[0], pos_all, pos_all.shape[0], lo[0] - r,
-                          lo[1] - r, hi[0] + r, hi[1] + r, r, False)
+        pos_all = nb[5]
+        node_nb = neighbour_list(nodes, nodes.shape[0], pos_all, pos_all.shape[0],
+                                 lo[0] - rc, lo[1] - rc, hi[0] + rc, hi[1] + rc, rc, False)
+    return nb, node_nb
 
 
 @numba.njit(cache=True)
@@ -115,12 +111,13 @@ def _particle_pressure(pg, lo, dgx, dgy, ngx, ngy, px, py, pos, n, p):
 
 
 @numba.njit(cache=True)
-def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_v, pos_ref, nb, lo, hi, periodic,
+def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_v, pos_ref, nb, node_nb, lo, hi,
+             periodic,
              wall_on, wall_vel, corner_mode, force, has_force, h, nu, eta2, viscous_form,
              rho0, skin, ke_max, nodes, ngx, ngy, dgx, dgy, solver, pg, qx, lx, qy, ly,
-             omega, tol, max_iter, density_relax, shift_coef, tacc):
-    """n_steps projection steps in place.
-    Returns (nb, status, steps, reflections, last iterations, last residual, cap hits)."""
+             omega, tol, max_iter, density_relax, shift_coef, buf, tacc):
+    """n_steps projection steps in place. Returns (nb, node_nb, status, steps, reflections,
+    last iterations, last residual, cap hits)."""
     n = pos.shape[0]
     ustar = np.empty((n, 2))
     shift = np.zeros((n, 2))
@@ -131,14 +128,15 @@ def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_v, pos_ref, nb, lo, hi, 
     for step in range(n_steps):
         on = step % timers.EVERY == 0
         t0 = timers.clock(on)
-        nb = _maybe_rebuild(pos, vel, rho, p, m, pid, acc_v, pos_ref, nb, n, lo, hi,
-                            periodic, wall_on, wall_vel, corner_mode, h, skin)
-        start, idx = node_list(nodes, nb, lo, hi, h)
+        nb, node_nb = _maybe_rebuild(False, pos, vel, rho, p, m, pid, acc_v, pos_ref, nb,
+                                     node_nb, n, lo, hi, periodic, wall_on, wall_vel,
+                                     corner_mode, h, skin, nodes)
+        start, idx = node_nb
         t0 = lap(on, tacc, NEIGHBOURS, t0)
         update_ghosts(pos, vel, rho, p, n, nb[0], nb[1], nb[2], lo, hi, wall_vel,
                       corner_mode, nb[5], nb[6], nb[7], nb[8], nb[9])
-        particle_rates(nb[5], nb[6], nb[7], nb[8], nb[9], nb[10], n, nb[3], nb[4], h, nu,
-                       eta2, viscous_form, False, True, False, 0.0, drho, acc_v)
+        pair_rates(nb[5], nb[6], nb[7], nb[8], nb[9], nb[10], n, nb[11], nb[12], h, nu, eta2,
+                   viscous_form, False, True, False, 0.0, drho, acc_v, buf, nb[13])
         if shift_coef > 0.0:
             concentration_gradient(nb[5], nb[10], nb[8], n, nb[3], nb[4], h, shift)
         for a in range(n):
@@ -165,10 +163,10 @@ def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_v, pos_ref, nb, lo, hi, 
         if (step + 1) % 16 == 0 or step == n_steps - 1:
             status = guard.check(pos, vel, rho, m, n, lo, hi, periodic, rho0, 1.0, ke_max)
             if status != guard.OK:
-                return nb, status, step + 1, reflections, iters, res, caps
+                return nb, node_nb, status, step + 1, reflections, iters, res, caps
         lap(on, tacc, OTHER, t0)
     _particle_pressure(pg, lo, dgx, dgy, ngx, ngy, px, py, pos, n, p)
-    return nb, guard.OK, n_steps, reflections, iters, res, caps
+    return nb, node_nb, guard.OK, n_steps, reflections, iters, res, caps
 
 
 def setup(sim):
@@ -186,22 +184,28 @@ def setup(sim):
     sim.spectral = spectral_setup(ng, ng, sim.dgx, sim.dgy, sim.periodic)
     sim.omega = prm["sor_omega"] or sor_omega(ng, ng)
     sim.last_iters, sim.last_res, sim.cap_hits = 0, 0.0, 0
+    sim.buf = pair_buffer(sim.n)
 
 
 def prime(sim):
-    """Nothing to prime: each projection step starts from u^n alone."""
+    """Fresh particle and node lists; each projection step starts from u^n alone."""
+    sim.nb, sim.node_nb = _maybe_rebuild(
+        True, sim.pos, sim.vel, sim.rho, sim.p, sim.m, sim.pid, sim.acc_v, sim.pos_ref,
+        sim.nb, (np.zeros(1, np.int64), np.zeros(0, np.int64)), sim.n, sim.lo, sim.hi,
+        sim.periodic, sim.wall_on, sim.wall_vel, sim.corner_mode, sim.h, sim.skin,
+        sim.grid_nodes)
 
 
 def advance(sim, n_steps, dt):
     prm = sim.prm
-    (sim.nb, status, done, refl, sim.last_iters, sim.last_res, caps) = _advance(
+    (sim.nb, sim.node_nb, status, done, refl, sim.last_iters, sim.last_res, caps) = _advance(
         n_steps, dt, sim.pos, sim.vel, sim.rho, sim.p, sim.m, sim.pid, sim.acc_v,
-        sim.pos_ref, sim.nb, sim.lo, sim.hi, sim.periodic, sim.wall_on, sim.wall_vel,
+        sim.pos_ref, sim.nb, sim.node_nb, sim.lo, sim.hi, sim.periodic, sim.wall_on, sim.wall_vel,
         sim.corner_mode, sim.force, sim.has_force, sim.h, sim.nu_visc, sim.eta2,
         sim.viscous_form, sim.rho0, sim.skin, sim.ke_max, sim.grid_nodes, sim.ngx, sim.ngy,
         sim.dgx, sim.dgy, sim.solver, sim.pg, *sim.spectral, sim.omega, prm["poisson_tol"],
         int(prm["poisson_max_iter"]), prm["density_correction"],
-        prm["shifting"] * sim.scene.U, sim.phase_time)
+        prm["shifting"] * sim.scene.U, sim.buf, sim.phase_time)
     sim.reflections += refl
     sim.cap_hits += caps
     return status, done

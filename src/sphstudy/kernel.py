@@ -18,7 +18,7 @@ SIGMA = 7.0 / (4.0 * math.pi)
 @numba.njit(cache=True, inline="always")
 def w(r, h):
     """W(r, h), eq. (2.5); zero for r >= 2h."""
-    q = r / h
+    q = r * (1.0 / h)       # 1/h is hoisted out of pair loops; a division per pair is not
     if q >= 2.0:
         return 0.0
     t = 1.0 - 0.5 * q
@@ -28,7 +28,7 @@ def w(r, h):
 @numba.njit(cache=True, inline="always")
 def f(r, h):
     """F(r) = W'(r)/r, so that grad_a W_ab = F(|r_ab|) r_ab; zero for r >= 2h."""
-    q = r / h
+    q = r * (1.0 / h)
     if q >= 2.0:
         return 0.0
     t = 1.0 - 0.5 * q

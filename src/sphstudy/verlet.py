@@ -1,7 +1,8 @@
 """Verlet-list bookkeeping shared by both methods: when to rebuild, and the rebuild itself.
 
 A rebuild sorts the fluid by cell (cache locality), lists the ghosts of every particle within
-rc = 2h + skin of the box edges, and builds the fluid neighbour list with radius rc. Between
+rc = 2h + skin of the box edges, and builds the fluid neighbour list with radius rc, in full
+(every partner of each particle) and halved (each pair once, for the symmetric pair loop). Between
 rebuilds the same ghosts and pairs are reused; only their values are refreshed
 (``boundary.update_ghosts``). A rebuild is due when some particle has moved more than skin/2
 since the last one, so no pair closer than 2h is ever missed.
@@ -42,7 +43,9 @@ def sort_by_cell(arrays2, arrays1, iarr, n, lo, hi, rc):
 
 @numba.njit(cache=True)
 def rebuild(pos, vel, rho, p, m, n, lo, hi, periodic, wall_on, wall_vel, corner_mode, rc):
-    """Ghost list, value arrays for fluid + ghosts, and the fluid neighbour list."""
+    """Ghost list, value arrays for fluid + ghosts, and the fluid neighbour lists:
+    (src, shift, mirror, start, idx, pos_all, vk_all, vv_all, rho_all, p_all, m_all,
+    hstart, hidx, scratch)."""
     src, shift, mirror = make_ghosts(pos, n, lo, hi, periodic, wall_on, rc)
     ntot = n + src.shape[0]
     pos_all = np.empty((ntot, 2))
@@ -58,4 +61,22 @@ def rebuild(pos, vel, rho, p, m, n, lo, hi, periodic, wall_on, wall_vel, corner_
                   pos_all, vk_all, vv_all, rho_all, p_all)
     start, idx = neighbour_list(pos_all, n, pos_all, ntot, lo[0] - rc, lo[1] - rc,
                                 hi[0] + rc, hi[1] + rc, rc, True)
-    return src, shift, mirror, start, idx, pos_all, vk_all, vv_all, rho_all, p_all, m_all
+    hstart, hidx = half_list(start, idx, n)
+    return (src, shift, mirror, start, idx, pos_all, vk_all, vv_all, rho_all, p_all, m_all,
+            hstart, hidx, np.empty(ntot))
+
+
+@numba.njit(cache=True)
+def half_list(start, idx, n):
+    """The pairs of the full list taken once: fluid partners j > i, and every ghost."""
+    hstart = np.zeros(n + 1, np.int64)
+    hidx = np.empty(idx.shape[0], np.int64)
+    k = 0
+    for i in range(n):
+        for s in range(start[i], start[i + 1]):
+            j = idx[s]
+            if j > i:
+                hidx[k] = j
+                k += 1
+        hstart[i + 1] = k
+    return hstart, hidx[:k]

@@ -24,7 +24,7 @@ from . import guard, timers
 from .timers import INTERACTIONS, NEIGHBOURS, OTHER, lap
 from .boundary import update_ghosts
 from .eos import tait
-from .equations import kernel_sums, particle_rates
+from .equations import kernel_sums, pair_buffer, pair_rates
 from .kernel import w
 from .verlet import moved_too_far, rebuild, sort_by_cell
 
@@ -63,27 +63,28 @@ def _maybe_rebuild(force_rebuild, pos, vel, rho, p, m, pid, acc_p, acc_v, drho, 
 @numba.njit(cache=True)
 def _prime(pos, vel, rho, p, m, pid, acc_p, acc_v, drho, pos_ref, nb, lo, hi, periodic,
           wall_on, wall_vel, corner_mode, force, h, nu, eta2, viscous_form, rho0, c, gamma,
-          skin, diffusion):
+          skin, diffusion, buf):
     """Rates at the initial state (a_p^0, a_v^0) and a fresh neighbour list."""
     n = pos.shape[0]
     nb = _maybe_rebuild(True, pos, vel, rho, p, m, pid, acc_p, acc_v, drho, pos_ref, nb, n,
                         lo, hi, periodic, wall_on, wall_vel, corner_mode, h, skin)
     tait(rho, p, n, rho0, c, gamma)
     _refresh(pos, vel, rho, p, m, n, nb, lo, hi, wall_vel, corner_mode)
-    particle_rates(nb[5], nb[6], nb[7], nb[8], nb[9], nb[10], n, nb[3], nb[4], h, nu, eta2,
-                   viscous_form, True, True, False, diffusion, drho, acc_v)
+    pair_rates(nb[5], nb[6], nb[7], nb[8], nb[9], nb[10], n, nb[11], nb[12], h, nu, eta2,
+               viscous_form, True, True, False, diffusion, drho, acc_v, buf, nb[13])
     for i in range(n):
         acc_v[i, 0] += force[0]
         acc_v[i, 1] += force[1]
-    particle_rates(nb[5], nb[6], nb[7], nb[8], nb[9], nb[10], n, nb[3], nb[4], h, nu, eta2,
-                   viscous_form, False, False, True, 0.0, drho, acc_p)
+    pair_rates(nb[5], nb[6], nb[7], nb[8], nb[9], nb[10], n, nb[11], nb[12], h, nu, eta2,
+               viscous_form, False, False, True, 0.0, drho, acc_p, buf, nb[13])
     return nb
 
 
 @numba.njit(cache=True)
 def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_p, acc_v, drho, pos_ref, nb, lo, hi,
             periodic, wall_on, wall_vel, corner_mode, force, has_force, h, nu, eta2,
-            viscous_form, rho0, c, gamma, skin, summation, rho_dev_max, ke_max, diffusion, tacc):
+            viscous_form, rho0, c, gamma, skin, summation, rho_dev_max, ke_max, diffusion, buf,
+            tacc):
     """Take n_steps steps of size dt in place.
     Returns (nb, status, steps_taken, wall reflections)."""
     n = pos.shape[0]
@@ -104,8 +105,13 @@ def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_p, acc_v, drho, pos_ref,
                 xh[i, d] = pos[i, d] + half * uh[i, d]
         t0 = lap(on, tacc, OTHER, t0)
         _refresh(xh, uh, rho, p, m, n, nb, lo, hi, wall_vel, corner_mode)
-        particle_rates(nb[5], nb[6], nb[7], nb[8], nb[9], nb[10], n, nb[3], nb[4], h, nu,
-                       eta2, viscous_form, not summation, True, False, diffusion, drho, acc_v)
+        if summation:
+            pair_rates(nb[5], nb[6], nb[7], nb[8], nb[9], nb[10], n, nb[11], nb[12], h, nu,
+                       eta2, viscous_form, False, True, False, 0.0, drho, acc_v, buf, nb[13])
+        else:
+            pair_rates(nb[5], nb[6], nb[7], nb[8], nb[9], nb[10], n, nb[11], nb[12], h, nu,
+                       eta2, viscous_form, True, True, False, diffusion, drho, acc_v, buf,
+                       nb[13])
         t0 = lap(on, tacc, INTERACTIONS, t0)
         if has_force:
             for i in range(n):
@@ -124,8 +130,8 @@ def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_p, acc_v, drho, pos_ref,
         tait(rho, p, n, rho0, c, gamma)
         t0 = lap(on, tacc, OTHER, t0)
         _refresh(pos, vel, rho, p, m, n, nb, lo, hi, wall_vel, corner_mode)
-        particle_rates(nb[5], nb[6], nb[7], nb[8], nb[9], nb[10], n, nb[3], nb[4], h, nu,
-                       eta2, viscous_form, False, False, True, 0.0, drho, acc_new)
+        pair_rates(nb[5], nb[6], nb[7], nb[8], nb[9], nb[10], n, nb[11], nb[12], h, nu, eta2,
+                   viscous_form, False, False, True, 0.0, drho, acc_new, buf, nb[13])
         t0 = lap(on, tacc, INTERACTIONS, t0)
         for i in range(n):
             for d in range(2):
@@ -145,6 +151,7 @@ def setup(sim):
     """Density update (continuity or summation) and the delta-SPH coefficient."""
     sim.summation = sim.prm["density"] == "summation"
     sim.diffusion = 2.0 * sim.prm["delta"] * sim.h * sim.c
+    sim.buf = pair_buffer(sim.n)
 
 
 def _state(sim):
@@ -155,7 +162,7 @@ def _state(sim):
 
 def prime(sim):
     sim.nb = _prime(*_state(sim), sim.h, sim.nu_visc, sim.eta2, sim.viscous_form, sim.rho0, sim.c,
-                    sim.prm["gamma"], sim.skin, sim.diffusion)
+                    sim.prm["gamma"], sim.skin, sim.diffusion, sim.buf)
 
 
 def advance(sim, n_steps, dt):
@@ -163,7 +170,7 @@ def advance(sim, n_steps, dt):
     sim.nb, status, done, refl = _advance(
         n_steps, dt, *_state(sim), sim.has_force, sim.h, sim.nu_visc, sim.eta2, sim.viscous_form,
         sim.rho0, sim.c, sim.prm["gamma"], sim.skin, sim.summation, sim.prm["rho_dev_max"],
-        sim.ke_max, sim.diffusion, sim.phase_time)
+        sim.ke_max, sim.diffusion, sim.buf, sim.phase_time)
     sim.reflections += refl
     return status, done
 
