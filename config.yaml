@@ -20,6 +20,34 @@ params:                     # any other sphstudy parameter (sphstudy run --set K
   all: {}                   # for every run
   wcsph: {}                 # for WCSPH runs only
   isph: {}                  # for ISPH runs only
+variants:                   # named option sets beyond paper mode ({} = paper mode)
+  paper: {}
+  cfl: {dt_mode: cfl}                       # the CFL and viscous dt limits
+  wcsph_delta: {dt_mode: cfl, delta: 0.1}   # delta-SPH density diffusion
+  isph_shift: {shifting: 2}                 # ISPH particle shifting
+  isph_shift_dc: {shifting: 2, density_correction: 0.05}  # + Pozorski-Wawrenczuk
+campaigns:                  # studies beyond the paper; list values are swept (one run each)
+  stability:                # `snakemake --cores 2 stability`
+    base: {scene: cavity, n: 1600, t_end: 10, n_samples: 50}   # samples every 0.2 > dt
+    grids:
+      - {method: wcsph, dt_mode: cfl, dt_factor: [0.5, 1, 1.5, 2, 3, 4], c_factor: [5, 10, 20, 40]}
+      - {method: isph, dt_mode: cfl, dt_factor: [0.5, 1, 2, 4, 8]}
+      - {method: [wcsph, isph], Re: [100, 400, 1000, 3200, 5000]}
+  time_vs_error:            # `snakemake --cores 2 time_vs_error`
+    grids:
+      - {scene: cavity, method: [wcsph, isph], dt_mode: cfl, n: [400, 900, 1600, 3600, 6400, 14400]}
+      - {scene: cavity, method: isph, dt_mode: paper, n: [400, 900, 1600, 3600, 6400, 14400]}
+      - {scene: cavity, method: wcsph, dt_mode: paper, n: [400, 900, 1600, 3600]}
+      - {scene: couette, method: [wcsph, isph], n: [400, 900, 1600, 3600, 6400, 14400]}
+  variants:                 # `snakemake --cores 2 variants`
+    base: {scene: cavity, n: 3600}
+    grids:
+      - {method: wcsph, variant: [paper, cfl, wcsph_delta]}
+      - {method: isph, variant: [paper, isph_shift, isph_shift_dc]}
+  convergence:              # `snakemake --cores 2 convergence`
+    base: {scene: cavity, method: isph, variant: isph_shift}
+    grids:
+      - {n: [1600, 3600, 6400, 14400]}
 resources:                  # per run, for cluster executors (workflow/profiles/slurm)
   runtime_min: 240
   mem_mb: 2000

@@ -4,6 +4,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 
@@ -15,8 +16,9 @@ FIGURES = ["fig04_couette_profiles", "fig05_couette_density", "fig06_couette_cpu
 
 
 def snakemake(workdir, *args, configfile=ROOT / "workflow" / "quick.yaml"):
-    return subprocess.run([*SNAKEMAKE, "-d", str(workdir), "--configfile", str(configfile),
-                           *args], capture_output=True, text=True, timeout=900)
+    # targets first: --configfile takes every following word as a file
+    return subprocess.run([*SNAKEMAKE, "-d", str(workdir), *args, "--configfile",
+                           str(configfile)], capture_output=True, text=True, timeout=900)
 
 
 @pytest.fixture(scope="module")
@@ -71,6 +73,12 @@ BAD = {
     "threads below 1": ({"threads": 0}, "threads"),
     "output beyond t_end": ({"scenes": {"couette": {"t_end": 0.05, "t_out": [0.1]}}}, "t_out"),
     "unknown Poisson solver": ({"poisson_solver": "multigrid"}, "poisson_solver"),
+    "campaign: unknown variant": ({"campaigns": {"variants": {"grids": [
+        {"scene": "cavity", "method": "isph", "n": 400, "variant": "nope"}]}}}, "variant"),
+    "campaign: bad parameter value": ({"campaigns": {"stability": {"grids": [
+        {"scene": "cavity", "method": "wcsph", "n": 256, "dt_factor": [1, -2]}]}}},
+        "campaigns.stability.grids[0].dt_factor"),
+    "variant: unknown parameter": ({"variants": {"x": {"shiftng": 2}}}, "variants.x.shiftng"),
 }
 
 
@@ -104,3 +112,32 @@ def test_slurm_profile_dry_run_parses(tmp_path):
                        capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr[-2000:]
     assert "simulate" in r.stdout + r.stderr
+
+
+def test_campaigns_record_divergence_and_reuse_identical_runs(quick_study):
+    import pandas as pd
+    targets = ["stability", "time_vs_error", "variants", "convergence"]
+    r = snakemake(quick_study, *targets, "--cores", "2", "-n", "--quiet", "rules")
+    assert r.returncode == 0, r.stderr[-2000:]
+    # stability 8 runs; time_vs_error reuses the study's runs; variants: 1 new (isph_shift
+    # at N=400; paper = the study's run); convergence: N=256 new, N=400 = the variant's
+    counts = dict(line.split()[:2] for line in r.stdout.splitlines()
+                  if line.split()[:1] in (["campaign_run"], ["simulate"]))
+    assert counts == {"campaign_run": "10"}, r.stdout
+    r = snakemake(quick_study, *targets, "--cores", "2")
+    assert r.returncode == 0, r.stderr[-3000:]
+    out = quick_study / "results" / "quick"
+    df = pd.read_csv(out / "stability.csv")
+    assert len(df) == 8
+    bad = df[df["name"] == "cavity_wcsph_N256_dt_factor12"].iloc[0]
+    assert bad["status"].startswith("diverged: ") and "at t=" in bad["status"]
+    assert bad["diverged"] and 0 < bad["t_diverged"] < 0.3
+    assert pd.isna(bad["density_rms_final"])                   # no number from garbage
+    ok = df[~df["diverged"]]
+    assert len(ok) == 7 and np.isfinite(ok[["density_rms_final", "ghia_u_rms",
+                                            "ghia_v_rms"]].to_numpy(float)).all()
+    tve = pd.read_csv(out / "benchmarks" / "time_vs_error.csv")
+    assert len(tve) == 8 and tve["file"].str.contains("/runs/").all()
+    for name in ("stability_map", "time_vs_error", "variants_ghia", "convergence"):
+        assert (out / "figures" / f"{name}.png").stat().st_size > 10000, name
+    assert len(pd.read_csv(out / "convergence.csv")) == 2

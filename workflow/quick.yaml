@@ -13,3 +13,25 @@ scenes:
     t_out: [0.25, 0.5]
 dt_mode: cfl
 threads: 1
+variants:
+  paper: {}
+  isph_shift: {shifting: 2}
+campaigns:                  # tiny versions of the campaigns, same rules
+  stability:
+    base: {scene: cavity, n: 256, t_end: 0.3, n_samples: 4}
+    grids:
+      - {method: wcsph, dt_mode: cfl, dt_factor: [1, 12], c_factor: 10}
+      - {method: isph, dt_mode: cfl, dt_factor: [1, 16]}
+      - {method: [wcsph, isph], Re: [100, 1000]}
+  time_vs_error:
+    grids:
+      - {scene: cavity, method: [wcsph, isph], n: [256, 400]}
+      - {scene: couette, method: [wcsph, isph], n: [256, 400]}
+  variants:
+    base: {scene: cavity, n: 400}
+    grids:
+      - {method: isph, variant: [paper, isph_shift]}
+  convergence:
+    base: {scene: cavity, method: isph, variant: isph_shift}
+    grids:
+      - {n: [256, 400]}

@@ -43,6 +43,18 @@ def semantic_error(cfg):
                 convert(key, value)
             except ParameterError as err:
                 return f"params.{group}.{key}: {err}"
+    for name, values in (cfg.get("variants") or {}).items():
+        for key, value in (values or {}).items():
+            try:
+                convert(key, value)
+            except ParameterError as err:
+                return f"variants.{name}.{key}: {err}"
+    from .campaigns import campaign_runs
+    for campaign in cfg.get("campaigns") or {}:
+        try:
+            campaign_runs(cfg, campaign)
+        except ParameterError as err:
+            return str(err)
     return None
 
 

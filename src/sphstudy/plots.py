@@ -118,3 +118,142 @@ def cavity_flow(runs):
         fig.colorbar(sc, ax=ax, label="|u|")
     fig.tight_layout()
     return fig
+
+
+# --- campaigns beyond the paper: each takes (table, {run name: Dataset}) ---------------
+
+def _ghia_rms(df):
+    """The larger of the u and v Ghia rms errors of each row."""
+    return np.maximum(df["ghia_u_rms"].astype(float), df["ghia_v_rms"].astype(float))
+
+
+def stability_map(df, runs):
+    """Outcome of every stability run: WCSPH over dt/dt_CFL x c/U, ISPH over dt/dt_CFL,
+    both over Re; colour = final density RMS (stable), red cross = diverged (its time)."""
+    fig, axes = plt.subplots(1, 3, figsize=(16, 4.8))
+    num = lambda s: s.astype(float)  # noqa: E731
+    sweeps = (("wcsph", "dt_factor", "c_factor", axes[0]),
+              ("isph", "dt_factor", None, axes[1]))
+    for method, xkey, ykey, ax in sweeps:
+        d = df[(df["method"] == method) & (df["dt_mode"] == "cfl")]
+        if d.empty:
+            ax.set_visible(False)
+            continue
+        y = num(d[ykey]) if ykey else np.zeros(len(d))
+        ok = ~d["diverged"].to_numpy(bool)
+        sc = ax.scatter(num(d[xkey])[ok], y[ok], c=np.log10(d["density_rms_final"][ok]),
+                        s=120, cmap="viridis", edgecolor="k")
+        ax.scatter(num(d[xkey])[~ok], y[~ok], marker="x", s=120, c="red")
+        for xv, yv, t in zip(num(d[xkey])[~ok], y[~ok], d["t_diverged"][~ok]):
+            ax.annotate(f"t={t:.2g}", (xv, yv), textcoords="offset points", xytext=(6, 6),
+                        fontsize=7, color="red")
+        ax.set_xscale("log", base=2)
+        ax.set_xlabel("dt / dt_CFL")
+        if ykey:
+            ax.set_yscale("log", base=2), ax.set_ylabel("c / U")
+        else:
+            ax.set_yticks([])
+        ax.set_title(f"{method.upper()}: stable (colour) / diverged (x)")
+        fig.colorbar(sc, ax=ax, label="log10 density RMS at t_end")
+    ax = axes[2]
+    d = df[df["dt_mode"] == "paper"]
+    for method, mk in (("wcsph", "o"), ("isph", "s")):
+        m = d[d["method"] == method].sort_values("Re", key=lambda s: s.astype(float))
+        if m.empty:
+            continue
+        ok = ~m["diverged"].to_numpy(bool)
+        ax.plot(num(m["Re"])[ok], _ghia_rms(m)[ok], mk + "-", label=f"{method.upper()}")
+        ax.plot(num(m["Re"])[~ok], np.full((~ok).sum(), 1.0), "rx", ms=10)
+    ax.set_xscale("log"), ax.set_yscale("log")
+    ax.set_xlabel("Re"), ax.set_ylabel("Ghia rms error at t_end (max of u, v)")
+    ax.set_title("default dt over Re (x: diverged)"), ax.legend()
+    fig.tight_layout()
+    return fig
+
+
+def _pareto(t, e):
+    """Indices of the runs no other run beats in both time and error, by time."""
+    order = np.argsort(t)
+    front, best = [], np.inf
+    for i in order:
+        if e[i] < best:
+            front.append(i)
+            best = e[i]
+    return front
+
+
+def time_vs_error(df, runs):
+    """Wall time against error, one marker per run (colour: method, shape: dt mode), the
+    Pareto front of each method drawn: cavity (Ghia rms at t_end) and Couette (max error
+    at t = 0.25)."""
+    fig, axes = plt.subplots(1, 2, figsize=(13, 5))
+    for ax, scene, err, label in ((axes[0], "cavity", _ghia_rms, "Ghia rms error (max of u, v)"),
+                                  (axes[1], "couette", lambda d: d["max_error"].astype(float),
+                                   "max |u_x - u_exact| at t = 0.25")):
+        d = df[(df["scene"] == scene) & ~df["diverged"].to_numpy(bool)]
+        for method, colour in (("wcsph", "C0"), ("isph", "C1")):
+            m = d[d["method"] == method]
+            if m.empty:
+                continue
+            t, e = m["wall_time_s"].to_numpy(float), err(m).to_numpy(float)
+            for mode, mk in (("paper", "o"), ("cfl", "^")):
+                sel = (m["dt_mode"] == mode).to_numpy()
+                ax.scatter(t[sel], e[sel], c=colour, marker=mk, s=50,
+                           label=f"{method.upper()} dt {mode}")
+                for ti, ei, n in zip(t[sel], e[sel], m["n_particles"][sel]):
+                    ax.annotate(str(n), (ti, ei), textcoords="offset points", xytext=(4, 3),
+                                fontsize=6)
+            front = _pareto(t, e)
+            ax.step(t[front], e[front], where="post", c=colour, lw=1)
+        ax.set_xscale("log"), ax.set_yscale("log")
+        ax.set_xlabel("wall time to t_end [s]"), ax.set_ylabel(label)
+        ax.set_title(f"{scene}: time against error (lines: Pareto fronts)")
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+def variants_ghia(df, runs):
+    """Centreline profiles of each variant against Ghia, and per variant the rms errors
+    and the density RMS."""
+    fig, (au, av, ab) = plt.subplots(1, 3, figsize=(17, 5))
+    re = None
+    for name, ds in runs.items():
+        if ds.attrs["status"] != "completed":
+            continue
+        re = ds.attrs["Re"]
+        au.plot(ds["u_vertical"].values[-1], ds["y_line"], label=name)
+        av.plot(ds["x_line"], ds["v_horizontal"].values[-1], label=name)
+    if re is not None:
+        y, u, _ = ghia(re, "u")
+        x, v, _ = ghia(re, "v")
+        au.plot(u, y, "ks", mfc="none", label="Ghia et al. 1982")
+        av.plot(x, v, "ks", mfc="none", label="Ghia et al. 1982")
+    au.set_xlabel("u(x=0.5)"), au.set_ylabel("y"), au.legend(fontsize=6)
+    av.set_xlabel("x"), av.set_ylabel("v(y=0.5)")
+    k = np.arange(len(df))
+    ab.bar(k - 0.27, df["ghia_u_rms"].astype(float), 0.27, label="Ghia rms u")
+    ab.bar(k, df["ghia_v_rms"].astype(float), 0.27, label="Ghia rms v")
+    ab.bar(k + 0.27, df["density_rms_final"].astype(float), 0.27, label="density RMS")
+    ab.set_xticks(k, df["name"], rotation=60, ha="right", fontsize=6)
+    ab.set_yscale("log"), ab.legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+def convergence(df, runs):
+    """Ghia rms error against dx (log-log) per method and variant, with the fitted order."""
+    fig, ax = plt.subplots(figsize=(6.5, 5))
+    for (method, variant), g in df[~df["diverged"].to_numpy(bool)].groupby(["method", "variant"]):
+        dx = 1.0 / np.sqrt(g["n_particles"].to_numpy(float))
+        for col, mk in (("ghia_u_rms", "o-"), ("ghia_v_rms", "s--")):
+            e = g[col].to_numpy(float)
+            order = np.polyfit(np.log(dx), np.log(e), 1)[0] if len(g) > 1 else np.nan
+            ax.loglog(dx, e, mk, label=f"{method.upper()} {variant} {col[5]}: order {order:.2f}")
+    ax.set_xlabel("dx"), ax.set_ylabel("Ghia rms error at t_end"), ax.legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+CAMPAIGN_PLOTS = {"stability": stability_map, "time_vs_error": time_vs_error,
+                  "variants": variants_ghia, "convergence": convergence}

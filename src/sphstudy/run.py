@@ -48,6 +48,7 @@ DEFAULTS = {
     "ke_factor": 4.0,       # guard: kinetic energy bound / (M U^2 / 2)
     "stop_at_steady": 0.0,  # end once |dE/dt|/E < this over 3 samples (0 = run to t_end)
     "threads": 0,           # numba threads; 0 = all cores
+    "variant": "paper",     # name of the option set (a label in the output, no physics)
 }
 BOOLEAN = {"viscous_normalise"}
 CHOICES = {"viscous": tuple(VISCOUS), "density": ("continuity", "summation"),
@@ -68,6 +69,10 @@ def convert(key, value):
     """Parse a --set string (or check a Python value) for parameter ``key``."""
     if key not in DEFAULTS:
         raise ParameterError(f"unknown parameter '{key}' (known: {', '.join(DEFAULTS)})")
+    if key == "variant":
+        if not (isinstance(value, str) and value.replace("_", "").isalnum()):
+            raise ParameterError(f"variant must be a name of letters, digits and _, got {value!r}")
+        return value
     if key in CHOICES:
         if value not in CHOICES[key]:
             raise ParameterError(f"{key} must be one of {', '.join(CHOICES[key])}, got {value!r}")
@@ -184,6 +189,7 @@ def run(scene="couette", method="wcsph", n=1600, progress=False, checkpoint=None
         "python_version": platform.python_version(), "threads": numba.get_num_threads(),
         "description": sc.description, "resumed": str(resumed),
         "stopped_at_steady": getattr(sim, "stopped_steady_at", -1.0),
+        "variant": prm["variant"],
     }
     if method == "wcsph":
         attrs["c"] = sim.c

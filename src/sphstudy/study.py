@@ -27,3 +27,28 @@ def summary_table(paths):
     df = pd.DataFrame([summary_row(p) for p in paths])
     df = df.sort_values(["scene", "method", "n_particles"]).reset_index(drop=True)
     return df[["variant"] + COLUMNS + ["file"]]
+
+
+KEY_PARAMS = ("dt_mode", "dt_factor", "c_factor", "Re")
+
+
+def campaign_table(paths, names):
+    """One row per campaign run: the summary columns, the run's name, every parameter
+    that varies across the campaign (``param_*`` attributes) and, for a diverged run,
+    the time it diverged."""
+    rows = []
+    for name, path in zip(names, paths):
+        row = summary_row(path)
+        with xr.open_dataset(path) as ds:
+            for k, v in ds.attrs.items():      # parameters; the measured dt etc. stay
+                if k.startswith("param_") and k[len("param_"):] not in row:
+                    row[k[len("param_"):]] = v
+        row["name"] = name
+        row["diverged"] = row["status"] != "completed"
+        row["t_diverged"] = row["t_reached"] if row["diverged"] else np.nan
+        rows.append(row)
+    df = pd.DataFrame(rows)
+    params = [c for c in df.columns if c not in COLUMNS and c not in
+              ("name", "variant", "file", "diverged", "t_diverged")]
+    varying = [c for c in params if c in KEY_PARAMS or df[c].astype(str).nunique() > 1]
+    return df[["name", "variant"] + varying + COLUMNS + ["diverged", "t_diverged", "file"]]

@@ -1,19 +1,5 @@
 # One simulation per (scene, method, N): results/runs/{scene}/{method}_N{n}.nc
-
-
-def run_params(wildcards):
-    """Every solver parameter of one run: a change to any of them reruns that run only."""
-    p = dict(config["params"].get("all") or {})
-    p.update(config["params"].get(wildcards.method) or {})
-    times = config["scenes"][wildcards.scene]
-    p["t_end"] = times["t_end"]
-    p["t_out"] = ",".join(f"{t:g}" for t in times["t_out"])
-    p["dt_mode"] = config["dt_mode"]
-    if config.get("dt") is not None:
-        p["dt"] = config["dt"]
-    if wildcards.method == "isph":
-        p["poisson_solver"] = config["poisson_solver"]
-    return p
+from sphstudy.campaigns import set_args, study_params
 
 
 def run_files():
@@ -26,7 +12,7 @@ rule simulate:
     output:
         f"{RESULTS}/runs/{{scene}}/{{method}}_N{{n}}.nc",
     params:
-        sets=lambda wc: " ".join(f"--set {k}={v}" for k, v in sorted(run_params(wc).items())),
+        sets=lambda wc: set_args(study_params(config, wc.scene, wc.method)),
     threads: config["threads"]
     resources:
         runtime=config["resources"]["runtime_min"],

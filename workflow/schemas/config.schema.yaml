@@ -20,6 +20,22 @@ $defs:
   param_set:
     type: object
     additionalProperties: {type: [number, string, boolean]}
+  grid_point:
+    type: object
+    additionalProperties:
+      anyOf:
+        - {type: [number, string, boolean]}
+        - {type: array, minItems: 1, items: {type: [number, string, boolean]}}
+  campaign:
+    type: object
+    additionalProperties: false
+    required: [grids]
+    properties:
+      base: {$ref: "#/$defs/grid_point"}
+      grids:
+        type: array
+        minItems: 1
+        items: {$ref: "#/$defs/grid_point"}
 properties:
   results: {type: string, minLength: 1}
   sweep:
@@ -64,6 +80,21 @@ properties:
       all: {$ref: "#/$defs/param_set"}
       wcsph: {$ref: "#/$defs/param_set"}
       isph: {$ref: "#/$defs/param_set"}
+  variants:
+    type: object
+    propertyNames: {pattern: "^[A-Za-z0-9_]+$"}
+    additionalProperties:
+      anyOf:
+        - type: "null"
+        - {$ref: "#/$defs/param_set"}
+  campaigns:
+    type: object
+    additionalProperties: false
+    properties:
+      stability: {$ref: "#/$defs/campaign"}
+      time_vs_error: {$ref: "#/$defs/campaign"}
+      variants: {$ref: "#/$defs/campaign"}
+      convergence: {$ref: "#/$defs/campaign"}
   resources:
     type: object
     additionalProperties: false

@@ -1,0 +1,126 @@
+"""Studies beyond the paper as data: each campaign of config.yaml is a list of grids whose
+list-valued entries are swept (cartesian product) over a base, giving one run per point.
+
+    campaigns:
+      stability:
+        base: {scene: cavity, n: 1600, t_end: 10}
+        grids:
+          - {method: isph, dt_mode: cfl, dt_factor: [0.5, 1, 2, 4, 8]}
+
+Keys of a point: ``scene``, ``method``, ``n``, ``variant`` (a named option set of
+``variants:``, recorded in the output) and any ``sphstudy run --set`` parameter. A point
+whose parameters are exactly those of a run of the main study reuses that run's file.
+"""
+import itertools
+import math
+
+from .run import DEFAULTS, ParameterError, convert
+from .scenes import SCENES
+from .solver import METHODS
+
+POINT_KEYS = ("scene", "method", "n", "variant")
+STUDY_KEYS = ("t_end", "t_out", "dt", "dt_mode", "threads", "poisson_solver")
+
+
+def study_params(cfg, scene, method):
+    """Every solver parameter of the main-study run (scene, method): config ``params``
+    (all, then per method), the scene's times, dt mode and Poisson solver."""
+    p = dict(cfg["params"].get("all") or {})
+    p.update(cfg["params"].get(method) or {})
+    times = cfg["scenes"][scene]
+    p["t_end"] = times["t_end"]
+    p["t_out"] = ",".join(f"{t:g}" for t in times["t_out"])
+    p["dt_mode"] = cfg["dt_mode"]
+    if cfg.get("dt") is not None:
+        p["dt"] = cfg["dt"]
+    if method == "isph":
+        p["poisson_solver"] = cfg["poisson_solver"]
+    return p
+
+
+def _points(grid):
+    keys = list(grid)
+    values = [v if isinstance(v, list) else [v] for v in grid.values()]
+    for combo in itertools.product(*values):
+        yield dict(zip(keys, combo)), [k for k, v in zip(keys, values) if len(v) > 1]
+
+
+def _name(point, swept):
+    parts = [point["scene"], point["method"], f"N{point['n']}"]
+    parts += [f"{k}{point[k]:g}" if isinstance(point[k], (int, float)) else f"{k}_{point[k]}"
+              for k in sorted(swept) if k not in ("scene", "method", "n")]
+    if "variant" in point and "variant" not in swept:
+        parts.append(point["variant"])
+    return "_".join(str(p) for p in parts)
+
+
+def campaign_runs(cfg, campaign):
+    """{run name: (scene, method, n, parameter dict)} of one campaign, in config order.
+    Raises ParameterError naming the offending key."""
+    spec = cfg["campaigns"][campaign]
+    base = dict(spec.get("base") or {})
+    runs = {}
+    for g, grid in enumerate(spec["grids"]):
+        where = f"campaigns.{campaign}.grids[{g}]"
+        for point, swept in _points({**base, **grid}):
+            for key in ("scene", "method", "n"):
+                if key not in point:
+                    raise ParameterError(f"{where}: no {key}")
+            if point["scene"] not in SCENES:
+                raise ParameterError(f"{where}.scene: unknown scene {point['scene']!r}")
+            if point["method"] not in METHODS:
+                raise ParameterError(f"{where}.method: unknown method {point['method']!r}")
+            n = point["n"]
+            if not isinstance(n, int) or n < 16 or math.isqrt(n) ** 2 != n:
+                raise ParameterError(f"{where}.n: {n!r} is not a perfect square >= 16")
+            params = study_params(cfg, point["scene"], point["method"])
+            variant = point.get("variant")
+            if variant is not None:
+                if variant not in (cfg.get("variants") or {}):
+                    raise ParameterError(f"{where}.variant: unknown variant {variant!r}")
+                params.update(cfg["variants"][variant] or {})
+                params["variant"] = variant
+            params.update({k: v for k, v in point.items() if k not in POINT_KEYS})
+            if "t_end" in point and "t_out" not in point:
+                keep = [t for t in cfg["scenes"][point["scene"]]["t_out"]
+                        if t <= point["t_end"]]
+                params["t_out"] = ",".join(f"{t:g}" for t in keep) or f"{point['t_end']:g}"
+            for key, value in params.items():
+                try:
+                    convert(key, value)
+                except ParameterError as err:
+                    raise ParameterError(f"{where}.{key}: {err}") from None
+            runs[_name(point, swept)] = (point["scene"], point["method"], n, params)
+    return runs
+
+
+def run_file(cfg, campaign, name, run):
+    """The file of a campaign run. A run identical to one of the main study's, or to one
+    of an earlier campaign (config order), reuses that file instead of running again."""
+    scene, method, n, params = run
+    sweep = cfg["sweep"]
+    if (scene in sweep["scenes"] and method in sweep["methods"] and n in sweep["n"]
+            and _same(params, study_params(cfg, scene, method))):
+        return f"{cfg['results']}/runs/{scene}/{method}_N{n}.nc"
+    for other in cfg["campaigns"]:
+        if other == campaign:
+            break
+        for other_name, (s, m, k, p) in campaign_runs(cfg, other).items():
+            if (s, m, k) == (scene, method, n) and _same(p, params):
+                return f"{cfg['results']}/{other}/{other_name}.nc"
+    return f"{cfg['results']}/{campaign}/{name}.nc"
+
+
+def _same(a, b):
+    """Equal parameter sets, defaults filled in (variant label aside)."""
+    def full(p):
+        out = dict(DEFAULTS)
+        out.update({k: convert(k, v) for k, v in p.items()})
+        out.pop("variant")
+        return out
+    return full(a) == full(b)
+
+
+def set_args(params):
+    """The ``--set KEY=VALUE`` arguments of a parameter dict (sorted: stable job params)."""
+    return " ".join(f"--set {k}={v}" for k, v in sorted(params.items()))

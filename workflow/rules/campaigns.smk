@@ -1,0 +1,59 @@
+# Studies beyond the paper (config `campaigns:`): one run file per point of each campaign,
+# a table and a figure per campaign. Targets: stability, time_vs_error, variants,
+# convergence (e.g. `snakemake --cores 2 stability`).
+from sphstudy.campaigns import campaign_runs, run_file, set_args
+
+CAMPAIGNS = {c: campaign_runs(config, c) for c in config.get("campaigns") or {}}
+TABLES = {"stability": "stability.csv", "time_vs_error": "benchmarks/time_vs_error.csv",
+          "variants": "variants.csv", "convergence": "convergence.csv"}
+CAMPAIGN_FIGURES = {"stability": "stability_map", "time_vs_error": "time_vs_error",
+                    "variants": "variants_ghia", "convergence": "convergence"}
+
+
+def campaign_files(campaign):
+    return [run_file(config, campaign, name, run) for name, run in CAMPAIGNS[campaign].items()]
+
+
+if CAMPAIGNS:
+
+    rule campaign_run:
+        output:
+            f"{RESULTS}/{{campaign}}/{{name}}.nc",
+        params:
+            run=lambda wc: "--scene {} --method {} --n {}".format(
+                *CAMPAIGNS[wc.campaign][wc.name][:3]),
+            sets=lambda wc: set_args(CAMPAIGNS[wc.campaign][wc.name][3]),
+        threads: config["threads"]
+        resources:
+            runtime=config["resources"]["runtime_min"],
+            mem_mb=config["resources"]["mem_mb"],
+            cpus_per_task=config["threads"],
+        log:
+            f"{RESULTS}/logs/{{campaign}}/{{name}}.log",
+        benchmark:
+            f"{RESULTS}/benchmarks/{{campaign}}/{{name}}.tsv"
+        wildcard_constraints:
+            campaign="|".join(CAMPAIGNS),
+            name="[^/]+",
+        shell:
+            "sphstudy run --quiet {params.run} --threads {threads} {params.sets} "
+            "--checkpoint-every 60 --resume --out {output} > {log} 2>&1"
+
+    for _c in CAMPAIGNS:
+
+        rule:
+            name:
+                _c
+            input:
+                campaign_files(_c),
+            output:
+                table=f"{RESULTS}/{TABLES[_c]}",
+                figure=report(f"{RESULTS}/figures/{CAMPAIGN_FIGURES[_c]}.png",
+                              category="beyond the paper"),
+            params:
+                campaign=_c,
+                names=list(CAMPAIGNS[_c]),
+            log:
+                f"{RESULTS}/logs/{_c}.log",
+            script:
+                "../scripts/campaign.py"
