@@ -12,9 +12,10 @@ from hypothesis import strategies as st
 
 from sphstudy import cli
 from sphstudy.config import error as config_error
-from sphstudy.equations import pair_buffer, pair_rates, particle_rates
 from sphstudy.kernel import w
 from sphstudy.verlet import rebuild
+
+from reference_sums import fast_rates, rates
 
 ROOT = Path(__file__).resolve().parents[1]
 SCHEMA = ROOT / "workflow" / "schemas" / "config.schema.yaml"
@@ -36,20 +37,19 @@ def test_pair_forces_conserve_linear_momentum_in_periodic_box(n, seed, h):
     nb = rebuild(pos, vel, rho, p, m, n, lo, hi, np.array([True, True]), np.zeros(4, bool),
                  np.zeros((4, 2)), 0, 2.1 * h)
     for form in (0, 1):
-        acc = np.zeros((n, 2))
-        particle_rates(nb[5], nb[6], nb[7], nb[8], nb[9], nb[10], n, nb[3], nb[4], h, 0.1,
-                       0.01 * h * h, form, False, True, True, 0.0, np.zeros(n), acc)
+        _, pres, visc = fast_rates(nb, n, h, 0.1, 0.01 * h * h, form, 0.0)
+        acc = pres + visc
         total = (m[:, None] * acc).sum(axis=0)
         scale = (m[:, None] * np.abs(acc)).sum() + 1e-300
         assert np.all(np.abs(total) <= 1e-10 * scale)
 
 
-@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@FAST
 @given(st.integers(30, 150), st.integers(0, 2**31 - 1), st.sampled_from([0, 1]),
        st.booleans())
-def test_symmetric_pair_loop_equals_gather_reference(n, seed, form, walls):
-    """The solvers' half-list loop (each pair once, both partners updated) gives the
-    reference gather sums of every term, ghosts included, to round-off."""
+def test_pair_loop_equals_plain_formulas(n, seed, form, walls):
+    """The solver's half-list loop (each pair once, both partners updated) gives the sums
+    of the plain formulas (numpy gather over full lists) for every term, ghosts included."""
     rng = np.random.default_rng(seed)
     pos = 0.02 + 0.96 * rng.random((n, 2))
     vel = rng.normal(size=(n, 2))
@@ -61,16 +61,10 @@ def test_symmetric_pair_loop_equals_gather_reference(n, seed, form, walls):
     nb = rebuild(pos, vel, rho, p, m, n, np.zeros(2), np.ones(2),
                  np.array([not walls, not walls]), wall_on, np.array([[0, 0], [0, 0], [0, 0],
                                                                       [1.0, 0]]), 0, 2.1 * h)
-    args = (nb[5], nb[6], nb[7], nb[8], nb[9], nb[10], n)
-    for flags, diffusion in (((True, True, False), 0.3), ((False, False, True), 0.0)):
-        ref_d, ref_a = np.zeros(n), np.zeros((n, 2))
-        particle_rates(*args, nb[3], nb[4], h, 0.1, 0.01 * h * h, form, *flags, diffusion,
-                       ref_d, ref_a)
-        d, a = np.zeros(n), np.zeros((n, 2))
-        pair_rates(*args, nb[11], nb[12], h, 0.1, 0.01 * h * h, form, *flags, diffusion, d,
-                   a, pair_buffer(n), nb[13])
-        assert np.allclose(a, ref_a, rtol=1e-11, atol=1e-11 * np.abs(ref_a).max())
-        assert np.allclose(d, ref_d, rtol=1e-11, atol=1e-11 * np.abs(ref_d).max() + 1e-300)
+    fast = fast_rates(nb, n, h, 0.1, 0.01 * h * h, form, 0.3)
+    ref = rates(nb, n, h, 0.1, 0.01 * h * h, form == 0, 0.3)
+    for name, a, b in zip(("continuity", "pressure", "viscous"), fast, ref):
+        assert np.allclose(a, b, rtol=1e-10, atol=1e-10 * np.abs(b).max()), name
 
 
 @FAST

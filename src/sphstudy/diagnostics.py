@@ -57,7 +57,7 @@ def couette_profile(sim):
     return {"y_bin": centres}, {"ux": (("y_bin",), ux), "ux_exact": (("y_bin",), exact)}
 
 
-def couette_summary(ds):
+def couette_summary(ds, sim):
     """Max deviation (6.7) over the channel at each output time."""
     err = np.abs(ds["ux"] - ds["ux_exact"]).max("y_bin")
     out = {f"max_error_t{t:g}": float(e) for t, e in zip(ds["t_out"].values, err.values)}
@@ -120,7 +120,9 @@ def steady_indicator(time, ke):
     return np.abs(np.gradient(ke, time)) / np.maximum(ke, 1e-300)
 
 
-def cavity_summary(ds):
+def cavity_summary(ds, sim):
+    """Ghia errors (at a tabulated Re), the final steady-state indicator and the
+    primary-vortex centre of the final field."""
     from .reference import REYNOLDS
     out = {}
     re = ds.attrs["Re"]
@@ -128,4 +130,5 @@ def cavity_summary(ds):
         out.update(ghia_errors(ds, re))
     si = ds["steady_indicator"].values
     out["steady_indicator_final"] = float(si[-1])
+    out["vortex_x"], out["vortex_y"], out["vortex_psi"] = vortex_centre(sim)
     return out

@@ -1,8 +1,8 @@
 """SPH pair sums of the governing equations (section 3), one gather loop each.
 
-Each fluid particle a sums over its neighbours b (fluid and ghosts) from the CSR list, so
-the loop runs in parallel without write conflicts, and the sum for a given particle is
-taken in the same order whatever the thread count (bitwise-reproducible results).
+Each pair (a, b) is visited once (``pair_rates``); its terms are added to a and, for a
+fluid b, with the opposite sign to b. Sums are taken in an order that does not depend on
+the thread count (bitwise-reproducible results).
 
 Terms (grad_a W_ab = F_ab r_ab, see ``kernel.py``):
 
@@ -72,45 +72,6 @@ def _pair(dx, dy, r2, fij, vix, viy, vkx, vky, vvx, vvy, rhoi, rhoj, pri, prj, n
     return cont, dif, fx, fy
 
 
-@numba.njit(cache=True, parallel=True)
-def particle_rates(pos, vk, vv, rho, p, m, n, start, idx, h, nu, eta2, viscous_form,
-                   do_continuity, do_viscous, do_pressure, diffusion, drho, acc):
-    """Reference gather form: fill drho[:n] (if do_continuity) and acc[:n] with the
-    selected terms, each particle summing over its full neighbour list; ``diffusion`` is
-    the delta-SPH coefficient 2 delta h c (0: off). The solvers use ``pair_rates``."""
-    support2 = 4.0 * h * h
-    for i in numba.prange(n):
-        xi = pos[i, 0]
-        yi = pos[i, 1]
-        rhoi = rho[i]
-        pri = p[i] / (rhoi * rhoi)
-        sd = 0.0
-        ax = 0.0
-        ay = 0.0
-        for k in range(start[i], start[i + 1]):
-            j = idx[k]
-            dx = xi - pos[j, 0]
-            dy = yi - pos[j, 1]
-            r2 = dx * dx + dy * dy
-            if r2 >= support2:
-                continue
-            rhoj = rho[j]
-            cont, dif, fx, fy = _pair(dx, dy, r2, f(math.sqrt(r2), h), vv[i, 0], vv[i, 1],
-                                      vk[j, 0], vk[j, 1], vv[j, 0], vv[j, 1], rhoi, rhoj,
-                                      pri, p[j] / (rhoj * rhoj), nu, eta2, viscous_form,
-                                      do_continuity, do_viscous, do_pressure, diffusion)
-            mj = m[j]
-            sd += mj * cont
-            if diffusion != 0.0:
-                sd += mj * dif / rhoj
-            ax += mj * fx
-            ay += mj * fy
-        if do_continuity:
-            drho[i] = sd
-        acc[i, 0] = ax
-        acc[i, 1] = ay
-
-
 def pair_buffer(n, chunks=4):
     """Scratch space for ``pair_rates``: one (d rho/dt, a_x, a_y) row set per chunk."""
     return np.zeros((chunks, n, 3))
@@ -119,9 +80,13 @@ def pair_buffer(n, chunks=4):
 @numba.njit(cache=True, parallel=True)
 def pair_rates(pos, vk, vv, rho, p, m, n, start, idx, h, nu, eta2, viscous_form,
                do_continuity, do_viscous, do_pressure, diffusion, drho, acc, buf, pr):
-    """``particle_rates`` over the half list (``verlet.half_list``: each fluid pair once,
-    every fluid-ghost pair), the pair terms added to both partners: half the kernel
-    evaluations of the gather form.
+    """Fill drho[:n] (if do_continuity) and acc[:n] with the selected terms of the module
+    docstring; ``diffusion`` is the delta-SPH coefficient 2 delta h c (0: off).
+
+    The loop runs over the half list (``verlet.half_list``: each fluid pair once, every
+    fluid-ghost pair) and adds the pair terms to both partners: half the kernel
+    evaluations of a gather over full lists (tests/reference_sums.py is that gather, in
+    numpy, for the tests).
 
     The three term flags must be constants (the loop is compiled for each combination).
     The fluid is cut into buf.shape[0] fixed chunks, each adding into its own rows of buf;

@@ -198,10 +198,7 @@ def run(scene="couette", method="wcsph", n=1600, progress=False, checkpoint=None
     attrs.update({f"param_{k}": attr_value(v) for k, v in prm.items()})
     ds.attrs.update(attrs)
     if sc.summary is not None and sim.status == "completed":
-        ds.attrs.update(sc.summary(ds))
-    if sc.name == "cavity" and sim.status == "completed":
-        ds.attrs["vortex_x"], ds.attrs["vortex_y"], ds.attrs["vortex_psi"] = \
-            diagnostics.vortex_centre(sim)
+        ds.attrs.update(sc.summary(ds, sim))
     return annotate(ds)
 
 

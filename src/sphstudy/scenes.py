@@ -28,7 +28,7 @@ class Scene:
     paper_dt: dict = field(default_factory=dict)   # method -> the paper's time step
     force: tuple = (0.0, 0.0)
     profile: object = None           # sim -> (coords, {name: (dims, values)}) at t_out
-    summary: object = None           # Dataset -> {attribute: value} at the end
+    summary: object = None           # (Dataset, sim) -> {attribute: value} at the end
     exact: object = None             # (y, t, U, L, nu) -> exact solution, where known
 
     @property

@@ -32,7 +32,7 @@ GUARD_EVERY = 64
 
 
 @numba.njit(cache=True)
-def _refresh(pos, vel, rho, p, m, n, nb, lo, hi, wall_vel, corner_mode):
+def _refresh(pos, vel, rho, p, n, nb, lo, hi, wall_vel, corner_mode):
     update_ghosts(pos, vel, rho, p, n, nb[0], nb[1], nb[2], lo, hi, wall_vel, corner_mode,
                   nb[5], nb[6], nb[7], nb[8], nb[9])
 
@@ -69,7 +69,7 @@ def _prime(pos, vel, rho, p, m, pid, acc_p, acc_v, drho, pos_ref, nb, lo, hi, pe
     nb = _maybe_rebuild(True, pos, vel, rho, p, m, pid, acc_p, acc_v, drho, pos_ref, nb, n,
                         lo, hi, periodic, wall_on, wall_vel, corner_mode, h, skin)
     tait(rho, p, n, rho0, c, gamma)
-    _refresh(pos, vel, rho, p, m, n, nb, lo, hi, wall_vel, corner_mode)
+    _refresh(pos, vel, rho, p, n, nb, lo, hi, wall_vel, corner_mode)
     pair_rates(nb[5], nb[6], nb[7], nb[8], nb[9], nb[10], n, nb[11], nb[12], h, nu, eta2,
                viscous_form, True, True, False, diffusion, drho, acc_v, buf, nb[13])
     for i in range(n):
@@ -104,7 +104,7 @@ def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_p, acc_v, drho, pos_ref,
                 uh[i, d] = vel[i, d] + half * (acc_p[i, d] + acc_v[i, d])
                 xh[i, d] = pos[i, d] + half * uh[i, d]
         t0 = lap(on, tacc, OTHER, t0)
-        _refresh(xh, uh, rho, p, m, n, nb, lo, hi, wall_vel, corner_mode)
+        _refresh(xh, uh, rho, p, n, nb, lo, hi, wall_vel, corner_mode)
         if summation:
             pair_rates(nb[5], nb[6], nb[7], nb[8], nb[9], nb[10], n, nb[11], nb[12], h, nu,
                        eta2, viscous_form, False, True, False, 0.0, drho, acc_v, buf, nb[13])
@@ -122,14 +122,14 @@ def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_p, acc_v, drho, pos_ref,
                 pos[i, d] += dt * uh[i, d]
         reflections += guard.reflect(pos, vel, n, lo, hi, wall_on)
         if summation:
-            _refresh(pos, vel, rho, p, m, n, nb, lo, hi, wall_vel, corner_mode)
+            _refresh(pos, vel, rho, p, n, nb, lo, hi, wall_vel, corner_mode)
             _summation(rho, n, nb, h)
         else:
             for i in range(n):
                 rho[i] += dt * drho[i]
         tait(rho, p, n, rho0, c, gamma)
         t0 = lap(on, tacc, OTHER, t0)
-        _refresh(pos, vel, rho, p, m, n, nb, lo, hi, wall_vel, corner_mode)
+        _refresh(pos, vel, rho, p, n, nb, lo, hi, wall_vel, corner_mode)
         pair_rates(nb[5], nb[6], nb[7], nb[8], nb[9], nb[10], n, nb[11], nb[12], h, nu, eta2,
                    viscous_form, False, False, True, 0.0, drho, acc_new, buf, nb[13])
         t0 = lap(on, tacc, INTERACTIONS, t0)
