@@ -12,7 +12,7 @@ import tempfile
 from . import __version__
 
 STATE = ("pos", "vel", "rho", "p", "m", "pid", "acc_p", "acc_v", "drho", "pos_ref", "nb",
-         "t", "steps", "reflections", "phase_time", "dt", "status")
+         "skin", "t", "steps", "reflections", "phase_time", "dt", "status")
 METHOD_STATE = ("pg", "last_iters", "last_res", "cap_hits", "node_nb")
 
 

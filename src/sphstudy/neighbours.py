@@ -51,44 +51,50 @@ def neighbour_list(qpos, nq, pos, npart, lo_x, lo_y, hi_x, hi_y, rc, self_query)
 
     With ``self_query`` the queries are the particles pos[:nq] themselves and a particle is
     not listed as its own neighbour. Returns (start, idx): the neighbours of query i are
-    idx[start[i]:start[i+1]].
+    idx[start[i]:start[i+1]], in cell order.
+
+    One distance pass: each query gets room for every particle of its 3 x 3 cell block
+    (counted from the cell sizes alone), fills it, and the rows are then packed.
     """
     inv = 1.0 / rc
     ncx = max(1, int((hi_x - lo_x) * inv) + 1)
     ncy = max(1, int((hi_y - lo_y) * inv) + 1)
     order, cstart = bin_particles(pos, npart, lo_x, lo_y, inv, ncx, ncy)
     rc2 = rc * rc
+    room = np.zeros(nq + 1, np.int64)
+    for i in numba.prange(nq):
+        cx, cy = _cell_of(qpos[i, 0], qpos[i, 1], lo_x, lo_y, inv, ncx, ncy)
+        total = 0
+        for ny in range(max(cy - 1, 0), min(cy + 2, ncy)):
+            c0 = max(cx - 1, 0) + ncx * ny
+            c1 = min(cx + 2, ncx) + ncx * ny
+            total += cstart[c1] - cstart[c0]
+        room[i + 1] = total
+    for i in range(nq):
+        room[i + 1] += room[i]
+    scratch = np.empty(room[nq], np.int64)
     count = np.zeros(nq + 1, np.int64)
-    for phase in range(2):
-        if phase == 1:
-            for i in range(nq):
-                count[i + 1] += count[i]
-            idx = np.empty(count[nq], np.int64)
-        else:
-            idx = np.empty(0, np.int64)
-        for i in numba.prange(nq):
-            xi = qpos[i, 0]
-            yi = qpos[i, 1]
-            cx, cy = _cell_of(xi, yi, lo_x, lo_y, inv, ncx, ncy)
-            k = count[i] if phase == 1 else 0
-            found = 0
-            for ny in range(max(cy - 1, 0), min(cy + 2, ncy)):
-                for nx in range(max(cx - 1, 0), min(cx + 2, ncx)):
-                    c = nx + ncx * ny
-                    for s in range(cstart[c], cstart[c + 1]):
-                        j = order[s]
-                        if self_query and j == i:
-                            continue
-                        dx = xi - pos[j, 0]
-                        dy = yi - pos[j, 1]
-                        if dx * dx + dy * dy < rc2:
-                            if phase == 1:
-                                idx[k] = j
-                                k += 1
-                            else:
-                                found += 1
-            if phase == 0:
-                count[i + 1] = found
+    for i in numba.prange(nq):
+        xi = qpos[i, 0]
+        yi = qpos[i, 1]
+        cx, cy = _cell_of(xi, yi, lo_x, lo_y, inv, ncx, ncy)
+        k = room[i]
+        for ny in range(max(cy - 1, 0), min(cy + 2, ncy)):
+            # the cells of a row of the block are contiguous in the sorted order
+            for s in range(cstart[max(cx - 1, 0) + ncx * ny], cstart[min(cx + 2, ncx) + ncx * ny]):
+                j = order[s]
+                dx = xi - pos[j, 0]
+                dy = yi - pos[j, 1]
+                if dx * dx + dy * dy < rc2 and not (self_query and j == i):
+                    scratch[k] = j
+                    k += 1
+        count[i + 1] = k - room[i]
+    for i in range(nq):
+        count[i + 1] += count[i]
+    idx = np.empty(count[nq], np.int64)
+    for i in numba.prange(nq):
+        n_i = count[i + 1] - count[i]
+        idx[count[i]:count[i] + n_i] = scratch[room[i]:room[i] + n_i]
     return count, idx
 
 

@@ -84,6 +84,12 @@ class Simulation:
             return paper
         return prm["dt_factor"] * self.cfl_time_step()
 
+    def verlet_skin(self, dt):
+        """max(skin_factor h, 8 U dt): a particle at the reference speed crosses half the
+        skin in no fewer than 4 steps, so lists are rebuilt rarely whatever dt (ISPH's
+        paper step is 100 WCSPH steps). Speed only: every pair within 2h is listed."""
+        return max(self.prm["skin_factor"] * self.h, 8.0 * self.scene.U * dt)
+
     def cfl_time_step(self):
         """min(cfl h / v_signal, visc_cfl h^2 / nu_eff), v_signal = c + U (WCSPH) or U (ISPH)."""
         v = self.scene.U + (self.c if self.method_name == "wcsph" else 0.0)
@@ -115,6 +121,7 @@ def integrate(sim, t_end, t_out, n_samples, on_sample, progress=None, resumed=Fa
     """
     if not resumed:
         sim.dt = sim.time_step()
+        sim.skin = sim.verlet_skin(sim.dt)
         sim.method.prime(sim)
         on_sample(sim, 0.0 in t_out)
     dt_max = sim.dt
