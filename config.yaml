@@ -33,12 +33,12 @@ campaigns:                  # studies beyond the paper; list values are swept (o
       - {method: wcsph, dt_mode: cfl, dt_factor: [0.5, 1, 1.5, 2, 3, 4], c_factor: [5, 10, 20, 40]}
       - {method: isph, dt_mode: cfl, dt_factor: [0.5, 1, 2, 4, 8]}
       - {method: [wcsph, isph], Re: [100, 400, 1000, 3200, 5000]}
-  time_vs_error:            # `snakemake --cores 2 time_vs_error`
-    grids:
-      - {scene: cavity, method: [wcsph, isph], dt_mode: cfl, n: [400, 900, 1600, 3600, 6400, 14400]}
-      - {scene: cavity, method: isph, dt_mode: paper, n: [400, 900, 1600, 3600, 6400, 14400]}
-      - {scene: cavity, method: wcsph, dt_mode: paper, n: [400, 900, 1600, 3600]}
-      - {scene: couette, method: [wcsph, isph], n: [400, 900, 1600, 3600, 6400, 14400]}
+  time_vs_error:            # `snakemake --cores 2 time_vs_error` (N = 14400 WCSPH and the
+    grids:                  # 1.7e6-step paper-dt WCSPH at N = 900 left out: hours on 2 cores)
+      - {scene: cavity, method: wcsph, dt_mode: cfl, n: [400, 900, 1600, 3600, 6400]}
+      - {scene: cavity, method: isph, dt_mode: [paper, cfl], n: [400, 900, 1600, 3600, 6400, 14400]}
+      - {scene: cavity, method: wcsph, dt_mode: paper, n: [400, 1600, 3600]}
+      - {scene: couette, method: [wcsph, isph], n: [400, 900, 1600, 3600, 6400]}
   variants:                 # `snakemake --cores 2 variants`
     base: {scene: cavity, n: 3600}
     grids:
