@@ -20,12 +20,13 @@ params:                     # any other sphstudy parameter (sphstudy run --set K
   all: {}                   # for every run
   wcsph: {}                 # for WCSPH runs only
   isph: {}                  # for ISPH runs only
-variants:                   # named option sets beyond paper mode ({} = paper mode)
-  paper: {}
-  cfl: {dt_mode: cfl}                       # the CFL and viscous dt limits
-  wcsph_delta: {dt_mode: cfl, delta: 0.1}   # delta-SPH density diffusion
-  isph_shift: {shifting: 2}                 # ISPH particle shifting
-  isph_shift_dc: {shifting: 2, density_correction: 0.05}  # + Pozorski-Wawrenczuk
+variants:                   # named option sets beyond paper mode ({} = paper mode); every
+  paper: {}                 # variant uses the consistent viscous operator (Couette bounds)
+  wcsph_cfl: {dt_mode: cfl, viscous: morris, viscous_normalise: true}
+  wcsph_delta: {dt_mode: cfl, delta: 0.1, viscous: morris, viscous_normalise: true}
+  isph_shift: {shifting: 2, viscous: morris, viscous_normalise: true}
+  isph_shift_dc: {shifting: 2, density_correction: 0.05, viscous: morris, viscous_normalise: true}
+  isph_best: {shifting: 2, h_factor: 1.5, viscous: morris, viscous_normalise: true}
 campaigns:                  # studies beyond the paper; list values are swept (one run each)
   stability:                # `snakemake --cores 2 stability`
     base: {scene: cavity, n: 1600, t_end: 10, n_samples: 50}   # samples every 0.2 > dt
@@ -39,13 +40,16 @@ campaigns:                  # studies beyond the paper; list values are swept (o
       - {scene: cavity, method: isph, dt_mode: [paper, cfl], n: [400, 900, 1600, 3600, 6400, 14400]}
       - {scene: cavity, method: wcsph, dt_mode: paper, n: [400, 1600, 3600]}
       - {scene: couette, method: [wcsph, isph], n: [400, 900, 1600, 3600, 6400]}
-  variants:                 # `snakemake --cores 2 variants`
-    base: {scene: cavity, n: 3600}
-    grids:
-      - {method: wcsph, variant: [paper, cfl, wcsph_delta]}
-      - {method: isph, variant: [paper, isph_shift, isph_shift_dc]}
+  variants:                 # `snakemake --cores 2 variants`: cavity N = 3600 at t = 55, and
+    grids:                  # each variant's Couette and Re = 100 checks
+      - {scene: cavity, n: 3600, method: wcsph, variant: [paper, wcsph_cfl, wcsph_delta]}
+      - {scene: cavity, n: 3600, method: isph, variant: [paper, isph_shift, isph_shift_dc, isph_best]}
+      - {scene: couette, n: [1600, 3600], method: wcsph, variant: [wcsph_cfl, wcsph_delta]}
+      - {scene: couette, n: [1600, 3600], method: isph, variant: [isph_shift, isph_shift_dc, isph_best]}
+      - {scene: cavity, n: 1600, Re: [100], t_end: [10], method: wcsph, variant: [wcsph_cfl, wcsph_delta]}
+      - {scene: cavity, n: 1600, Re: [100], t_end: [10], method: isph, variant: [isph_shift, isph_shift_dc, isph_best]}
   convergence:              # `snakemake --cores 2 convergence`
-    base: {scene: cavity, method: isph, variant: isph_shift}
+    base: {scene: cavity, method: isph, variant: isph_best}
     grids:
       - {n: [1600, 3600, 6400, 14400]}
 resources:                  # per run, for cluster executors (workflow/profiles/slurm)

@@ -8,7 +8,9 @@ list-valued entries are swept (cartesian product) over a base, giving one run pe
           - {method: isph, dt_mode: cfl, dt_factor: [0.5, 1, 2, 4, 8]}
 
 Keys of a point: ``scene``, ``method``, ``n``, ``variant`` (a named option set of
-``variants:``, recorded in the output) and any ``sphstudy run --set`` parameter. A point
+``variants:``, recorded in the output) and any ``sphstudy run --set`` parameter. A run is
+named by its scene, method and N and by every list-valued key (a one-element list names a
+run without sweeping it). A point
 whose parameters are exactly those of a run of the main study reuses that run's file.
 """
 import itertools
@@ -42,7 +44,7 @@ def _points(grid):
     keys = list(grid)
     values = [v if isinstance(v, list) else [v] for v in grid.values()]
     for combo in itertools.product(*values):
-        yield dict(zip(keys, combo)), [k for k, v in zip(keys, values) if len(v) > 1]
+        yield dict(zip(keys, combo)), [k for k in keys if isinstance(grid[k], list)]
 
 
 def _name(point, swept):

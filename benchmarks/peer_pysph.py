@@ -1,0 +1,143 @@
+"""Time-to-solution against the peer PySPH on the lid-driven cavity (Re = 1000, t = 55).
+
+    python benchmarks/peer_pysph.py [--threads 2] [--tf 55] [--skip-peer]
+                                    [--ours "isph 3600 shifting=2 h_factor=1.5"] ...
+
+PySPH 1.0b2 is kept out of the project's dependencies: this script installs it into its own
+virtual environment (benchmarks/.peer-venv, built from source, a few minutes, once) and runs
+its cavity example with its default transport-velocity scheme:
+``pysph run cavity --re 1000 --nx 60 --tf 55 --openmp`` (3600 fluid particles).
+Its Ghia errors are computed by our code (the same centreline interpolation and Ghia
+points as our runs, diagnostics.py) on each of its last 5 outputs and averaged. Then each
+``--ours`` configuration (method, N, parameters) runs to the same t_end on the same cores.
+Writes results/benchmarks/peer.csv: wall time and Ghia rms errors of each, and the ratio of
+PySPH's wall time to ours.
+"""
+import argparse
+import glob
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+ROOT = Path(__file__).resolve().parents[1]
+VENV = ROOT / "benchmarks" / ".peer-venv"
+PYSPH = "pysph==1.0b2"
+
+
+def ensure_pysph():
+    py = VENV / "bin" / "python"
+    if not py.exists():
+        subprocess.run([sys.executable, "-m", "venv", str(VENV)], check=True)
+    if subprocess.run([str(py), "-c", "import pysph"], capture_output=True).returncode:
+        subprocess.run([str(py), "-m", "pip", "install", "-q", PYSPH], check=True)
+    return py
+
+
+def run_pysph(py, out, tf, threads):
+    env = dict(os.environ, OMP_NUM_THREADS=str(threads))
+    cmd = [str(VENV / "bin" / "pysph"), "run", "cavity", "--re", "1000", "--nx", "60",
+           "--tf", str(tf), "--openmp", "-d", str(out)]
+    t0 = time.perf_counter()
+    subprocess.run(cmd, check=True, env=env, stdout=subprocess.DEVNULL)
+    return time.perf_counter() - t0
+
+
+EXPORT = """
+import sys, numpy as np
+from pysph.solver.utils import load
+for i, f in enumerate(sys.argv[2:]):
+    d = load(f)
+    a = d["arrays"]["fluid"]
+    np.savez(f"{sys.argv[1]}/peer_{i}.npz", x=a.x, y=a.y, u=a.u, v=a.v, m=a.m, rho=a.rho,
+             t=d["solver_data"]["t"])
+"""
+
+
+def peer_errors(py, out):
+    """Ghia rms errors (u, v) of PySPH's last five outputs, by our interpolation."""
+    files = sorted(glob.glob(f"{out}/cavity_*.*5")) or sorted(glob.glob(f"{out}/cavity_*.npz"))
+    files = sorted(files, key=lambda f: int(Path(f).stem.split("_")[-1]))[-5:]
+    subprocess.run([str(py), "-c", EXPORT, str(out), *files], check=True)
+    errs = [particle_ghia_errors(np.load(f"{out}/peer_{i}.npz")) for i in range(len(files))]
+    return np.mean(errs, axis=0), len(files)
+
+
+def particle_ghia_errors(d):
+    """Our centreline profiles and Ghia errors for a foreign particle set (fluid only):
+    the particles are put into a cavity Simulation, ghosts and all, as if it were ours."""
+    import xarray as xr
+
+    from sphstudy import diagnostics
+    from sphstudy.run import resolve
+    from sphstudy.solver import Simulation
+    from sphstudy.verlet import rebuild
+
+    n = len(d["x"])
+    sc, side, prm = resolve("cavity", "wcsph", int(round(np.sqrt(n))) ** 2, {})
+    sim = Simulation(sc, "wcsph", side, prm)
+    sim.pos = np.column_stack([d["x"], d["y"]]).astype(float)
+    sim.vel = np.column_stack([d["u"], d["v"]]).astype(float)
+    sim.rho, sim.m = d["rho"].astype(float), d["m"].astype(float)
+    sim.p = np.zeros(n)
+    sim.n = n
+    sim.nb = rebuild(sim.pos, sim.vel, sim.rho, sim.p, sim.m, n, sim.lo, sim.hi, sim.periodic,
+                     sim.wall_on, sim.wall_vel, sim.corner_mode, 2.0 * sim.h + sim.skin)
+    coords, fields = sc.profile(sim)
+    ds = xr.Dataset({k: (("t_out",) + dims, v[None]) for k, (dims, v) in fields.items()},
+                    coords=coords)
+    e = diagnostics.ghia_errors(ds, 1000)
+    return e["ghia_u_rms"], e["ghia_v_rms"]
+
+
+def run_ours(spec, tf, threads):
+    import sphstudy
+    method, n, *sets = spec.split()
+    params = dict(s.split("=", 1) for s in sets)
+    sphstudy.run("cavity", method, 400, t_end=0.01, dt_mode="cfl", n_samples=1)   # compile
+    t0 = time.perf_counter()
+    ds = sphstudy.run("cavity", method, int(n), t_end=tf, threads=threads, n_samples=20,
+                      **params)
+    wall = time.perf_counter() - t0
+    return wall, ds.attrs["ghia_u_rms"], ds.attrs["ghia_v_rms"], ds.attrs["status"]
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--tf", type=float, default=55.0)
+    ap.add_argument("--skip-peer", action="store_true", help="only our runs")
+    ap.add_argument("--ours", action="append",
+                    default=None, help='"method N key=value ..." (repeatable)')
+    args = ap.parse_args()
+    ours = args.ours or ["isph 3600 shifting=2 h_factor=1.5"]
+    rows = []
+    if not args.skip_peer:
+        py = ensure_pysph()
+        out = ROOT / "results" / "benchmarks" / "peer_pysph_output"
+        wall = run_pysph(py, out, args.tf, args.threads)
+        (eu, ev), k = peer_errors(py, out)
+        rows.append({"code": f"PySPH 1.0b2 TVF nx=60 ({k} last outputs)", "wall_s": wall,
+                     "ghia_u_rms": eu, "ghia_v_rms": ev, "status": "completed"})
+        print(rows[-1], flush=True)
+    for spec in ours:
+        wall, eu, ev, status = run_ours(spec, args.tf, args.threads)
+        rows.append({"code": f"sphstudy {spec}", "wall_s": wall, "ghia_u_rms": eu,
+                     "ghia_v_rms": ev, "status": status})
+        print(rows[-1], flush=True)
+    df = pd.DataFrame(rows)
+    df["threads"] = args.threads
+    df["t_end"] = args.tf
+    if not args.skip_peer:
+        df["pysph_time_over_this"] = df["wall_s"].iloc[0] / df["wall_s"]
+    os.makedirs(ROOT / "results" / "benchmarks", exist_ok=True)
+    df.to_csv(ROOT / "results" / "benchmarks" / "peer.csv", index=False)
+    print(df.to_string(index=False))
+
+
+if __name__ == "__main__":
+    main()
