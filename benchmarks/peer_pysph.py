@@ -35,6 +35,8 @@ def ensure_pysph():
         subprocess.run([sys.executable, "-m", "venv", str(VENV)], check=True)
     if subprocess.run([str(py), "-c", "import pysph"], capture_output=True).returncode:
         subprocess.run([str(py), "-m", "pip", "install", "-q", PYSPH], check=True)
+        # its cyarray wheel is built against numpy 1.x headers: numpy 2 fails to import it
+        subprocess.run([str(py), "-m", "pip", "install", "-q", "numpy<2"], check=True)
     return py
 
 

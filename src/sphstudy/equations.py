@@ -221,3 +221,23 @@ def concentration_gradient(pos, m, rho, n, start, idx, h, out):
                 gy += c * dy
         out[i, 0] = gx
         out[i, 1] = gy
+
+
+def acoustic_dt_limit(h_factor, reach=8, n_k=61):
+    """Largest stable c dt / dx of the linearised WCSPH scheme on the square lattice.
+
+    Sound waves exp(i k.x) see the pair-sum gradient (3.12) and divergence (3.8) through
+    the symbol G(k) = sum_b V_b F(r_b) r_b sin(k.r_b), so omega(k) = c |G(k)|; velocity
+    Verlet is stable for omega dt < 2, i.e. c dt / dx < 2 / max_k |G(k)| dx.
+    """
+    h = h_factor
+    k = np.arange(-reach, reach + 1, dtype=float)
+    x, y = (a.ravel() for a in np.meshgrid(k, k))
+    keep = (x != 0) | (y != 0)
+    x, y = x[keep], y[keep]
+    fr = np.array([f(math.hypot(a, b), h) for a, b in zip(x, y)])
+    g = 0.0
+    for kx in np.linspace(0.0, math.pi, n_k):
+        s = np.sin(kx * x[:, None] + np.linspace(0.0, math.pi, n_k)[None, :] * y[:, None])
+        g = max(g, float(np.max(np.hypot((fr * x) @ s, (fr * y) @ s))))
+    return 2.0 / g
