@@ -127,34 +127,48 @@ def _ghia_rms(df):
     return np.maximum(df["ghia_u_rms"].astype(float), df["ghia_v_rms"].astype(float))
 
 
+STEADY = 0.01   # steady-state indicator |dE/dt|/E below which a run counts as steady
+
+
 def stability_map(df, runs):
-    """Outcome of every stability run: WCSPH over dt/dt_CFL x c/U, ISPH over dt/dt_CFL,
-    both over Re; colour = final density RMS (stable), red cross = diverged (its time)."""
-    fig, axes = plt.subplots(1, 3, figsize=(16, 4.8))
-    num = lambda s: s.astype(float)  # noqa: E731
-    sweeps = (("wcsph", "dt_factor", "c_factor", axes[0]),
-              ("isph", "dt_factor", None, axes[1]))
-    for method, xkey, ykey, ax in sweeps:
+    """Outcome of every stability run: WCSPH over dt/dt_CFL x c/U (with the linear
+    acoustic limit of equations.acoustic_dt_limit), ISPH over dt/dt_CFL, both over Re.
+    Colour: final density RMS (stable runs); red cross: diverged, with its time."""
+    from .equations import acoustic_dt_limit
+    fig, axes = plt.subplots(1, 3, figsize=(17, 5))
+    ok_all = ~df["diverged"].to_numpy(bool)
+    rms = np.log10(df["density_rms_final"].astype(float)[ok_all])
+    norm = matplotlib.colors.Normalize(rms.min(), rms.max()) if len(rms) else None
+    for method, ykey, ax in (("wcsph", "c_factor", axes[0]), ("isph", None, axes[1])):
         d = df[(df["method"] == method) & (df["dt_mode"] == "cfl")]
         if d.empty:
             ax.set_visible(False)
             continue
-        y = num(d[ykey]) if ykey else np.zeros(len(d))
+        x = d["dt_factor"].astype(float).to_numpy()
+        y = d[ykey].astype(float).to_numpy() if ykey else np.ones(len(d))
         ok = ~d["diverged"].to_numpy(bool)
-        sc = ax.scatter(num(d[xkey])[ok], y[ok], c=np.log10(d["density_rms_final"][ok]),
-                        s=120, cmap="viridis", edgecolor="k")
-        ax.scatter(num(d[xkey])[~ok], y[~ok], marker="x", s=120, c="red")
-        for xv, yv, t in zip(num(d[xkey])[~ok], y[~ok], d["t_diverged"][~ok]):
-            ax.annotate(f"t={t:.2g}", (xv, yv), textcoords="offset points", xytext=(6, 6),
+        sc = ax.scatter(x[ok], y[ok], c=np.log10(d["density_rms_final"].astype(float)[ok]),
+                        norm=norm, s=140, cmap="viridis", edgecolor="k", zorder=3)
+        ax.scatter(x[~ok], y[~ok], marker="x", s=140, c="red", zorder=3)
+        for xv, yv, t in zip(x[~ok], y[~ok], d["t_diverged"].astype(float)[~ok]):
+            ax.annotate(f"t={t:.2g}", (xv, yv), textcoords="offset points", xytext=(7, 5),
                         fontsize=7, color="red")
-        ax.set_xscale("log", base=2)
+        ax.set_xscale("log", base=2), ax.set_xticks(sorted(set(x)), [f"{v:g}" for v in sorted(set(x))])
         ax.set_xlabel("dt / dt_CFL")
         if ykey:
-            ax.set_yscale("log", base=2), ax.set_ylabel("c / U")
+            h_factor = float(d["h_factor"].iloc[0]) if "h_factor" in d else 2.0
+            cs = np.array(sorted(set(y)))
+            # dt_CFL = cfl h / (c + U): the acoustic limit c dt/dx < L reads
+            # dt/dt_CFL < L (c + U) / (cfl h_factor c)
+            limit = acoustic_dt_limit(h_factor) * (cs + 1.0) / (0.25 * h_factor * cs)
+            ax.plot(limit, cs, "k--", label="linear acoustic limit (Verlet)")
+            ax.set_yscale("log", base=2), ax.set_yticks(cs, [f"{v:g}" for v in cs])
+            ax.set_ylabel("c / U"), ax.legend(fontsize=7, loc="lower right")
         else:
             ax.set_yticks([])
-        ax.set_title(f"{method.upper()}: stable (colour) / diverged (x)")
-        fig.colorbar(sc, ax=ax, label="log10 density RMS at t_end")
+        ax.set_title(f"{method.upper()}, cavity N={int(d['n_particles'].iloc[0])}, "
+                     f"t_end={float(d['t_end'].iloc[0]):g}")
+        fig.colorbar(sc, ax=ax, label="log10 density RMS at t_end (stable runs)")
     ax = axes[2]
     d = df[df["dt_mode"] == "paper"]
     for method, mk in (("wcsph", "o"), ("isph", "s")):
@@ -162,11 +176,17 @@ def stability_map(df, runs):
         if m.empty:
             continue
         ok = ~m["diverged"].to_numpy(bool)
-        ax.plot(num(m["Re"])[ok], _ghia_rms(m)[ok], mk + "-", label=f"{method.upper()}")
-        ax.plot(num(m["Re"])[~ok], np.full((~ok).sum(), 1.0), "rx", ms=10)
+        re = m["Re"].astype(float).to_numpy()
+        err = _ghia_rms(m).to_numpy()
+        steady = m["steady_indicator_final"].astype(float).to_numpy() < STEADY
+        line, = ax.plot(re[ok], err[ok], mk + "-", mfc="none", label=method.upper())
+        ax.plot(re[ok & steady], err[ok & steady], mk, c=line.get_color())
+        ax.plot(re[~ok], np.full((~ok).sum(), 1.0), "rx", ms=10)
     ax.set_xscale("log"), ax.set_yscale("log")
     ax.set_xlabel("Re"), ax.set_ylabel("Ghia rms error at t_end (max of u, v)")
-    ax.set_title("default dt over Re (x: diverged)"), ax.legend()
+    ax.set_title(f"paper dt over Re (filled: steady, |dE/dt|/E < {STEADY:g}; x: diverged)",
+                 fontsize=9)
+    ax.legend()
     fig.tight_layout()
     return fig
 

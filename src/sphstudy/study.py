@@ -29,7 +29,7 @@ def summary_table(paths):
     return df[["variant"] + COLUMNS + ["file"]]
 
 
-KEY_PARAMS = ("dt_mode", "dt_factor", "c_factor", "Re")
+KEY_PARAMS = ("dt_mode", "dt_factor", "c_factor", "Re", "t_end", "h_factor")
 
 
 def campaign_table(paths, names):
