@@ -34,11 +34,11 @@ campaigns:                  # studies beyond the paper; list values are swept (o
       - {method: wcsph, dt_mode: cfl, dt_factor: [0.5, 1, 1.5, 2, 3, 4, 6, 8], c_factor: [5, 10, 20, 40]}
       - {method: isph, dt_mode: cfl, dt_factor: [0.5, 1, 2, 4, 8]}
       - {method: [wcsph, isph], Re: [100, 400, 1000, 3200, 5000]}
-  time_vs_error:            # `snakemake --cores 2 time_vs_error` (N = 14400 WCSPH and the
-    grids:                  # 1.7e6-step paper-dt WCSPH at N = 900 left out: hours on 2 cores)
-      - {scene: cavity, method: wcsph, dt_mode: cfl, n: [400, 900, 1600, 3600, 6400]}
-      - {scene: cavity, method: isph, dt_mode: [paper, cfl], n: [400, 900, 1600, 3600, 6400, 14400]}
-      - {scene: cavity, method: wcsph, dt_mode: paper, n: [400, 1600, 3600]}
+  time_vs_error:            # `snakemake --cores 2 time_vs_error` (left out for cost on 2 cores:
+    grids:                  # N = 14400, and the 1.7e6-step paper-dt WCSPH at N = 900 and 6400)
+      - {scene: cavity, method: wcsph, dt_mode: [cfl], n: [400, 900, 1600, 3600]}
+      - {scene: cavity, method: isph, dt_mode: [paper, cfl], n: [400, 900, 1600, 3600, 6400]}
+      - {scene: cavity, method: wcsph, dt_mode: [paper], n: [400, 1600, 3600]}
       - {scene: couette, method: [wcsph, isph], n: [400, 900, 1600, 3600, 6400]}
   variants:                 # `snakemake --cores 2 variants`: cavity N = 3600 at t = 55, and
     grids:                  # each variant's Couette and Re = 100 checks

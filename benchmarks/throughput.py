@@ -5,6 +5,7 @@ Writes results/benchmarks/throughput.csv. Run on a quiet machine; ratios within 
 are what to compare.
 """
 import os
+import subprocess
 import sys
 import time
 
@@ -14,6 +15,26 @@ import pandas as pd
 import sphstudy
 
 THREADS = [int(t) for t in sys.argv[1:]] or [1, 2]
+FIRST_STEP = """
+import sphstudy
+from sphstudy.run import resolve
+from sphstudy.solver import Simulation
+sc, side, prm = resolve("cavity", "wcsph", 3600, {})
+sim = Simulation(sc, "wcsph", side, prm)
+sim.dt = sim.time_step()
+sim.skin = sim.verlet_skin(sim.dt)
+sim.method.prime(sim)
+sim.method.advance(sim, 1, sim.dt)
+"""
+
+
+def first_step_seconds():
+    """Wall seconds for a new process to import sphstudy, set up the N = 3600 cavity and
+    take its first step (the numba cache is warm after the runs above)."""
+    t0 = time.perf_counter()
+    subprocess.run([sys.executable, "-c", FIRST_STEP], check=True)
+    return time.perf_counter() - t0
+
 SIZES = [400, 1600, 3600, 14400, 57600]
 STEPS = {"wcsph": 400, "isph": 100}
 rows = []
@@ -38,6 +59,7 @@ for threads in THREADS:
             print(row, flush=True)
 df = pd.DataFrame(rows)
 df["compile_s"] = compile_s
+df["second_process_first_step_s"] = first_step_seconds()
 for (method, threads), g in df.groupby(["method", "threads"]):
     big = g[g.N >= 1600]
     slope = np.polyfit(np.log(big.N), np.log(big.ms_per_step), 1)[0]

@@ -79,6 +79,10 @@ BAD = {
         {"scene": "cavity", "method": "wcsph", "n": 256, "dt_factor": [1, -2]}]}}},
         "campaigns.stability.grids[0].dt_factor"),
     "variant: unknown parameter": ({"variants": {"x": {"shiftng": 2}}}, "variants.x.shiftng"),
+    "campaign: two runs, one name": ({"campaigns": {"time_vs_error": {"grids": [
+        {"scene": "cavity", "method": "isph", "n": [256], "dt_mode": "cfl"},
+        {"scene": "cavity", "method": "isph", "n": [256], "dt_mode": "paper"}]}}},
+        "a second, different run named cavity_isph_N256"),
 }
 
 

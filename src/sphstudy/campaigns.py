@@ -92,7 +92,11 @@ def campaign_runs(cfg, campaign):
                     convert(key, value)
                 except ParameterError as err:
                     raise ParameterError(f"{where}.{key}: {err}") from None
-            runs[_name(point, swept)] = (point["scene"], point["method"], n, params)
+            name = _name(point, swept)
+            if name in runs and runs[name][3] != params:
+                raise ParameterError(f"{where}: a second, different run named {name}; "
+                                     "give the key that differs as a list to name it")
+            runs[name] = (point["scene"], point["method"], n, params)
     return runs
 
 
