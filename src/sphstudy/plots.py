@@ -234,28 +234,34 @@ def time_vs_error(df, runs):
 
 
 def variants_ghia(df, runs):
-    """Centreline profiles of each variant against Ghia, and per variant the rms errors
-    and the density RMS."""
-    fig, (au, av, ab) = plt.subplots(1, 3, figsize=(17, 5))
-    re = None
-    for name, ds in runs.items():
+    """Cavity runs of the variants at their largest N and Re = 1000: centreline profiles
+    against Ghia, and per variant the Ghia rms errors and the density RMS at t_end. (The
+    variants' Couette and Re = 100 checks are rows of the table.)"""
+    cav = df[(df["scene"] == "cavity") & (df["Re"].astype(float) == 1000.0)]
+    cav = cav[cav["n_particles"] == cav["n_particles"].max()]
+    fig, (au, av, ab) = plt.subplots(1, 3, figsize=(17, 5.5))
+    for name in cav["name"]:
+        ds = runs[name]
         if ds.attrs["status"] != "completed":
             continue
-        re = ds.attrs["Re"]
-        au.plot(ds["u_vertical"].values[-1], ds["y_line"], label=name)
-        av.plot(ds["x_line"], ds["v_horizontal"].values[-1], label=name)
-    if re is not None:
-        y, u, _ = ghia(re, "u")
-        x, v, _ = ghia(re, "v")
-        au.plot(u, y, "ks", mfc="none", label="Ghia et al. 1982")
-        av.plot(x, v, "ks", mfc="none", label="Ghia et al. 1982")
+        label = f"{ds.attrs['method'].upper()} {ds.attrs.get('variant', 'paper')}"
+        au.plot(ds["u_vertical"].values[-1], ds["y_line"], label=label)
+        av.plot(ds["x_line"], ds["v_horizontal"].values[-1], label=label)
+    y, u, _ = ghia(1000, "u")
+    x, v, _ = ghia(1000, "v")
+    au.plot(u, y, "ks", mfc="none", label="Ghia et al. 1982")
+    av.plot(x, v, "ks", mfc="none", label="Ghia et al. 1982")
+    n = cav["n_particles"].max() if len(cav) else 0
+    au.set_title(f"cavity Re = 1000, N = {n}, t = 55")
     au.set_xlabel("u(x=0.5)"), au.set_ylabel("y"), au.legend(fontsize=6)
     av.set_xlabel("x"), av.set_ylabel("v(y=0.5)")
-    k = np.arange(len(df))
-    ab.bar(k - 0.27, df["ghia_u_rms"].astype(float), 0.27, label="Ghia rms u")
-    ab.bar(k, df["ghia_v_rms"].astype(float), 0.27, label="Ghia rms v")
-    ab.bar(k + 0.27, df["density_rms_final"].astype(float), 0.27, label="density RMS")
-    ab.set_xticks(k, df["name"], rotation=60, ha="right", fontsize=6)
+    k = np.arange(len(cav))
+    labels = [f"{m.upper()} {v}" for m, v in zip(cav["method"], cav["variant"])]
+    ab.bar(k - 0.27, cav["ghia_u_rms"].astype(float), 0.27, label="Ghia rms u")
+    ab.bar(k, cav["ghia_v_rms"].astype(float), 0.27, label="Ghia rms v")
+    ab.bar(k + 0.27, cav["density_rms_final"].astype(float), 0.27, label="density RMS")
+    ab.axhline(0.042, color="grey", ls=":", lw=1, label="PySPH TVF u (0.042)")
+    ab.set_xticks(k, labels, rotation=45, ha="right", fontsize=7)
     ab.set_yscale("log"), ab.legend(fontsize=7)
     fig.tight_layout()
     return fig
