@@ -153,7 +153,8 @@ def stability_map(df, runs):
         for xv, yv, t in zip(x[~ok], y[~ok], d["t_diverged"].astype(float)[~ok]):
             ax.annotate(f"t={t:.2g}", (xv, yv), textcoords="offset points", xytext=(7, 5),
                         fontsize=7, color="red")
-        ax.set_xscale("log", base=2), ax.set_xticks(sorted(set(x)), [f"{v:g}" for v in sorted(set(x))])
+        ticks = sorted(set(x))
+        ax.set_xscale("log", base=2), ax.set_xticks(ticks, [f"{v:g}" for v in ticks])
         ax.set_xlabel("dt / dt_CFL")
         if ykey:
             h_factor = float(d["h_factor"].iloc[0]) if "h_factor" in d else 2.0

@@ -142,45 +142,38 @@ def face_divergence(ug, vg, dgx, dgy, px, py):
 
 
 @numba.njit(cache=True)
-def node_to_faces(ug, vg, px, py):
-    """Face-normal velocities: x-faces fx[j, k] (k = 0..ngx), y-faces fy[k, i]."""
-    ngy, ngx = ug.shape
+def _faces(a, b, cl, cr, dx, dy, px, py):
+    """(cl q_left + cr q_right) / d on every face: of the cell field a on the x-faces
+    fx[j, k] (k = 0..ngx) and of b on the y-faces fy[k, i]; zero on wall faces, wrapped
+    on periodic ones."""
+    ngy, ngx = a.shape
     fx = np.zeros((ngy, ngx + 1))
     fy = np.zeros((ngy + 1, ngx))
     for j in range(ngy):
         for k in range(ngx + 1):
             if 0 < k < ngx:
-                fx[j, k] = 0.5 * (ug[j, k - 1] + ug[j, k])
+                fx[j, k] = (cl * a[j, k - 1] + cr * a[j, k]) / dx
             elif px:
-                fx[j, k] = 0.5 * (ug[j, ngx - 1] + ug[j, 0])
+                fx[j, k] = (cl * a[j, ngx - 1] + cr * a[j, 0]) / dx
     for k in range(ngy + 1):
         for i in range(ngx):
             if 0 < k < ngy:
-                fy[k, i] = 0.5 * (vg[k - 1, i] + vg[k, i])
+                fy[k, i] = (cl * b[k - 1, i] + cr * b[k, i]) / dy
             elif py:
-                fy[k, i] = 0.5 * (vg[ngy - 1, i] + vg[0, i])
+                fy[k, i] = (cl * b[ngy - 1, i] + cr * b[0, i]) / dy
     return fx, fy
+
+
+@numba.njit(cache=True)
+def node_to_faces(ug, vg, px, py):
+    """Face-normal velocities, the average of the two cells: x-faces fx[j, k], y-faces fy[k, i]."""
+    return _faces(ug, vg, 0.5, 0.5, 1.0, 1.0, px, py)
 
 
 @numba.njit(cache=True)
 def face_gradient(p, dgx, dgy, px, py):
     """Pressure gradient on the faces (zero on wall faces: Neumann)."""
-    ngy, ngx = p.shape
-    gx = np.zeros((ngy, ngx + 1))
-    gy = np.zeros((ngy + 1, ngx))
-    for j in range(ngy):
-        for k in range(ngx + 1):
-            if 0 < k < ngx:
-                gx[j, k] = (p[j, k] - p[j, k - 1]) / dgx
-            elif px:
-                gx[j, k] = (p[j, 0] - p[j, ngx - 1]) / dgx
-    for k in range(ngy + 1):
-        for i in range(ngx):
-            if 0 < k < ngy:
-                gy[k, i] = (p[k, i] - p[k - 1, i]) / dgy
-            elif py:
-                gy[k, i] = (p[0, i] - p[ngy - 1, i]) / dgy
-    return gx, gy
+    return _faces(p, p, -1.0, 1.0, dgx, dgy, px, py)
 
 
 @numba.njit(cache=True, inline="always")
