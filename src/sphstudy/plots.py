@@ -127,7 +127,7 @@ def _ghia_rms(df):
     return np.maximum(df["ghia_u_rms"].astype(float), df["ghia_v_rms"].astype(float))
 
 
-STEADY = 0.01   # steady-state indicator |dE/dt|/E below which a run counts as steady
+STEADY = 0.05   # steady-state indicator |dE/dt|/E below which a run counts as steady
 
 
 def stability_map(df, runs):
