@@ -204,7 +204,8 @@ def _pareto(t, e):
 
 
 def time_vs_error(df, runs):
-    """Wall time against error, one marker per run (colour: method, shape: dt mode), the
+    """CPU time (the runs are single-threaded; wall time on a shared machine is noise) against
+    error, one marker per run (colour: method, shape: dt mode), the
     Pareto front of each method drawn: cavity (Ghia rms at t_end) and Couette (max error
     at t = 0.25)."""
     fig, axes = plt.subplots(1, 2, figsize=(13, 5))
@@ -216,7 +217,7 @@ def time_vs_error(df, runs):
             m = d[d["method"] == method]
             if m.empty:
                 continue
-            t, e = m["wall_time_s"].to_numpy(float), err(m).to_numpy(float)
+            t, e = m["cpu_time_s"].to_numpy(float), err(m).to_numpy(float)
             for mode, mk in (("paper", "o"), ("cfl", "^")):
                 sel = (m["dt_mode"] == mode).to_numpy()
                 ax.scatter(t[sel], e[sel], c=colour, marker=mk, s=50,
@@ -227,7 +228,7 @@ def time_vs_error(df, runs):
             front = _pareto(t, e)
             ax.step(t[front], e[front], where="post", c=colour, lw=1)
         ax.set_xscale("log"), ax.set_yscale("log")
-        ax.set_xlabel("wall time to t_end [s]"), ax.set_ylabel(label)
+        ax.set_xlabel("CPU time to t_end [s] (one thread)"), ax.set_ylabel(label)
         ax.set_title(f"{scene}: time against error (lines: Pareto fronts)")
         ax.legend(fontsize=7)
     fig.tight_layout()

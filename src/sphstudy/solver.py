@@ -85,10 +85,13 @@ class Simulation:
         return prm["dt_factor"] * self.cfl_time_step()
 
     def verlet_skin(self, dt):
-        """max(skin_factor h, 8 U dt): a particle at the reference speed crosses half the
-        skin in no fewer than 4 steps, so lists are rebuilt rarely whatever dt (ISPH's
-        paper step is 100 WCSPH steps). Speed only: every pair within 2h is listed."""
-        return max(self.prm["skin_factor"] * self.h, 8.0 * self.scene.U * dt)
+        """8 U dt within [skin_factor h, h/2]: a particle at the reference speed crosses half
+        the skin in about 4 steps, so lists are rebuilt rarely whatever dt (ISPH's paper step
+        is 100 WCSPH steps), and the lists stay within 1.56x the pairs within 2h (measured:
+        an uncapped skin made ISPH cost grow as N^1.5 at the paper's fixed dt). Speed only:
+        every pair within 2h is listed."""
+        return min(max(self.prm["skin_factor"] * self.h, 8.0 * self.scene.U * dt),
+                   0.5 * self.h)
 
     def cfl_time_step(self):
         """min(cfl h / v_signal, visc_cfl h^2 / nu_eff), v_signal = c + U (WCSPH) or U (ISPH)."""
