@@ -10,8 +10,8 @@ list-valued entries are swept (cartesian product) over a base, giving one run pe
 Keys of a point: ``scene``, ``method``, ``n``, ``variant`` (a named option set of
 ``variants:``, recorded in the output) and any ``sphstudy run --set`` parameter. A run is
 named by its scene, method and N and by every list-valued key (a one-element list names a
-run without sweeping it). A point
-whose parameters are exactly those of a run of the main study reuses that run's file.
+run without sweeping it). A point whose parameters are exactly those of a run of the main
+study (or of an earlier campaign) reuses that run's file.
 """
 import itertools
 import math
@@ -21,7 +21,6 @@ from .scenes import SCENES
 from .solver import METHODS
 
 POINT_KEYS = ("scene", "method", "n", "variant")
-STUDY_KEYS = ("t_end", "t_out", "dt", "dt_mode", "threads", "poisson_solver")
 
 
 def study_params(cfg, scene, method):
