@@ -26,6 +26,8 @@ DEFAULTS = {
     "viscous": "cleary",    # (3.13) Cleary-Monaghan | morris
     "viscous_normalise": False,  # scale the operator to be exact for quadratics on the lattice
     "density": "continuity",  # (3.8) | summation (3.9)
+    "integrator": "auto",   # WCSPH: kdk (two pair passes/step) | ab3 (one) | auto (ab3 where
+                            # stable with margin 2, e.g. the paper's cavity dt; else kdk)
     "corner": "paper",      # corner image velocity: (5.2) as printed | lid
     "Re": None,             # Reynolds number; scene default
     "t_end": None,          # scene default
@@ -57,7 +59,7 @@ BOOLEAN = {"viscous_normalise"}
 CHOICES = {"viscous": tuple(VISCOUS), "density": ("continuity", "summation"),
            "corner": tuple(CORNERS), "dt_mode": ("paper", "cfl"),
            "poisson_solver": ("spectral", "sor"),
-           "isph_gradient": ("grid", "sph")}
+           "isph_gradient": ("grid", "sph"), "integrator": ("auto", "kdk", "ab3")}
 NONNEGATIVE = {"background_pressure", "stop_at_steady", "delta", "shifting", "density_correction", "threads"}
 POSITIVE = {"h_factor", "c_factor", "gamma", "rho0", "Re", "t_end", "dt", "dt_factor", "cfl",
             "visc_cfl", "skin_factor", "poisson_tol", "grid_factor", "rho_dev_max",
@@ -142,6 +144,9 @@ def resolve(scene, method, n, params):
     if any(t < 0 for t in t_out):
         raise ParameterError("t_out must be >= 0")
     prm["t_out"] = tuple(sorted(set(t_out) | {prm["t_end"]}))
+    if prm["integrator"] == "ab3" and prm["density"] == "summation":
+        raise ParameterError("integrator=ab3 needs density=continuity (summation density "
+                             "is a function of the positions, not a rate to integrate)")
     return sc, side, prm
 
 

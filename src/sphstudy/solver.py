@@ -36,8 +36,8 @@ class Simulation:
         self.eta2 = prm["eta2_factor"] * self.h ** 2
         self.c = prm["c_factor"] * scene.U
         self.skin = prm["skin_factor"] * self.h
-        self.viscous_form, visc_cfl = VISCOUS[prm["viscous"]]
-        self.visc_cfl = prm["visc_cfl"] or visc_cfl
+        self.viscous_form, self.visc_cfl_default = VISCOUS[prm["viscous"]]
+        self.visc_cfl = prm["visc_cfl"] or self.visc_cfl_default
         # optional consistency fix: scale the operator so it is exact for quadratic fields
         # on the particle lattice (removes the fixed-h/dx and eta^2 deficit, see equations)
         self.viscous_scale = 1.0

@@ -16,6 +16,20 @@ For the pressure-density pair this is velocity Verlet (symplectic, stable for c 
 the density rate is taken at mid-step positions -- taken at end-of-step positions it
 drifts (docs/architecture.md). The viscous term is midpoint-centred with a lagged predictor
 (second order; stable for nu dt / h^2 <= 1/8).
+
+``integrator: ab3`` takes one pair pass per step instead of two: the third-order
+Adams-Bashforth scheme on the whole state y = (x, u, rho), y' = F(y), all rates at the same
+state (so positions and velocities never come from different times, the cause of the
+density drift above):
+
+    y^(n+1) = y^n + c0 F^n + c1 F^(n-1) + c2 F^(n-2)
+
+with the variable-step weights of ``ab_weights`` (the output schedule shortens some steps)
+and Euler / AB2 for the first two steps. Its stability region is smaller than velocity
+Verlet's: |omega dt| < 0.72 on the imaginary axis (acoustic waves; 2 for KDK) and
+lambda dt < 6/11 on the negative real axis (viscous decay; ~1 for the lagged viscous
+predictor), so ``integrator: auto`` (the default) takes it only where the step is within
+half of both limits -- the paper's cavity dt is 30x inside -- and KDK elsewhere.
 """
 import numba
 import numpy as np
@@ -24,11 +38,15 @@ from . import guard, timers
 from .timers import INTERACTIONS, NEIGHBOURS, OTHER, lap
 from .boundary import update_ghosts
 from .eos import tait
-from .equations import kernel_sums, pair_buffer, pair_rates
+from .equations import acoustic_dt_limit, kernel_sums, pair_buffer, pair_rates
 from .kernel import w
 from .verlet import maybe_rebuild
 
 GUARD_EVERY = 64
+AB3_IMAG_LIMIT = 0.7236   # largest stable |omega dt| of AB3 on the imaginary axis
+AB3_REAL_LIMIT = 6.0 / 11.0   # largest stable lambda dt on the negative real axis
+AB3_MARGIN = 0.5          # auto takes AB3 within this fraction of both limits
+HIST = 10                 # AB3 history columns: (a_x, a_y, u_x, u_y, drho) at n-1, n-2
 
 
 @numba.njit(cache=True)
@@ -133,6 +151,96 @@ def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_p, acc_v, drho, pos_ref,
     return nb, guard.OK, n_steps, reflections
 
 
+@numba.njit(cache=True)
+def ab_weights(levels, dt, h1, h2):
+    """Weights (c0, c1, c2) of the rates at t_n, t_n - h1 and t_n - h1 - h2 in
+    y^(n+1) = y^n + c0 F^n + c1 F^(n-1) + c2 F^(n-2): the integral over [t_n, t_n + dt] of
+    the polynomial through the levels + 1 stored rates (variable-step Adams-Bashforth)."""
+    if levels == 0:
+        return dt, 0.0, 0.0
+    b = 0.5 * dt * dt
+    if levels == 1:
+        return dt + b / h1, -b / h1, 0.0
+    a = dt * dt * dt / 3.0
+    c0 = (a + (2.0 * h1 + h2) * b + h1 * (h1 + h2) * dt) / (h1 * (h1 + h2))
+    c1 = -(a + (h1 + h2) * b) / (h1 * h2)
+    c2 = (a + h1 * b) / ((h1 + h2) * h2)
+    return c0, c1, c2
+
+
+@numba.njit(cache=True)
+def _advance_ab3(n_steps, dt, pos, vel, rho, p, m, pid, acc, drho, hist, ab_state, pos_ref,
+                 nb, lo, hi, periodic, wall_on, wall_vel, corner_mode, force, has_force, h,
+                 nu, eta2, viscous_form, rho0, c, gamma, skin, rho_dev_max, ke_max,
+                 diffusion, buf, tacc):
+    """``_advance`` with the one-pass AB3 scheme (module docstring). hist holds the rates
+    of the last two steps, ab_state = (stored levels, their two step sizes)."""
+    n = pos.shape[0]
+    reflections = 0
+    status = guard.OK
+    done = n_steps
+    for step in range(n_steps):
+        on = step % timers.EVERY == 0
+        t0 = timers.clock(on)
+        nb, _ = maybe_rebuild(False, pos, vel, rho, p, m, pid, (acc, hist), (drho,), pos_ref,
+                              nb, n, lo, hi, periodic, wall_on, wall_vel, corner_mode, h,
+                              skin, False)
+        t0 = lap(on, tacc, NEIGHBOURS, t0)
+        tait(rho, p, n, rho0, c, gamma)
+        _refresh(pos, vel, rho, p, n, nb, lo, hi, wall_vel, corner_mode)
+        pair_rates(nb[5], nb[6], nb[7], nb[8], nb[9], nb[10], n, nb[11], nb[12], h, nu, eta2,
+                   viscous_form, True, True, True, diffusion, drho, acc, buf, nb[13])
+        t0 = lap(on, tacc, INTERACTIONS, t0)
+        if has_force:
+            for i in range(n):
+                acc[i, 0] += force[0]
+                acc[i, 1] += force[1]
+        c0, c1, c2 = ab_weights(int(ab_state[0]), dt, ab_state[1], ab_state[2])
+        for i in range(n):
+            for d in range(2):
+                a = acc[i, d]
+                u = vel[i, d]
+                pos[i, d] += c0 * u + c1 * hist[i, 2 + d] + c2 * hist[i, 7 + d]
+                vel[i, d] += c0 * a + c1 * hist[i, d] + c2 * hist[i, 5 + d]
+                hist[i, 5 + d] = hist[i, d]
+                hist[i, 7 + d] = hist[i, 2 + d]
+                hist[i, d] = a
+                hist[i, 2 + d] = u
+            rho[i] += c0 * drho[i] + c1 * hist[i, 4] + c2 * hist[i, 9]
+            hist[i, 9] = hist[i, 4]
+            hist[i, 4] = drho[i]
+        ab_state[0] = min(ab_state[0] + 1.0, 2.0)
+        ab_state[2] = ab_state[1]
+        ab_state[1] = dt
+        reflections += guard.reflect(pos, vel, n, lo, hi, wall_on)
+        if (step + 1) % GUARD_EVERY == 0 or step == n_steps - 1:
+            status = guard.check(pos, vel, rho, m, n, lo, hi, periodic, rho0, rho_dev_max,
+                                 ke_max)
+            if status != guard.OK:
+                done = step + 1
+                break
+        lap(on, tacc, OTHER, t0)
+    tait(rho, p, n, rho0, c, gamma)       # the written p belongs to the written rho
+    return nb, status, done, reflections
+
+
+def choose_integrator(sim):
+    """'kdk' or 'ab3' for this run's dt: ``auto`` takes AB3 where omega_max dt and
+    lambda_max dt are within AB3_MARGIN of its limits (acoustic: (c + U) |G|_max dt, |G| the
+    pair-gradient symbol of ``acoustic_dt_limit``; viscous: dt / dt_visc, the operator's
+    default visc_cfl h^2 / nu marking lambda dt ~ 1) and the density is continuity."""
+    choice = sim.prm["integrator"]
+    if choice != "auto":
+        return choice
+    if sim.summation:
+        return "kdk"
+    omega_dt = (sim.c + sim.scene.U) * sim.dt * 2.0 / (acoustic_dt_limit(sim.prm["h_factor"])
+                                                      * sim.dx)
+    lambda_dt = sim.dt * sim.nu_visc / (sim.visc_cfl_default * sim.h ** 2)
+    inside = (omega_dt <= AB3_MARGIN * AB3_IMAG_LIMIT and
+              lambda_dt <= AB3_MARGIN * AB3_REAL_LIMIT)
+    return "ab3" if inside else "kdk"
+
 
 def full_list(prm):
     """Whether the run needs the full neighbour list (summation density (3.9))."""
@@ -153,16 +261,34 @@ def _state(sim):
 
 
 def prime(sim):
+    """The integrator for this dt, a fresh neighbour list and, for KDK, the initial rates."""
+    sim.integrator = choose_integrator(sim)
+    if sim.integrator == "ab3":
+        sim.hist = np.zeros((sim.n, HIST))
+        sim.ab_state = np.zeros(3)
+        sim.nb, _ = maybe_rebuild(True, sim.pos, sim.vel, sim.rho, sim.p, sim.m, sim.pid,
+                                  (sim.acc_v, sim.hist), (sim.drho,), sim.pos_ref, sim.nb,
+                                  sim.n, sim.lo, sim.hi, sim.periodic, sim.wall_on,
+                                  sim.wall_vel, sim.corner_mode, sim.h, sim.skin, False)
+        return
     sim.nb = _prime(*_state(sim), sim.h, sim.nu_visc, sim.eta2, sim.viscous_form, sim.rho0, sim.c,
                     sim.prm["gamma"], sim.skin, sim.summation, sim.diffusion, sim.buf)
 
 
 def advance(sim, n_steps, dt):
     """n_steps steps of dt; returns (guard status, steps taken)."""
-    sim.nb, status, done, refl = _advance(
-        n_steps, dt, *_state(sim), sim.has_force, sim.h, sim.nu_visc, sim.eta2, sim.viscous_form,
-        sim.rho0, sim.c, sim.prm["gamma"], sim.skin, sim.summation, sim.prm["rho_dev_max"],
-        sim.ke_max, sim.diffusion, sim.buf, sim.phase_time)
+    common = (sim.h, sim.nu_visc, sim.eta2, sim.viscous_form, sim.rho0, sim.c, sim.prm["gamma"],
+              sim.skin)
+    if sim.integrator == "ab3":
+        sim.nb, status, done, refl = _advance_ab3(
+            n_steps, dt, sim.pos, sim.vel, sim.rho, sim.p, sim.m, sim.pid, sim.acc_v, sim.drho,
+            sim.hist, sim.ab_state, sim.pos_ref, sim.nb, sim.lo, sim.hi, sim.periodic,
+            sim.wall_on, sim.wall_vel, sim.corner_mode, sim.force, sim.has_force, *common,
+            sim.prm["rho_dev_max"], sim.ke_max, sim.diffusion, sim.buf, sim.phase_time)
+    else:
+        sim.nb, status, done, refl = _advance(
+            n_steps, dt, *_state(sim), sim.has_force, *common, sim.summation,
+            sim.prm["rho_dev_max"], sim.ke_max, sim.diffusion, sim.buf, sim.phase_time)
     sim.reflections += refl
     return status, done
 
@@ -173,7 +299,7 @@ def sample(sim):
 
 
 def attributes(sim):
-    return {"wall_reflections": sim.reflections}
+    return {"wall_reflections": sim.reflections, "integrator": sim.integrator}
 
 
 PHASES = (timers.NEIGHBOURS, timers.INTERACTIONS, timers.OTHER)
