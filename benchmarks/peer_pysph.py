@@ -77,18 +77,12 @@ def particle_ghia_errors(d):
     from sphstudy import diagnostics
     from sphstudy.run import resolve
     from sphstudy.solver import Simulation
-    from sphstudy.verlet import rebuild
 
     n = len(d["x"])
-    sc, side, prm = resolve("cavity", "wcsph", int(round(np.sqrt(n))) ** 2, {})
+    sc, side, prm = resolve("cavity", "wcsph", n, {})
     sim = Simulation(sc, "wcsph", side, prm)
-    sim.pos = np.column_stack([d["x"], d["y"]]).astype(float)
-    sim.vel = np.column_stack([d["u"], d["v"]]).astype(float)
-    sim.rho, sim.m = d["rho"].astype(float), d["m"].astype(float)
-    sim.p = np.zeros(n)
-    sim.n = n
-    sim.nb = rebuild(sim.pos, sim.vel, sim.rho, sim.p, sim.m, n, sim.lo, sim.hi, sim.periodic,
-                     sim.wall_on, sim.wall_vel, sim.corner_mode, 2.0 * sim.h + sim.skin, False)
+    sim.load_state(np.column_stack([d["x"], d["y"]]), np.column_stack([d["u"], d["v"]]),
+                   d["rho"], d["m"])
     coords, fields = sc.profile(sim)
     ds = xr.Dataset({k: (("t_out",) + dims, v[None]) for k, (dims, v) in fields.items()},
                     coords=coords)

@@ -75,15 +75,18 @@ def cfl_dt(method, n):
     return Simulation(sc, method, side, prm).time_step()
 
 
+# WCSPH with the default integrator (auto: AB3, one pair pass per step, at both dt modes
+# here) and with KDK (two passes), ISPH
+CASES = [("wcsph", {}), ("wcsph", {"integrator": "kdk"}), ("isph", {})]
 for threads in THREADS:
-    for mode, method in [(m, k) for m in ("paper", "cfl") for k in ("wcsph", "isph")]:
+    for mode, (method, opts) in [(m, c) for m in ("paper", "cfl") for c in CASES]:
         for n in SIZES:
             dt = sphstudy.scenes.CAVITY.paper_dt[method] if mode == "paper" else cfl_dt(method, n)
             ds = sphstudy.run("cavity", method, n, dt=dt, t_end=STEPS[method] * dt,
-                              n_samples=1, threads=threads)
+                              n_samples=1, threads=threads, **opts)
             a = ds.attrs
-            row = {"method": method, "dt_mode": mode, "dt": dt, "N": n, "threads": threads,
-                   "steps": a["n_steps"],
+            row = {"method": method, "integrator": a.get("integrator", ""), "dt_mode": mode,
+                   "dt": dt, "N": n, "threads": threads, "steps": a["n_steps"],
                    "loop_wall_s": a["loop_wall_time_s"],
                    "ms_per_step": 1e3 * a["loop_wall_time_s"] / a["n_steps"],
                    "updates_per_s": n * a["n_steps"] / a["loop_wall_time_s"]}
@@ -99,10 +102,8 @@ def developed(method, threads, steps):
     with xr.open_dataset(f"results/runs/cavity/{method}_N3600.nc") as d:
         sc, side, prm = resolve("cavity", method, d.sizes["particle"], {})
         sim = Simulation(sc, method, side, prm)
-        sim.pos[:] = np.column_stack([d.x.values, d.y.values])
-        sim.vel[:] = np.column_stack([d.u.values, d.v.values])
-        sim.rho[:] = d.rho.values * sim.rho0
-    sim.pos_ref[:] = sim.pos
+        sim.load_state(np.column_stack([d.x.values, d.y.values]),
+                       np.column_stack([d.u.values, d.v.values]), d.rho.values * sim.rho0)
     sim.dt = sc.paper_dt[method]
     sim.skin = sim.verlet_skin(sim.dt)
     numba.set_num_threads(threads)
@@ -118,19 +119,21 @@ for threads in THREADS:
     for method in ("wcsph", "isph"):
         if os.path.exists(f"results/runs/cavity/{method}_N3600.nc"):
             ms, ups = developed(method, threads, STEPS[method])
-            rows.append({"method": method, "dt_mode": "paper, developed (t = 55)",
+            rows.append({"method": method, "integrator": "ab3" if method == "wcsph" else "",
+                         "dt_mode": "paper, developed (t = 55)",
                          "dt": sphstudy.scenes.CAVITY.paper_dt[method], "N": 3600,
                          "threads": threads, "steps": STEPS[method], "ms_per_step": ms,
                          "updates_per_s": ups})
             print(rows[-1], flush=True)
 for jobs in THREADS:
-    rows.append({"method": "wcsph", "dt_mode": f"paper, {jobs} single-thread jobs at once",
+    rows.append({"method": "wcsph", "integrator": "ab3",
+                 "dt_mode": f"paper, {jobs} single-thread jobs at once",
                  "N": 3600, "threads": 1, "updates_per_s": side_by_side(jobs)})
     print(rows[-1], flush=True)
 df = pd.DataFrame(rows)
 df["compile_s"] = compile_s
 df["second_process_first_step_s"] = first_step_seconds()
-for _, g in df.groupby(["method", "dt_mode", "threads"]):
+for _, g in df.groupby(["method", "integrator", "dt_mode", "threads"]):
     big = g[g.N >= 1600]
     if len(big) < 2:
         continue

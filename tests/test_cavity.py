@@ -68,3 +68,20 @@ def test_stop_at_steady_ends_the_run_and_says_so():
     assert ds.attrs["status"] == "completed" and 4.0 <= stop < 40.0
     assert ds.attrs["t_reached"] == pytest.approx(stop)
     assert ds["steady_indicator"].values[-1] < 1e-3
+
+
+def test_load_state_reproduces_the_runs_final_profiles():
+    """A run file's final particles loaded into a new Simulation (how the benchmarks load
+    developed flows and foreign particle sets) give the run's own final centrelines."""
+    from sphstudy.run import resolve
+    from sphstudy.solver import Simulation
+    ds = sphstudy.run("cavity", "wcsph", 400, t_end=0.5, dt_mode="cfl", n_samples=2)
+    sc, side, prm = resolve("cavity", "wcsph", 400, {})
+    sim = Simulation(sc, "wcsph", side, prm)
+    sim.load_state(np.column_stack([ds.x.values, ds.y.values]),
+                   np.column_stack([ds.u.values, ds.v.values]), ds.rho.values)
+    _, fields = sc.profile(sim)
+    for name in ("u_vertical", "v_horizontal"):
+        assert np.allclose(fields[name][1], ds[name].values[-1], atol=1e-12, rtol=0)
+    with pytest.raises(ValueError, match="load_state"):
+        sim.load_state(np.zeros((3, 2)), np.zeros((3, 2)), np.ones(3))

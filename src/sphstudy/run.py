@@ -275,6 +275,7 @@ class Recorder:
         self.out_t, self.profiles, self.coords = [], [], {}
 
     def __call__(self, sim, is_output):
+        sim.refresh_ghosts()
         mean, rms = diagnostics.density_stats(sim)
         for k, v in (("time", sim.t), ("density_mean", mean), ("density_rms", rms),
                      ("kinetic_energy", diagnostics.kinetic_energy(sim))):

@@ -9,7 +9,7 @@ import time
 import numpy as np
 
 from . import diagnostics, guard, isph, wcsph
-from .boundary import CORNER_LID, CORNER_PAPER
+from .boundary import CORNER_LID, CORNER_PAPER, update_ghosts
 from .equations import CLEARY, MORRIS, lattice_laplacian
 from .verlet import rebuild
 
@@ -97,6 +97,31 @@ class Simulation:
         """min(cfl h / v_signal, visc_cfl h^2 / nu_eff), v_signal = c + U (WCSPH) or U (ISPH)."""
         v = self.scene.U + (self.c if self.method_name == "wcsph" else 0.0)
         return min(self.prm["cfl"] * self.h / v, self.visc_cfl * self.h ** 2 / self.nu_visc)
+
+    def refresh_ghosts(self):
+        """Bring the value arrays of the neighbour list (fluid rows and ghost images) up to
+        the current fluid state. The step loops refresh them at the start of each step, so
+        after a step they hold the state before it; diagnostics read them."""
+        nb = self.nb
+        update_ghosts(self.pos, self.vel, self.rho, self.p, self.n, nb[0], nb[1], nb[2],
+                      self.lo, self.hi, self.wall_vel, self.corner_mode, nb[5], nb[6], nb[7],
+                      nb[8], nb[9])
+
+    def load_state(self, pos, vel, rho, m=None):
+        """Replace the fluid state by given particles (as many as this run has), e.g. a run
+        file's final state or another code's output, and rebuild ghosts and lists."""
+        if len(pos) != self.n:
+            raise ValueError(f"load_state: {len(pos)} particles for a run of {self.n}")
+        self.pos[:] = pos
+        self.vel[:] = vel
+        self.rho[:] = rho
+        if m is not None:
+            self.m[:] = m
+        self.pos_ref[:] = self.pos
+        self.nb = rebuild(self.pos, self.vel, self.rho, self.p, self.m, self.n, self.lo,
+                          self.hi, self.periodic, self.wall_on, self.wall_vel,
+                          self.corner_mode, 2.0 * self.h + self.skin,
+                          self.method.full_list(self.prm))
 
     def fluid_state(self):
         """Fluid arrays in the original particle order."""
