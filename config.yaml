@@ -33,7 +33,8 @@ campaigns:                  # studies beyond the paper; list values are swept (o
   stability:                # `snakemake --cores 2 stability`
     base: {scene: cavity, n: 1600, t_end: 10, n_samples: 50}   # samples every 0.2 > dt
     grids:
-      - {method: wcsph, dt_mode: cfl, integrator: kdk, dt_factor: [0.5, 1, 1.5, 2, 3, 4, 6, 8], c_factor: [5, 10, 20, 40]}
+      - {method: wcsph, dt_mode: cfl, integrator: [kdk], dt_factor: [0.5, 1, 1.5, 2, 3, 4, 6, 8], c_factor: [5, 10, 20, 40]}
+      - {method: wcsph, dt_mode: cfl, integrator: [ab3], dt_factor: [0.5, 1, 1.5, 2, 3, 4], c_factor: [10]}
       - {method: isph, dt_mode: cfl, dt_factor: [0.5, 1, 2, 4, 8]}
       - {method: [wcsph, isph], Re: [100, 400, 1000, 3200, 5000]}
   time_vs_error:            # `snakemake --cores 2 time_vs_error` (left out for cost on 2 cores:

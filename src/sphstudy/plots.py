@@ -131,10 +131,15 @@ STEADY = 0.05   # steady-state indicator |dE/dt|/E below which a run counts as s
 
 
 def stability_map(df, runs):
-    """Outcome of every stability run: WCSPH over dt/dt_CFL x c/U (with the linear
-    acoustic limit of equations.acoustic_dt_limit), ISPH over dt/dt_CFL, both over Re.
+    """Outcome of every stability run: WCSPH over dt/dt_CFL x c/U (KDK, with the linear
+    acoustic limit of equations.acoustic_dt_limit; AB3 runs, if any, in a top row with
+    their own limit), ISPH over dt/dt_CFL, both over Re.
     Colour: final density RMS (stable runs); red cross: diverged, with its time."""
     from .equations import acoustic_dt_limit
+    from .wcsph import AB3_IMAG_LIMIT
+    integ = df["integrator"].astype(str) if "integrator" in df else ""
+    ab3 = (df["method"] == "wcsph") & (integ == "ab3") & (df["dt_mode"] == "cfl")
+    ab3_runs, df = df[ab3], df[~ab3]
     fig, axes = plt.subplots(1, 3, figsize=(17, 5))
     ok_all = ~df["diverged"].to_numpy(bool)
     rms = np.log10(df["density_rms_final"].astype(float)[ok_all])
@@ -162,9 +167,28 @@ def stability_map(df, runs):
             # dt_CFL = cfl h / (c + U): the acoustic limit c dt/dx < L reads
             # dt/dt_CFL < L (c + U) / (cfl h_factor c)
             limit = acoustic_dt_limit(h_factor) * (cs + 1.0) / (0.25 * h_factor * cs)
-            ax.plot(limit, cs, "k--", label="linear acoustic limit (Verlet)")
-            ax.set_yscale("log", base=2), ax.set_yticks(cs, [f"{v:g}" for v in cs])
-            ax.set_ylabel("c / U"), ax.legend(fontsize=7, loc="lower right")
+            ax.plot(limit, cs, "k--", label="linear acoustic limit (KDK)")
+            labels = [f"{v:g}" for v in cs]
+            if len(ab3_runs):
+                # AB3 is stable for omega dt < AB3_IMAG_LIMIT, omega = c |G|_max and
+                # |G|_max dx = 2 / L: a row of its own above the KDK map
+                row_y = 2.0 * cs.max()
+                c_ab3 = float(ab3_runs["c_factor"].iloc[0])
+                xa = ab3_runs["dt_factor"].astype(float).to_numpy()
+                oka = ~ab3_runs["diverged"].to_numpy(bool)
+                ax.scatter(xa[oka], np.full(oka.sum(), row_y), marker="D", s=110,
+                           c=np.log10(ab3_runs["density_rms_final"].astype(float)[oka]),
+                           norm=norm, cmap="viridis", edgecolor="k", zorder=3)
+                ax.scatter(xa[~oka], np.full((~oka).sum(), row_y), marker="x", s=140,
+                           c="red", zorder=3)
+                lim_ab3 = (AB3_IMAG_LIMIT * acoustic_dt_limit(h_factor) / 2.0 * (c_ab3 + 1.0)
+                           / (0.25 * h_factor * c_ab3))
+                ax.plot([lim_ab3, lim_ab3], [row_y / 1.3, row_y * 1.3], "k:",
+                        label="linear acoustic limit (AB3)")
+                cs = np.append(cs, row_y)
+                labels.append(f"AB3, {c_ab3:g}")
+            ax.set_yscale("log", base=2), ax.set_yticks(cs, labels)
+            ax.set_ylabel("c / U (KDK; top row AB3)"), ax.legend(fontsize=7, loc="lower right")
         else:
             ax.set_yticks([])
         ax.set_title(f"{method.upper()}, cavity N={int(d['n_particles'].iloc[0])}, "

@@ -8,7 +8,7 @@ from . import diagnostics
 COLUMNS = ["scene", "method", "n_particles", "status", "dt", "n_steps", "t_reached",
            "cpu_time_s", "wall_time_s", "density_rms_final", "density_mean_final",
            "max_error", "ghia_u_rms", "ghia_u_max", "ghia_v_rms", "ghia_v_max",
-           "vortex_x", "vortex_y", "steady_indicator_final", "wall_reflections"]
+           "vortex_x", "vortex_y", "steady_indicator_final", "wall_reflections", "integrator"]
 
 
 def summary_row(path):
