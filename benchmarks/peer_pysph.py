@@ -1,7 +1,7 @@
 """Time-to-solution against the peer PySPH on the lid-driven cavity (Re = 1000, t = 55).
 
     python benchmarks/peer_pysph.py [--threads 2] [--tf 55] [--skip-peer]
-                                    [--ours "isph 3600 shifting=2 h_factor=1.5"] ...
+                                    [--ours "isph 3600 isph_gradient=grid shifting=2 ..."] ...
 
 PySPH 1.0b2 is kept out of the project's dependencies: this script installs it into its own
 virtual environment (benchmarks/.peer-venv, built from source, a few minutes, once) and runs
@@ -110,7 +110,9 @@ def main():
     ap.add_argument("--ours", action="append",
                     default=None, help='"method N key=value ..." (repeatable)')
     args = ap.parse_args()
-    ours = args.ours or ["isph 3600 shifting=2 h_factor=1.5"]
+    # default: the variant isph_best of config.yaml (the study's best accuracy per second)
+    ours = args.ours or ["isph 3600 isph_gradient=grid shifting=2 h_factor=1.5 viscous=morris "
+                         "viscous_normalise=true"]
     rows = []
     if not args.skip_peer:
         py = ensure_pysph()
