@@ -188,7 +188,7 @@ def stability_map(df, runs):
                 cs = np.append(cs, row_y)
                 labels.append(f"AB3, {c_ab3:g}")
             ax.set_yscale("log", base=2), ax.set_yticks(cs, labels)
-            ax.set_ylabel("c / U (KDK; top row AB3)"), ax.legend(fontsize=7, loc="lower right")
+            ax.set_ylabel("c / U (KDK; top row AB3)"), ax.legend(fontsize=7, loc="upper right")
         else:
             ax.set_yticks([])
         ax.set_title(f"{method.upper()}, cavity N={int(d['n_particles'].iloc[0])}, "
