@@ -24,7 +24,7 @@ from sphstudy.solver import Simulation
 
 THREADS = [int(t) for t in sys.argv[1:]] or [1, 2]
 # A new process: the N = 3600 WCSPH cavity at the paper's dt, argv[1] untimed steps, then
-# argv[2] steps whose loop wall seconds it prints.
+# argv[2] steps whose loop wall seconds it prints, with the integrator taken.
 CAVITY_STEPS = """
 import sys, time
 import sphstudy
@@ -38,18 +38,18 @@ sim.method.prime(sim)
 sim.method.advance(sim, int(sys.argv[1]), sim.dt)
 t = time.perf_counter()
 sim.method.advance(sim, int(sys.argv[2]), sim.dt)
-print(time.perf_counter() - t)
+print(time.perf_counter() - t, sim.integrator)
 """
 
 
 def side_by_side(jobs, steps=2000):
-    """Aggregate fluid updates/s of ``jobs`` single-thread WCSPH N = 3600 processes run at
-    once (how Snakemake runs the study's single-thread jobs on two cores)."""
+    """(aggregate fluid updates/s, integrator) of ``jobs`` single-thread WCSPH N = 3600
+    processes run at once (how Snakemake runs the study's single-thread jobs on two cores)."""
     env = {**os.environ, "NUMBA_NUM_THREADS": "1"}
     procs = [subprocess.Popen([sys.executable, "-c", CAVITY_STEPS, "100", str(steps)],
                               env=env, stdout=subprocess.PIPE, text=True) for _ in range(jobs)]
-    walls = [float(p.communicate()[0]) for p in procs]
-    return sum(3600 * steps / w for w in walls)
+    out = [p.communicate()[0].split() for p in procs]
+    return sum(3600 * steps / float(w) for w, _ in out), out[0][1]
 
 
 def first_step_seconds():
@@ -97,7 +97,8 @@ for threads in THREADS:
 
 
 def developed(method, threads, steps):
-    """(ms per step, updates per s) from the final state of the study's N = 3600 run."""
+    """(ms per step, updates per s, integrator) from the final state of the study's N = 3600
+    run."""
     import xarray as xr
     with xr.open_dataset(f"results/runs/cavity/{method}_N3600.nc") as d:
         sc, side, prm = resolve("cavity", method, d.sizes["particle"], {})
@@ -112,23 +113,24 @@ def developed(method, threads, steps):
     t = time.perf_counter()
     sim.method.advance(sim, steps, sim.dt)
     wall = time.perf_counter() - t
-    return 1e3 * wall / steps, sim.n * steps / wall
+    return 1e3 * wall / steps, sim.n * steps / wall, getattr(sim, "integrator", "")
 
 
 for threads in THREADS:
     for method in ("wcsph", "isph"):
         if os.path.exists(f"results/runs/cavity/{method}_N3600.nc"):
-            ms, ups = developed(method, threads, STEPS[method])
-            rows.append({"method": method, "integrator": "ab3" if method == "wcsph" else "",
+            ms, ups, integrator = developed(method, threads, STEPS[method])
+            rows.append({"method": method, "integrator": integrator,
                          "dt_mode": "paper, developed (t = 55)",
                          "dt": sphstudy.scenes.CAVITY.paper_dt[method], "N": 3600,
                          "threads": threads, "steps": STEPS[method], "ms_per_step": ms,
                          "updates_per_s": ups})
             print(rows[-1], flush=True)
 for jobs in THREADS:
-    rows.append({"method": "wcsph", "integrator": "ab3",
+    ups, integrator = side_by_side(jobs)
+    rows.append({"method": "wcsph", "integrator": integrator,
                  "dt_mode": f"paper, {jobs} single-thread jobs at once",
-                 "N": 3600, "threads": 1, "updates_per_s": side_by_side(jobs)})
+                 "N": 3600, "threads": 1, "updates_per_s": ups})
     print(rows[-1], flush=True)
 df = pd.DataFrame(rows)
 df["compile_s"] = compile_s

@@ -28,12 +28,11 @@ import numpy as np
 
 from . import guard, timers
 from .timers import INTERACTIONS, NEIGHBOURS, OTHER, POISSON, lap
-from .boundary import update_ghosts
 from .equations import concentration_gradient, kernel_sums, pair_buffer, pair_rates
 from .neighbours import POINTS, neighbour_list
 from .poisson import (bilinear, face_gradient, face_divergence, solve_sor, solve_spectral,
                       sor_omega, spectral_setup)
-from .verlet import maybe_rebuild
+from .verlet import maybe_rebuild, refresh
 
 SPECTRAL, SOR = 0, 1
 
@@ -137,8 +136,7 @@ def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_v, pos_ref, nb, node_nb,
                                      corner_mode, h, skin, shift_coef > 0.0, nodes)
         start, idx = node_nb
         t0 = lap(on, tacc, NEIGHBOURS, t0)
-        update_ghosts(pos, vel, rho, p, n, nb[0], nb[1], nb[2], lo, hi, wall_vel,
-                      corner_mode, nb[5], nb[6], nb[7], nb[8], nb[9])
+        refresh(pos, vel, rho, p, n, nb, lo, hi, wall_vel, corner_mode)
         pair_rates(nb[5], nb[6], nb[7], nb[8], nb[9], nb[10], n, nb[11], nb[12], h, nu, eta2,
                    viscous_form, False, True, False, 0.0, drho, acc_v, buf, nb[13])
         if shift_coef > 0.0:
@@ -146,8 +144,7 @@ def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_v, pos_ref, nb, node_nb,
         for a in range(n):
             ustar[a, 0] = vel[a, 0] + dt * (acc_v[a, 0] + force[0])
             ustar[a, 1] = vel[a, 1] + dt * (acc_v[a, 1] + force[1])
-        update_ghosts(pos, ustar, rho, p, n, nb[0], nb[1], nb[2], lo, hi, wall_vel,
-                      corner_mode, nb[5], nb[6], nb[7], nb[8], nb[9])
+        refresh(pos, ustar, rho, p, n, nb, lo, hi, wall_vel, corner_mode)
         iters, res, t0 = project(pos, ustar, n, nb, nodes, start, idx, ngx, ngy, dgx, dgy,
                                  lo, hi, px, py, h, rho0, dt, solver, pg, qx, lx, qy, ly,
                                  omega, tol, max_iter, density_relax, on, tacc, t0)
@@ -160,8 +157,7 @@ def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_v, pos_ref, nb, node_nb,
             # clustered particles apart (the projection itself fixes p up to a constant)
             _particle_pressure(pg, lo, dgx, dgy, ngx, ngy, px, py, pos, n, p)
             p[:n] += p_back - p[:n].min()
-            update_ghosts(pos, ustar, rho, p, n, nb[0], nb[1], nb[2], lo, hi, wall_vel,
-                          corner_mode, nb[5], nb[6], nb[7], nb[8], nb[9])
+            refresh(pos, ustar, rho, p, n, nb, lo, hi, wall_vel, corner_mode)
             pair_rates(nb[5], nb[6], nb[7], nb[8], nb[9], nb[10], n, nb[11], nb[12], h, nu,
                        eta2, viscous_form, False, False, True, 0.0, drho, corr, buf, nb[13])
             corr *= dt

@@ -9,9 +9,9 @@ import time
 import numpy as np
 
 from . import diagnostics, guard, isph, wcsph
-from .boundary import CORNER_LID, CORNER_PAPER, update_ghosts
+from .boundary import CORNER_LID, CORNER_PAPER
 from .equations import CLEARY, MORRIS, lattice_laplacian
-from .verlet import rebuild
+from .verlet import rebuild, refresh
 
 METHODS = {"wcsph": wcsph, "isph": isph}
 # operator -> (code, default visc_cfl). The limits come from the largest eigenvalue of each
@@ -62,9 +62,7 @@ class Simulation:
         self.acc_v = np.zeros((n, 2))
         self.drho = np.zeros(n)
         self.pos_ref = pos.copy()
-        self.nb = rebuild(self.pos, self.vel, self.rho, self.p, self.m, n, self.lo, self.hi,
-                          self.periodic, self.wall_on, self.wall_vel, self.corner_mode,
-                          2.0 * self.h + self.skin, self.method.full_list(prm))
+        self.build_lists()
         self.nodes = pos.copy()            # as many regular nodes as particles (5.3)
         self.ke_max = prm["ke_factor"] * 0.5 * self.m.sum() * scene.U ** 2
         self.t = 0.0
@@ -102,10 +100,8 @@ class Simulation:
         """Bring the value arrays of the neighbour list (fluid rows and ghost images) up to
         the current fluid state. The step loops refresh them at the start of each step, so
         after a step they hold the state before it; diagnostics read them."""
-        nb = self.nb
-        update_ghosts(self.pos, self.vel, self.rho, self.p, self.n, nb[0], nb[1], nb[2],
-                      self.lo, self.hi, self.wall_vel, self.corner_mode, nb[5], nb[6], nb[7],
-                      nb[8], nb[9])
+        refresh(self.pos, self.vel, self.rho, self.p, self.n, self.nb, self.lo, self.hi,
+                self.wall_vel, self.corner_mode)
 
     def load_state(self, pos, vel, rho, m=None):
         """Replace the fluid state by given particles (as many as this run has), e.g. a run
@@ -118,6 +114,10 @@ class Simulation:
         if m is not None:
             self.m[:] = m
         self.pos_ref[:] = self.pos
+        self.build_lists()
+
+    def build_lists(self):
+        """Ghosts and neighbour lists of the current fluid state (``verlet.rebuild``)."""
         self.nb = rebuild(self.pos, self.vel, self.rho, self.p, self.m, self.n, self.lo,
                           self.hi, self.periodic, self.wall_on, self.wall_vel,
                           self.corner_mode, 2.0 * self.h + self.skin,

@@ -17,6 +17,14 @@ from .neighbours import FULL, HALF, cell_order, neighbour_list
 
 
 @numba.njit(cache=True)
+def refresh(pos, vel, rho, p, n, nb, lo, hi, wall_vel, corner_mode):
+    """Refresh the value arrays of the list nb (fluid rows and ghost images) from the fluid
+    state (pos, vel, rho, p), keeping its ghosts and pairs."""
+    update_ghosts(pos, vel, rho, p, n, nb[0], nb[1], nb[2], lo, hi, wall_vel, corner_mode,
+                  nb[5], nb[6], nb[7], nb[8], nb[9])
+
+
+@numba.njit(cache=True)
 def moved_too_far(pos, pos_ref, n, half_skin):
     lim2 = half_skin * half_skin
     for i in range(n):

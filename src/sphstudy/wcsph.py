@@ -36,23 +36,16 @@ import numpy as np
 
 from . import guard, timers
 from .timers import INTERACTIONS, NEIGHBOURS, OTHER, lap
-from .boundary import update_ghosts
 from .eos import tait
 from .equations import acoustic_dt_limit, kernel_sums, pair_buffer, pair_rates
 from .kernel import w
-from .verlet import maybe_rebuild
+from .verlet import maybe_rebuild, refresh
 
 GUARD_EVERY = 64
 AB3_IMAG_LIMIT = 0.7236   # largest stable |omega dt| of AB3 on the imaginary axis
 AB3_REAL_LIMIT = 6.0 / 11.0   # largest stable lambda dt on the negative real axis
 AB3_MARGIN = 0.5          # auto takes AB3 within this fraction of both limits
 HIST = 10                 # AB3 history columns: (a_x, a_y, u_x, u_y, drho) at n-1, n-2
-
-
-@numba.njit(cache=True)
-def _refresh(pos, vel, rho, p, n, nb, lo, hi, wall_vel, corner_mode):
-    update_ghosts(pos, vel, rho, p, n, nb[0], nb[1], nb[2], lo, hi, wall_vel, corner_mode,
-                  nb[5], nb[6], nb[7], nb[8], nb[9])
 
 
 @numba.njit(cache=True)
@@ -73,7 +66,7 @@ def _prime(pos, vel, rho, p, m, pid, acc_p, acc_v, drho, pos_ref, nb, lo, hi, pe
                           nb, n, lo, hi, periodic, wall_on, wall_vel, corner_mode, h, skin,
                           summation)
     tait(rho, p, n, rho0, c, gamma)
-    _refresh(pos, vel, rho, p, n, nb, lo, hi, wall_vel, corner_mode)
+    refresh(pos, vel, rho, p, n, nb, lo, hi, wall_vel, corner_mode)
     pair_rates(nb[5], nb[6], nb[7], nb[8], nb[9], nb[10], n, nb[11], nb[12], h, nu, eta2,
                viscous_form, True, True, False, diffusion, drho, acc_v, buf, nb[13])
     for i in range(n):
@@ -109,7 +102,7 @@ def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_p, acc_v, drho, pos_ref,
                 uh[i, d] = vel[i, d] + half * (acc_p[i, d] + acc_v[i, d])
                 xh[i, d] = pos[i, d] + half * uh[i, d]
         t0 = lap(on, tacc, OTHER, t0)
-        _refresh(xh, uh, rho, p, n, nb, lo, hi, wall_vel, corner_mode)
+        refresh(xh, uh, rho, p, n, nb, lo, hi, wall_vel, corner_mode)
         if summation:
             pair_rates(nb[5], nb[6], nb[7], nb[8], nb[9], nb[10], n, nb[11], nb[12], h, nu,
                        eta2, viscous_form, False, True, False, 0.0, drho, acc_v, buf, nb[13])
@@ -127,14 +120,14 @@ def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_p, acc_v, drho, pos_ref,
                 pos[i, d] += dt * uh[i, d]
         reflections += guard.reflect(pos, vel, n, lo, hi, wall_on)
         if summation:
-            _refresh(pos, vel, rho, p, n, nb, lo, hi, wall_vel, corner_mode)
+            refresh(pos, vel, rho, p, n, nb, lo, hi, wall_vel, corner_mode)
             _summation(rho, n, nb, h)
         else:
             for i in range(n):
                 rho[i] += dt * drho[i]
         tait(rho, p, n, rho0, c, gamma)
         t0 = lap(on, tacc, OTHER, t0)
-        _refresh(pos, vel, rho, p, n, nb, lo, hi, wall_vel, corner_mode)
+        refresh(pos, vel, rho, p, n, nb, lo, hi, wall_vel, corner_mode)
         pair_rates(nb[5], nb[6], nb[7], nb[8], nb[9], nb[10], n, nb[11], nb[12], h, nu, eta2,
                    viscous_form, False, False, True, 0.0, drho, acc_new, buf, nb[13])
         t0 = lap(on, tacc, INTERACTIONS, t0)
@@ -182,12 +175,12 @@ def _advance_ab3(n_steps, dt, pos, vel, rho, p, m, pid, acc, drho, hist, ab_stat
     for step in range(n_steps):
         on = step % timers.EVERY == 0
         t0 = timers.clock(on)
-        nb, _ = maybe_rebuild(False, pos, vel, rho, p, m, pid, (acc, hist), (drho,), pos_ref,
+        nb, _ = maybe_rebuild(False, pos, vel, rho, p, m, pid, (hist,), (), pos_ref,
                               nb, n, lo, hi, periodic, wall_on, wall_vel, corner_mode, h,
                               skin, False)
         t0 = lap(on, tacc, NEIGHBOURS, t0)
         tait(rho, p, n, rho0, c, gamma)
-        _refresh(pos, vel, rho, p, n, nb, lo, hi, wall_vel, corner_mode)
+        refresh(pos, vel, rho, p, n, nb, lo, hi, wall_vel, corner_mode)
         pair_rates(nb[5], nb[6], nb[7], nb[8], nb[9], nb[10], n, nb[11], nb[12], h, nu, eta2,
                    viscous_form, True, True, True, diffusion, drho, acc, buf, nb[13])
         t0 = lap(on, tacc, INTERACTIONS, t0)
@@ -267,7 +260,7 @@ def prime(sim):
         sim.hist = np.zeros((sim.n, HIST))
         sim.ab_state = np.zeros(3)
         sim.nb, _ = maybe_rebuild(True, sim.pos, sim.vel, sim.rho, sim.p, sim.m, sim.pid,
-                                  (sim.acc_v, sim.hist), (sim.drho,), sim.pos_ref, sim.nb,
+                                  (sim.hist,), (), sim.pos_ref, sim.nb,
                                   sim.n, sim.lo, sim.hi, sim.periodic, sim.wall_on,
                                   sim.wall_vel, sim.corner_mode, sim.h, sim.skin, False)
         return
