@@ -96,7 +96,6 @@ def pair_rates(pos, vk, vv, rho, p, m, n, start, idx, h, nu, eta2, viscous_form,
     numba.literally(do_continuity)
     numba.literally(do_viscous)
     numba.literally(do_pressure)
-    support2 = 4.0 * h * h
     if do_pressure:
         for j in numba.prange(pos.shape[0]):
             pr[j] = p[j] / (rho[j] * rho[j])
@@ -120,8 +119,6 @@ def pair_rates(pos, vk, vv, rho, p, m, n, start, idx, h, nu, eta2, viscous_form,
                 dx = xi - pos[j, 0]
                 dy = yi - pos[j, 1]
                 r2 = dx * dx + dy * dy
-                if r2 >= support2:
-                    continue
                 rhoj = rho[j]
                 cont, dif, fx, fy = _pair(dx, dy, r2, f(math.sqrt(r2), h), vix, viy,
                                           vk[j, 0], vk[j, 1], vv[j, 0], vv[j, 1], rhoi, rhoj,
@@ -218,7 +215,6 @@ def lattice_laplacian(viscous_form, h_factor, eta2_factor, reach=8):
 def concentration_gradient(pos, m, rho, n, start, idx, h, out):
     """grad C_a = sum_b (m_b/rho_b) grad_a W_ab over fluid and ghosts (zero on a perfect,
     complete lattice); particle shifting moves particles down this gradient."""
-    support2 = 4.0 * h * h
     for i in numba.prange(n):
         gx = 0.0
         gy = 0.0
@@ -226,11 +222,9 @@ def concentration_gradient(pos, m, rho, n, start, idx, h, out):
             j = idx[k]
             dx = pos[i, 0] - pos[j, 0]
             dy = pos[i, 1] - pos[j, 1]
-            r2 = dx * dx + dy * dy
-            if r2 < support2:
-                c = m[j] / rho[j] * f(math.sqrt(r2), h)
-                gx += c * dx
-                gy += c * dy
+            c = m[j] / rho[j] * f(math.sqrt(dx * dx + dy * dy), h)
+            gx += c * dx
+            gy += c * dy
         out[i, 0] = gx
         out[i, 1] = gy
 

@@ -19,9 +19,7 @@ SIGMA = 7.0 / (4.0 * math.pi)
 def w(r, h):
     """W(r, h), eq. (2.5); zero for r >= 2h."""
     q = r * (1.0 / h)       # 1/h is hoisted out of pair loops; a division per pair is not
-    if q >= 2.0:
-        return 0.0
-    t = 1.0 - 0.5 * q
+    t = max(1.0 - 0.5 * q, 0.0)   # no branch: pair loops need not test the support
     return SIGMA / (h * h) * t * t * t * t * (2.0 * q + 1.0)
 
 
@@ -29,7 +27,5 @@ def w(r, h):
 def f(r, h):
     """F(r) = W'(r)/r, so that grad_a W_ab = F(|r_ab|) r_ab; zero for r >= 2h."""
     q = r * (1.0 / h)
-    if q >= 2.0:
-        return 0.0
-    t = 1.0 - 0.5 * q
+    t = max(1.0 - 0.5 * q, 0.0)
     return -5.0 * SIGMA / (h * h * h * h) * t * t * t

@@ -24,7 +24,8 @@ def _cell_of(x, y, lo_x, lo_y, inv, ncx, ncy):
 @numba.njit(cache=True)
 def bin_particles(pos, n, lo_x, lo_y, inv, ncx, ncy):
     """Counting sort of pos[:n] by cell: returns (order, cell_start) with the particles of
-    cell c at order[cell_start[c]:cell_start[c+1]], cells numbered c = cx + ncx*cy."""
+    cell c at order[cell_start[c]:cell_start[c+1]], cells numbered c = cx + ncx*cy. The sort
+    is stable: within a cell the particles keep their index order."""
     ncell = ncx * ncy
     cell = np.empty(n, np.int64)
     count = np.zeros(ncell + 1, np.int64)
@@ -49,6 +50,19 @@ POINTS, FULL, HALF = 0, 1, 2
 BLOCK = 1024   # queries per scratch fill in neighbour_list
 
 
+@numba.njit(cache=True)
+def _sorted_by_cell(pos, n, lo_x, lo_y, inv, ncx, ncy):
+    """Whether the cell numbers of pos[:n] never decrease with the index."""
+    last = 0
+    for i in range(n):
+        cx, cy = _cell_of(pos[i, 0], pos[i, 1], lo_x, lo_y, inv, ncx, ncy)
+        c = cx + ncx * cy
+        if c < last:
+            return False
+        last = c
+    return True
+
+
 @numba.njit(cache=True, parallel=True)
 def neighbour_list(qpos, nq, pos, npart, lo_x, lo_y, hi_x, hi_y, rc, mode):
     """CSR list of the particles pos[:npart] within rc of each query point qpos[:nq].
@@ -62,17 +76,37 @@ def neighbour_list(qpos, nq, pos, npart, lo_x, lo_y, hi_x, hi_y, rc, mode):
     One distance pass: each query gets room for every particle of its 3 x 3 cell block
     (counted from the cell sizes alone). Queries are taken in blocks of BLOCK: a block fills
     a scratch buffer that is reused by the next one (it stays in cache) and is then packed
-    into idx, whose upper-bound capacity is never touched beyond the listed pairs.
+    into idx, whose upper-bound capacity is never touched beyond the listed pairs. The
+    candidates are read in cell order (positions copied so) and appended without a branch
+    (write, then advance by the test's outcome), which keeps the unpredictable distance test
+    off the branch predictor. In HALF mode with the queries sorted by cell (as ``verlet``
+    keeps them), the queries in a lower-numbered cell all have lower indices, so only the
+    ghosts of those cells are scanned; the list is the same, in the same order.
     """
     inv = 1.0 / rc
     ncx = max(1, int((hi_x - lo_x) * inv) + 1)
     ncy = max(1, int((hi_y - lo_y) * inv) + 1)
     order, cstart = bin_particles(pos, npart, lo_x, lo_y, inv, ncx, ncy)
+    ncell = ncx * ncy
+    bx = np.empty(npart)
+    by = np.empty(npart)
+    for s in range(npart):
+        bx[s] = pos[order[s], 0]
+        by[s] = pos[order[s], 1]
+    # end of the query particles (index < nq) in each cell: they lead it (stable sort)
+    qend = cstart[1:].copy()
+    if mode != POINTS:
+        for c in range(ncell):
+            for s in range(cstart[c], cstart[c + 1]):
+                if order[s] >= nq:
+                    qend[c] = s
+                    break
+    skip_lower = mode == HALF and _sorted_by_cell(qpos, nq, lo_x, lo_y, inv, ncx, ncy)
     rc2 = rc * rc
     room = np.zeros(nq + 1, np.int64)
     for i in numba.prange(nq):
         cx, cy = _cell_of(qpos[i, 0], qpos[i, 1], lo_x, lo_y, inv, ncx, ncy)
-        total = 0
+        total = 1          # one slot past the last: the branch-free append writes it
         for ny in range(max(cy - 1, 0), min(cy + 2, ncy)):
             c0 = max(cx - 1, 0) + ncx * ny
             c1 = min(cx + 2, ncx) + ncx * ny
@@ -93,17 +127,21 @@ def neighbour_list(qpos, nq, pos, npart, lo_x, lo_y, hi_x, hi_y, rc, mode):
             xi = qpos[i, 0]
             yi = qpos[i, 1]
             cx, cy = _cell_of(xi, yi, lo_x, lo_y, inv, ncx, ncy)
+            own = cx + ncx * cy
             k = room[i] - base
             for ny in range(max(cy - 1, 0), min(cy + 2, ncy)):
-                # the cells of a row of the block are contiguous in the sorted order
-                for s in range(cstart[max(cx - 1, 0) + ncx * ny], cstart[min(cx + 2, ncx) + ncx * ny]):
-                    j = order[s]
-                    dx = xi - pos[j, 0]
-                    dy = yi - pos[j, 1]
-                    if dx * dx + dy * dy < rc2 and (j > i if mode == HALF else
-                                                    mode == POINTS or j != i):
+                for c in range(max(cx - 1, 0) + ncx * ny, min(cx + 2, ncx) + ncx * ny):
+                    first = qend[c] if skip_lower and c < own else cstart[c]
+                    for s in range(first, cstart[c + 1]):
+                        j = order[s]
+                        dx = xi - bx[s]
+                        dy = yi - by[s]
+                        if mode == HALF:        # the same branch every time: predicted
+                            other = j > i
+                        else:
+                            other = mode == POINTS or j != i
                         scratch[k] = j
-                        k += 1
+                        k += (dx * dx + dy * dy < rc2) & other
             count[i + 1] = k - (room[i] - base)
         for i in range(b0, b1):
             count[i + 1] += count[i]
