@@ -186,6 +186,12 @@ def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_v, pos_ref, nb, node_nb,
     return nb, node_nb, guard.OK, n_steps, reflections, iters, res, caps
 
 
+def sums_at_checked_positions(sim):
+    """Every particle and node sum of a projection step is taken at x^n, where the lists
+    were checked (``Simulation.verlet_skin``)."""
+    return True
+
+
 def full_list(prm):
     """Whether the run needs the full neighbour list (the shifting concentration gradient)."""
     return prm["shifting"] > 0.0

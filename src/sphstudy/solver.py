@@ -86,8 +86,16 @@ class Simulation:
         """8 U dt within [skin_factor h, h/2]: a particle at the reference speed crosses half
         the skin in about 4 steps, so lists are rebuilt rarely whatever dt (ISPH's paper step
         is 100 WCSPH steps), and the lists stay within 1.56x the pairs within 2h (measured:
-        an uncapped skin made ISPH cost grow as N^1.5 at the paper's fixed dt). Speed only:
-        every pair within 2h is listed."""
+        an uncapped skin made ISPH cost grow as N^1.5 at the paper's fixed dt).
+
+        Where the cap binds (8 U dt > h/2: a list would serve fewer than ~4 steps) and the
+        method takes every sum of a step at the positions the list was checked at, no skin:
+        the list is rebuilt whenever a particle has moved and is exact for the step. Its
+        extra pairs cost more in every pass than the rebuilds they save (measured, ISPH at
+        the paper's dt, ms per step with skin 0 / h/2: 63 / 93 at N = 57600, 15 / 17 at
+        14400, 3.9 / 4.2 at 3600). Speed only: every pair within 2h is listed."""
+        if 8.0 * self.scene.U * dt > 0.5 * self.h and self.method.sums_at_checked_positions(self):
+            return 0.0
         return min(max(self.prm["skin_factor"] * self.h, 8.0 * self.scene.U * dt),
                    0.5 * self.h)
 

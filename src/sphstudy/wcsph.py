@@ -235,6 +235,13 @@ def choose_integrator(sim):
     return "ab3" if inside else "kdk"
 
 
+def sums_at_checked_positions(sim):
+    """Whether every pair sum of a step is taken at the positions its list was checked at
+    (``Simulation.verlet_skin``): AB3 yes; KDK's first pass is at mid-step positions, which
+    the skin must cover."""
+    return choose_integrator(sim) == "ab3"
+
+
 def full_list(prm):
     """Whether the run needs the full neighbour list (summation density (3.9))."""
     return prm["density"] == "summation"

@@ -1,0 +1,98 @@
+"""Neighbour lists against brute force, and the Verlet skin rule: lists built without a
+skin give the same flow (to round-off) as lists with one."""
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import sphstudy
+from sphstudy.neighbours import FULL, HALF, POINTS, cell_order, neighbour_list
+from sphstudy.run import resolve
+from sphstudy.solver import Simulation
+
+LISTS = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+
+
+def _brute(qpos, nq, pos, rc, mode):
+    """Rows of the pairs within rc, in the order the list promises (cell order is not
+    checked here: the rows are compared as sets, the halving below checks the order)."""
+    d2 = ((qpos[:nq, None, :] - pos[None, :, :]) ** 2).sum(-1)
+    rows = []
+    for i in range(nq):
+        j = np.flatnonzero(d2[i] < rc * rc)
+        if mode == FULL:
+            j = j[j != i]
+        elif mode == HALF:
+            j = j[j > i]
+        rows.append(set(j.tolist()))
+    return rows
+
+
+@LISTS
+@given(st.integers(5, 150), st.integers(0, 2**31 - 1), st.booleans(), st.booleans())
+def test_lists_are_the_brute_force_pairs(n, seed, cell_sorted, with_ghosts):
+    """Every mode lists exactly the pairs within rc, for queries in any order and for
+    cell-sorted ones (where HALF skips the fluid of lower cells); HALF is FULL with the
+    partners j <= i struck out, in the same order."""
+    rng = np.random.default_rng(seed)
+    rc = rng.uniform(0.05, 0.4)
+    fluid = rng.random((n, 2))
+    if cell_sorted:      # as verlet sorts them, on the grid neighbour_list bins with
+        fluid = fluid[cell_order(fluid, n, -rc, -rc, 1 + rc, 1 + rc, rc)]
+    extra = rng.uniform(-rc, 1 + rc, (rng.integers(0, 40) if with_ghosts else 0, 2))
+    pos = np.vstack([fluid, extra])
+    box = (-rc, -rc, 1 + rc, 1 + rc)
+    rows = {}
+    for mode in (FULL, HALF):
+        start, idx = neighbour_list(pos, n, pos, len(pos), *box, rc, mode)
+        rows[mode] = [idx[start[i]:start[i + 1]] for i in range(n)]
+        assert [set(r.tolist()) for r in rows[mode]] == _brute(pos, n, pos, rc, mode)
+    for i, (full, half) in enumerate(zip(rows[FULL], rows[HALF])):
+        assert np.array_equal(full[full > i], half)
+    nodes = rng.random((17, 2))
+    start, idx = neighbour_list(nodes, 17, pos, len(pos), *box, rc, POINTS)
+    assert ([set(idx[start[q]:start[q + 1]].tolist()) for q in range(17)]
+            == _brute(nodes, 17, pos, rc, POINTS))
+
+
+FAST_WCSPH = {"dt_mode": "cfl", "dt_factor": 1.6, "c_factor": 5}
+
+
+def _sim(method, opts, skin=None, steps=0):
+    sc, side, prm = resolve("cavity", method, 400, opts)
+    sim = Simulation(sc, method, side, prm)
+    sim.dt = sim.time_step()
+    sim.skin = sim.verlet_skin(sim.dt) if skin is None else skin * sim.h
+    sim.method.prime(sim)
+    sim.method.advance(sim, steps, sim.dt)
+    return sim
+
+
+def test_skin_rule():
+    """No skin where the cap binds and every sum is taken at the checked positions (ISPH,
+    AB3); KDK keeps its skin (its first pass is at mid-step positions)."""
+    isph = _sim("isph", {"dt": 0.02})                            # 8 U dt = 3.2 h
+    ab3 = _sim("wcsph", {**FAST_WCSPH, "integrator": "ab3"})     # 8 U dt = 0.53 h
+    kdk = _sim("wcsph", {**FAST_WCSPH, "integrator": "kdk"})
+    paper = _sim("wcsph", {})                                    # 8 U dt = 0.0052 h
+    assert isph.skin == 0.0 and ab3.skin == 0.0
+    assert kdk.skin == pytest.approx(0.5 * kdk.h)
+    assert paper.skin == pytest.approx(0.15 * paper.h)
+
+
+@pytest.mark.parametrize("method, opts", [
+    ("isph", {"dt": 0.02}),
+    ("wcsph", {**FAST_WCSPH, "integrator": "ab3"})])
+def test_lists_without_skin_give_the_same_flow(method, opts):
+    """The same run with the rule's skin (0: a rebuild at every step a particle has moved)
+    and with a skin of h/2 (rebuilds every few steps): a missed pair would show at O(1),
+    a different summation order only at round-off."""
+    steps = 150
+    a = _sim(method, opts, steps=steps)
+    b = _sim(method, opts, skin=0.5, steps=steps)
+    assert a.skin == 0.0
+    va = a.vel[np.argsort(a.pid)]
+    vb = b.vel[np.argsort(b.pid)]
+    assert np.abs(va).max() > 1e-3                 # the flow has started
+    assert np.allclose(va, vb, rtol=0, atol=1e-9 * np.abs(va).max())
+    assert np.allclose(a.pos[np.argsort(a.pid)], b.pos[np.argsort(b.pid)], rtol=0, atol=1e-12)
