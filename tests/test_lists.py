@@ -5,7 +5,6 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-import sphstudy
 from sphstudy.neighbours import FULL, HALF, POINTS, cell_order, neighbour_list
 from sphstudy.run import resolve
 from sphstudy.solver import Simulation
@@ -14,8 +13,8 @@ LISTS = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCh
 
 
 def _brute(qpos, nq, pos, rc, mode):
-    """Rows of the pairs within rc, in the order the list promises (cell order is not
-    checked here: the rows are compared as sets, the halving below checks the order)."""
+    """The partners within rc of each query, as sets (the order of the list's rows is
+    checked by the halving in the test below)."""
     d2 = ((qpos[:nq, None, :] - pos[None, :, :]) ** 2).sum(-1)
     rows = []
     for i in range(nq):

@@ -93,15 +93,15 @@ def neighbour_list(qpos, nq, pos, npart, lo_x, lo_y, hi_x, hi_y, rc, mode):
     for s in range(npart):
         bx[s] = pos[order[s], 0]
         by[s] = pos[order[s], 1]
-    # end of the query particles (index < nq) in each cell: they lead it (stable sort)
+    skip_lower = mode == HALF and _sorted_by_cell(qpos, nq, lo_x, lo_y, inv, ncx, ncy)
+    # where the ghosts of each cell begin: the queries (index < nq) lead it (stable sort)
     qend = cstart[1:].copy()
-    if mode != POINTS:
+    if skip_lower:
         for c in range(ncell):
             for s in range(cstart[c], cstart[c + 1]):
                 if order[s] >= nq:
                     qend[c] = s
                     break
-    skip_lower = mode == HALF and _sorted_by_cell(qpos, nq, lo_x, lo_y, inv, ncx, ncy)
     rc2 = rc * rc
     room = np.zeros(nq + 1, np.int64)
     for i in numba.prange(nq):
