@@ -3,7 +3,7 @@ formulas and independent of the solver's loops: the fast kernels are tested agai
 import numba
 import numpy as np
 
-from sphstudy.equations import pair_rates
+from sphstudy.equations import F_COMPUTE, pair_rates
 from sphstudy.kernel import SIGMA
 
 
@@ -49,9 +49,10 @@ def fast_rates(nb, n, h, nu, eta2, form, diffusion):
     buf = np.zeros((4, n, 3))
     drho, pres, visc, unused = np.zeros(n), np.zeros((n, 2)), np.zeros((n, 2)), np.zeros(n)
     pair_rates(nb[5], nb[6], nb[7], nb[8], nb[9], nb[10], n, nb[11], nb[12], h, nu, eta2,
-               form, True, False, False, diffusion, drho, np.zeros((n, 2)), buf, nb[13])
+               form, True, False, False, diffusion, drho, np.zeros((n, 2)), buf, nb[13], nb[14],
+               F_COMPUTE)
     pair_rates(nb[5], nb[6], nb[7], nb[8], nb[9], nb[10], n, nb[11], nb[12], h, nu, eta2,
-               form, False, False, True, 0.0, unused, pres, buf, nb[13])
+               form, False, False, True, 0.0, unused, pres, buf, nb[13], nb[14], F_COMPUTE)
     pair_rates(nb[5], nb[6], nb[7], nb[8], nb[9], nb[10], n, nb[11], nb[12], h, nu, eta2,
-               form, False, True, False, 0.0, unused, visc, buf, nb[13])
+               form, False, True, False, 0.0, unused, visc, buf, nb[13], nb[14], F_COMPUTE)
     return drho, pres, visc

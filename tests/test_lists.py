@@ -1,11 +1,14 @@
-"""Neighbour lists against brute force, and the Verlet skin rule: lists built without a
-skin give the same flow (to round-off) as lists with one."""
+"""Neighbour lists against brute force; the list-free grid sums against a gather over a
+node list; kernel gradients kept for a second pass; and the Verlet skin rule: lists built
+without a skin give the same flow (to round-off) as lists with one."""
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from sphstudy.neighbours import FULL, HALF, POINTS, cell_order, neighbour_list
+from sphstudy.equations import F_COMPUTE, F_LOAD, F_STORE, kernel_sums, pair_rates
+from sphstudy.neighbours import FULL, HALF, POINTS, cell_order, neighbour_list, row_starts
+from sphstudy.poisson import grid_sums
 from sphstudy.run import resolve
 from sphstudy.solver import Simulation
 
@@ -52,6 +55,68 @@ def test_lists_are_the_brute_force_pairs(n, seed, cell_sorted, with_ghosts):
     start, idx = neighbour_list(nodes, 17, pos, len(pos), *box, rc, POINTS)
     assert ([set(idx[start[q]:start[q + 1]].tolist()) for q in range(17)]
             == _brute(nodes, 17, pos, rc, POINTS))
+
+
+@LISTS
+@given(st.integers(5, 300), st.integers(0, 2**31 - 1), st.integers(2, 12), st.booleans())
+def test_grid_sums_are_the_node_gather(n, seed, ng, moved):
+    """poisson.grid_sums (no list) gives kernel_sums over a node list of the fluid: to the
+    last bit on the positions the fluid was sorted at, to round-off once the particles
+    have moved (less than half the skin), and with extra particles (ghosts) included."""
+    rng = np.random.default_rng(seed)
+    h = rng.uniform(0.02, 0.3)
+    rc = 2 * h + rng.uniform(0.0, 0.5) * h
+    box = (-rc, -rc, 1 + rc, 1 + rc)
+    fluid = rng.random((n, 2))
+    fluid = fluid[cell_order(fluid, n, *box, rc)]
+    rows = row_starts(fluid, n, *box, rc)
+    if moved:
+        step = rng.normal(size=(n, 2))
+        fluid += step * (0.49 * (rc - 2 * h) / np.linalg.norm(step, axis=1))[:, None]
+    ghosts = rng.uniform(-rc, 1 + rc, (rng.integers(0, 30), 2))
+    pos = np.vstack([fluid, ghosts])
+    g = (np.arange(ng) + 0.5) / ng
+    gx, gy = np.meshgrid(g, g)
+    nodes = np.column_stack([gx.ravel(), gy.ravel()])
+    weight = rng.uniform(0.5, 1.5, len(pos))
+    values = rng.normal(size=(len(pos), 2))
+    start, idx = neighbour_list(nodes, len(nodes), pos, len(pos), *box, rc, POINTS)
+    fluid_only = weight.copy()
+    fluid_only[n:] = 0.0
+    ref0, ref = kernel_sums(nodes, len(nodes), start, idx, pos, fluid_only, values, h)
+    s0, s = grid_sums(nodes, ng, ng, pos, n, rows, box[1], rc, weight, values, h,
+                      np.zeros(2, np.int64))
+    if moved:
+        assert np.allclose(s0, ref0, rtol=1e-13, atol=1e-13 * ref0.max())
+        assert np.allclose(s, ref, rtol=1e-13, atol=1e-13 * np.abs(ref).max())
+    else:
+        assert np.array_equal(s0, ref0) and np.array_equal(s, ref)
+    all0, _ = kernel_sums(nodes, len(nodes), start, idx, pos, weight, values, h)
+    s0, _ = grid_sums(nodes, ng, ng, pos, n, rows, box[1], rc, weight, values, h,
+                      np.array([n, len(pos)]))
+    assert np.allclose(s0, all0, rtol=1e-13, atol=1e-13 * all0.max())
+
+
+def test_kept_kernel_gradients_give_the_same_sums():
+    """A pass that reads back the kernel gradients kept by the pass before it (F_STORE then
+    F_LOAD, as an ISPH step does at fixed positions) adds up bitwise what computing them
+    gives; without the kept values it would read NaN."""
+    sim = _sim("isph", {}, steps=30)
+    nb, n = sim.nb, sim.n
+    nb[9][:] = np.random.default_rng(1).random(len(nb[9]))    # pressures to sum
+
+    def rates(do_viscous, f_mode):
+        acc = np.zeros((n, 2))
+        pair_rates(nb[5], nb[6], nb[7], nb[8], nb[9], nb[10], n, nb[11], nb[12], sim.h,
+                   sim.nu_visc, sim.eta2, sim.viscous_form, False, do_viscous,
+                   not do_viscous, 0.0, np.zeros(0), acc, sim.buf, nb[13], nb[14], f_mode)
+        return acc
+
+    nb[14][:] = np.nan
+    assert np.array_equal(rates(True, F_STORE), rates(True, F_COMPUTE))
+    pressure = rates(False, F_COMPUTE)
+    assert np.abs(pressure).max() > 0
+    assert np.array_equal(rates(False, F_LOAD), pressure)
 
 
 FAST_WCSPH = {"dt_mode": "cfl", "dt_factor": 1.6, "c_factor": 5}

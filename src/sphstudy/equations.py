@@ -36,6 +36,7 @@ import numpy as np
 from .kernel import f, w
 
 CLEARY, MORRIS = 0, 1
+F_COMPUTE, F_STORE, F_LOAD = 0, 1, 2   # pair_rates: kernel gradients computed / also kept / reused
 
 
 @numba.njit(cache=True, inline="always")
@@ -79,7 +80,8 @@ def pair_buffer(n, chunks=4):
 
 @numba.njit(cache=True, parallel=True)
 def pair_rates(pos, vk, vv, rho, p, m, n, start, idx, h, nu, eta2, viscous_form,
-               do_continuity, do_viscous, do_pressure, diffusion, drho, acc, buf, pr):
+               do_continuity, do_viscous, do_pressure, diffusion, drho, acc, buf, pr, fk,
+               f_mode):
     """Fill drho[:n] (if do_continuity) and acc[:n] with the selected terms of the module
     docstring; ``diffusion`` is the delta-SPH coefficient 2 delta h c (0: off).
 
@@ -88,7 +90,12 @@ def pair_rates(pos, vk, vv, rho, p, m, n, start, idx, h, nu, eta2, viscous_form,
     evaluations of a gather over full lists (tests/reference_sums.py is that gather, in
     numpy, for the tests).
 
-    The three term flags must be constants (the loop is compiled for each combination).
+    ``f_mode``: F_COMPUTE evaluates F_ab; F_STORE also keeps it in fk[k] (one per listed
+    pair); F_LOAD reads it back instead, for a second pass at the same positions (an ISPH
+    step: the sqrt and kernel are 45 % of a pressure pass), bitwise the same sums.
+
+    The three term flags and f_mode must be constants (the loop is compiled for each
+    combination).
     The fluid is cut into buf.shape[0] fixed chunks, each adding into its own rows of buf;
     the rows are then summed in chunk order. The chunks do not depend on the thread count,
     so neither do the results (bitwise). pr (fluid + ghosts) is scratch for p/rho^2.
@@ -96,6 +103,7 @@ def pair_rates(pos, vk, vv, rho, p, m, n, start, idx, h, nu, eta2, viscous_form,
     numba.literally(do_continuity)
     numba.literally(do_viscous)
     numba.literally(do_pressure)
+    numba.literally(f_mode)
     if do_pressure:
         for j in numba.prange(pos.shape[0]):
             pr[j] = p[j] / (rho[j] * rho[j])
@@ -120,7 +128,13 @@ def pair_rates(pos, vk, vv, rho, p, m, n, start, idx, h, nu, eta2, viscous_form,
                 dy = yi - pos[j, 1]
                 r2 = dx * dx + dy * dy
                 rhoj = rho[j]
-                cont, dif, fx, fy = _pair(dx, dy, r2, f(math.sqrt(r2), h), vix, viy,
+                if f_mode == F_LOAD:
+                    fij = fk[k]
+                else:
+                    fij = f(math.sqrt(r2), h)
+                    if f_mode == F_STORE:
+                        fk[k] = fij
+                cont, dif, fx, fy = _pair(dx, dy, r2, fij, vix, viy,
                                           vk[j, 0], vk[j, 1], vv[j, 0], vv[j, 1], rhoi, rhoj,
                                           pri, pr[j], nu, eta2, viscous_form,
                                           do_continuity, do_viscous, do_pressure, diffusion)

@@ -28,52 +28,54 @@ import numpy as np
 
 from . import guard, timers
 from .timers import INTERACTIONS, NEIGHBOURS, OTHER, POISSON, lap
-from .equations import concentration_gradient, kernel_sums, pair_buffer, pair_rates
-from .neighbours import POINTS, neighbour_list
-from .poisson import (bilinear, face_gradient, face_divergence, solve_sor, solve_spectral,
-                      sor_omega, spectral_setup)
+from .equations import F_LOAD, F_STORE, concentration_gradient, pair_buffer, pair_rates
+from .neighbours import row_starts
+from .poisson import (bilinear, face_gradient, face_divergence, grid_sums, solve_sor,
+                      solve_spectral, sor_omega, spectral_setup)
 from .verlet import maybe_rebuild, refresh
 
 SPECTRAL, SOR = 0, 1
 
 
 @numba.njit(cache=True)
-def _maybe_rebuild(force_rebuild, pos, vel, rho, p, m, pid, acc_v, pos_ref, nb, node_nb, n,
-                   lo, hi, periodic, wall_on, wall_vel, corner_mode, h, skin, full, nodes):
-    """The particle lists (verlet.maybe_rebuild) and, with them, the node list: it has the
-    same radius rc = 2h + skin, so it stays valid as long."""
+def _maybe_rebuild(force_rebuild, pos, vel, rho, p, m, pid, acc_v, pos_ref, nb, rows, n,
+                   lo, hi, periodic, wall_on, wall_vel, corner_mode, h, skin, full):
+    """The particle lists (verlet.maybe_rebuild) and, with them, where each cell row of the
+    sorted fluid begins (``poisson.grid_sums`` takes the node sums from it)."""
     nb, rebuilt = maybe_rebuild(force_rebuild, pos, vel, rho, p, m, pid, (acc_v,), (), pos_ref,
                                 nb, n, lo, hi, periodic, wall_on, wall_vel, corner_mode, h,
                                 skin, full)
     if rebuilt:
         rc = 2.0 * h + skin
-        node_nb = neighbour_list(nodes, nodes.shape[0], nb[5], nb[5].shape[0], lo[0] - rc,
-                                 lo[1] - rc, hi[0] + rc, hi[1] + rc, rc, POINTS)
-    return nb, node_nb
+        rows = row_starts(pos, n, lo[0] - rc, lo[1] - rc, hi[0] + rc, hi[1] + rc, rc)
+    return nb, rows
 
 
 @numba.njit(cache=True)
-def project(pos, ustar, n, nb, nodes, start, idx, ngx, ngy, dgx, dgy, lo, hi, px, py, h,
+def project(pos, ustar, n, nb, nodes, rows, rc, ngx, ngy, dgx, dgy, lo, hi, px, py, h,
             rho0, dt, solver, pg, qx, lx, qy, ly, omega, tol, max_iter, density_relax,
             on, tacc, t0):
-    """Steps 2-3 for velocities ustar at pos (ghost arrays in nb already refreshed, node
-    list start/idx): the grid pressure pg of (4.7); returns (iterations, residual, timer
-    start)."""
+    """Steps 2-3 for velocities ustar at pos (ghost arrays in nb already refreshed, fluid
+    cell rows ``rows`` of cells rc): the grid pressure pg of (4.7); returns (iterations,
+    residual, timer start)."""
     pos_all = nb[5]
     # Shepard interpolation from the fluid alone: mirrored ghosts would cancel the normal
     # velocity of the particles next to a wall, hiding from the projection the very flux
     # into the wall it must remove
     vol = np.zeros(pos_all.shape[0])
     vol[:n] = nb[10][:n] / nb[8][:n]
-    s0, s = kernel_sums(nodes, nodes.shape[0], start, idx, pos_all, vol, nb[6], h)
+    fluid_only = np.zeros(2, np.int64)
+    s0, s = grid_sums(nodes, ngx, ngy, pos_all, n, rows, lo[1] - rc, rc, vol, nb[6], h,
+                      fluid_only)
     ug = (s[:, 0] / s0).reshape(ngy, ngx)
     vg = (s[:, 1] / s0).reshape(ngy, ngx)
     rhs = face_divergence(ug, vg, dgx, dgy, px, py) * (rho0 / dt)
     if density_relax > 0.0:
         # Pozorski & Wawrenczuk (2002) second, density-invariant source: pushes the node
         # density (fluid and ghosts) back to rho0 over ~1/density_relax steps
-        rho_node, _ = kernel_sums(nodes, nodes.shape[0], start, idx, pos_all, nb[10],
-                                  np.zeros((pos_all.shape[0], 0)), h)
+        ghosts = np.array([n, pos_all.shape[0]])
+        rho_node, _ = grid_sums(nodes, ngx, ngy, pos_all, n, rows, lo[1] - rc, rc, nb[10],
+                                np.zeros((pos_all.shape[0], 0)), h, ghosts)
         rhs -= (density_relax / (dt * dt)) * (rho_node.reshape(ngy, ngx) - rho0)
     rhs -= rhs.mean()
     t0 = lap(on, tacc, INTERACTIONS, t0)
@@ -112,13 +114,13 @@ def _particle_pressure(pg, lo, dgx, dgy, ngx, ngy, px, py, pos, n, p):
 
 
 @numba.njit(cache=True)
-def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_v, pos_ref, nb, node_nb, lo, hi,
+def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_v, pos_ref, nb, rows, lo, hi,
              periodic,
              wall_on, wall_vel, corner_mode, force, has_force, h, nu, eta2, viscous_form,
              rho0, skin, ke_max, nodes, ngx, ngy, dgx, dgy, solver, pg, qx, lx, qy, ly,
              omega, tol, max_iter, density_relax, shift_coef, sph_gradient, p_back, buf,
              tacc):
-    """n_steps projection steps in place. Returns (nb, node_nb, status, steps, reflections,
+    """n_steps projection steps in place. Returns (nb, rows, status, steps, reflections,
     last iterations, last residual, cap hits)."""
     n = pos.shape[0]
     ustar = np.empty((n, 2))
@@ -131,21 +133,22 @@ def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_v, pos_ref, nb, node_nb,
     for step in range(n_steps):
         on = step % timers.EVERY == 0
         t0 = timers.clock(on)
-        nb, node_nb = _maybe_rebuild(False, pos, vel, rho, p, m, pid, acc_v, pos_ref, nb,
-                                     node_nb, n, lo, hi, periodic, wall_on, wall_vel,
-                                     corner_mode, h, skin, shift_coef > 0.0, nodes)
-        start, idx = node_nb
+        nb, rows = _maybe_rebuild(False, pos, vel, rho, p, m, pid, acc_v, pos_ref, nb, rows,
+                                  n, lo, hi, periodic, wall_on, wall_vel, corner_mode, h,
+                                  skin, shift_coef > 0.0)
         t0 = lap(on, tacc, NEIGHBOURS, t0)
         refresh(pos, vel, rho, p, n, nb, lo, hi, wall_vel, corner_mode)
         pair_rates(nb[5], nb[6], nb[7], nb[8], nb[9], nb[10], n, nb[11], nb[12], h, nu, eta2,
-                   viscous_form, False, True, False, 0.0, drho, acc_v, buf, nb[13])
+                   viscous_form, False, True, False, 0.0, drho, acc_v, buf, nb[13], nb[14],
+                   F_STORE)
         if shift_coef > 0.0:
             concentration_gradient(nb[5], nb[10], nb[8], n, nb[3], nb[4], h, shift)
         for a in range(n):
             ustar[a, 0] = vel[a, 0] + dt * (acc_v[a, 0] + force[0])
             ustar[a, 1] = vel[a, 1] + dt * (acc_v[a, 1] + force[1])
         refresh(pos, ustar, rho, p, n, nb, lo, hi, wall_vel, corner_mode)
-        iters, res, t0 = project(pos, ustar, n, nb, nodes, start, idx, ngx, ngy, dgx, dgy,
+        iters, res, t0 = project(pos, ustar, n, nb, nodes, rows, 2.0 * h + skin, ngx, ngy,
+                                 dgx, dgy,
                                  lo, hi, px, py, h, rho0, dt, solver, pg, qx, lx, qy, ly,
                                  omega, tol, max_iter, density_relax, on, tacc, t0)
         if iters >= max_iter:
@@ -159,7 +162,8 @@ def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_v, pos_ref, nb, node_nb,
             p[:n] += p_back - p[:n].min()
             refresh(pos, ustar, rho, p, n, nb, lo, hi, wall_vel, corner_mode)
             pair_rates(nb[5], nb[6], nb[7], nb[8], nb[9], nb[10], n, nb[11], nb[12], h, nu,
-                       eta2, viscous_form, False, False, True, 0.0, drho, corr, buf, nb[13])
+                       eta2, viscous_form, False, False, True, 0.0, drho, corr, buf, nb[13],
+                       nb[14], F_LOAD)
             corr *= dt
         else:
             grid_correction(pg, pos, n, ngx, ngy, dgx, dgy, lo, px, py, rho0, dt, corr)
@@ -180,10 +184,10 @@ def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_v, pos_ref, nb, node_nb,
         if (step + 1) % 16 == 0 or step == n_steps - 1:
             status = guard.check(pos, vel, rho, m, n, lo, hi, periodic, rho0, 1.0, ke_max)
             if status != guard.OK:
-                return nb, node_nb, status, step + 1, reflections, iters, res, caps
+                return nb, rows, status, step + 1, reflections, iters, res, caps
         lap(on, tacc, OTHER, t0)
     _particle_pressure(pg, lo, dgx, dgy, ngx, ngy, px, py, pos, n, p)
-    return nb, node_nb, guard.OK, n_steps, reflections, iters, res, caps
+    return nb, rows, guard.OK, n_steps, reflections, iters, res, caps
 
 
 def sums_at_checked_positions(sim):
@@ -216,20 +220,20 @@ def setup(sim):
 
 
 def prime(sim):
-    """Fresh particle and node lists; each projection step starts from u^n alone."""
-    sim.nb, sim.node_nb = _maybe_rebuild(
+    """Fresh particle lists and fluid cell rows; each projection step starts from u^n
+    alone."""
+    sim.nb, sim.node_rows = _maybe_rebuild(
         True, sim.pos, sim.vel, sim.rho, sim.p, sim.m, sim.pid, sim.acc_v, sim.pos_ref,
-        sim.nb, (np.zeros(1, np.int64), np.zeros(0, np.int64)), sim.n, sim.lo, sim.hi,
-        sim.periodic, sim.wall_on, sim.wall_vel, sim.corner_mode, sim.h, sim.skin,
-        full_list(sim.prm), sim.grid_nodes)
+        sim.nb, np.zeros(1, np.int64), sim.n, sim.lo, sim.hi, sim.periodic, sim.wall_on,
+        sim.wall_vel, sim.corner_mode, sim.h, sim.skin, full_list(sim.prm))
 
 
 def advance(sim, n_steps, dt):
     prm = sim.prm
-    (sim.nb, sim.node_nb, status, done, refl, sim.last_iters, sim.last_res, caps) = _advance(
+    (sim.nb, sim.node_rows, status, done, refl, sim.last_iters, sim.last_res, caps) = _advance(
         n_steps, dt, sim.pos, sim.vel, sim.rho, sim.p, sim.m, sim.pid, sim.acc_v,
-        sim.pos_ref, sim.nb, sim.node_nb, sim.lo, sim.hi, sim.periodic, sim.wall_on, sim.wall_vel,
-        sim.corner_mode, sim.force, sim.has_force, sim.h, sim.nu_visc, sim.eta2,
+        sim.pos_ref, sim.nb, sim.node_rows, sim.lo, sim.hi, sim.periodic, sim.wall_on,
+        sim.wall_vel, sim.corner_mode, sim.force, sim.has_force, sim.h, sim.nu_visc, sim.eta2,
         sim.viscous_form, sim.rho0, sim.skin, sim.ke_max, sim.grid_nodes, sim.ngx, sim.ngy,
         sim.dgx, sim.dgy, sim.solver, sim.pg, *sim.spectral, sim.omega, prm["poisson_tol"],
         int(prm["poisson_max_iter"]), prm["density_correction"],

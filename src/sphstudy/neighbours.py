@@ -81,7 +81,8 @@ def neighbour_list(qpos, nq, pos, npart, lo_x, lo_y, hi_x, hi_y, rc, mode):
     (write, then advance by the test's outcome), which keeps the unpredictable distance test
     off the branch predictor. In HALF mode with the queries sorted by cell (as ``verlet``
     keeps them), the queries in a lower-numbered cell all have lower indices, so only the
-    ghosts of those cells are scanned; the list is the same, in the same order.
+    ghosts of those cells are scanned, and in its own cell a query scans from the query
+    after it; the list is the same, in the same order.
     """
     inv = 1.0 / rc
     ncx = max(1, int((hi_x - lo_x) * inv) + 1)
@@ -131,7 +132,11 @@ def neighbour_list(qpos, nq, pos, npart, lo_x, lo_y, hi_x, hi_y, rc, mode):
             k = room[i] - base
             for ny in range(max(cy - 1, 0), min(cy + 2, ncy)):
                 for c in range(max(cx - 1, 0) + ncx * ny, min(cx + 2, ncx) + ncx * ny):
-                    first = qend[c] if skip_lower and c < own else cstart[c]
+                    first = cstart[c]
+                    if skip_lower and c < own:
+                        first = qend[c]
+                    elif skip_lower and c == own:   # the queries of the cell after i
+                        first += i - order[first] + 1
                     for s in range(first, cstart[c + 1]):
                         j = order[s]
                         dx = xi - bx[s]
@@ -160,3 +165,20 @@ def cell_order(pos, n, lo_x, lo_y, hi_x, hi_y, rc):
     ncy = max(1, int((hi_y - lo_y) * inv) + 1)
     order, _ = bin_particles(pos, n, lo_x, lo_y, inv, ncx, ncy)
     return order
+
+
+@numba.njit(cache=True)
+def row_starts(pos, n, lo_x, lo_y, hi_x, hi_y, rc):
+    """For pos[:n] sorted by cell (``cell_order``, same box and rc): rows[r] is the first
+    index in cell row r or above (rows[ncy] = n), so cell rows r0..r1 hold the contiguous
+    index range rows[r0]:rows[r1 + 1]."""
+    inv = 1.0 / rc
+    ncx = max(1, int((hi_x - lo_x) * inv) + 1)
+    ncy = max(1, int((hi_y - lo_y) * inv) + 1)
+    rows = np.zeros(ncy + 1, np.int64)
+    for i in range(n):
+        _, cy = _cell_of(pos[i, 0], pos[i, 1], lo_x, lo_y, inv, ncx, ncy)
+        rows[cy + 1] = i + 1
+    for r in range(ncy):
+        rows[r + 1] = max(rows[r + 1], rows[r])
+    return rows

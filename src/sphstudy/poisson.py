@@ -27,6 +27,8 @@ import math
 import numba
 import numpy as np
 
+from .kernel import w
+
 
 def second_difference(n, d, periodic):
     """1-D five-point-stencil factor: (p[i+1] - 2 p[i] + p[i-1]) / d^2, Neumann or periodic."""
@@ -201,3 +203,58 @@ def bilinear(field, x0, y0, dgx, dgy, nx, ny, px, py, pos, n, out, col):
         j0, j1, ty = _lerp_index((pos[a, 1] - y0) / dgy, ny, py)
         out[a, col] = ((1 - ty) * ((1 - tx) * field[j0, i0] + tx * field[j0, i1])
                        + ty * ((1 - tx) * field[j1, i0] + tx * field[j1, i1]))
+
+
+@numba.njit(cache=True, parallel=True)
+def grid_sums(nodes, ngx, ngy, pos, n, rows, lo_y, rc, weight, values, h, extra):
+    """``equations.kernel_sums`` at the grid nodes (nodes[j ngx + i] = node (j, i)) from
+    the fluid pos[:n] and the extra particles pos[extra[0]:extra[1]], without a node list.
+
+    The fluid must be sorted by cell (side rc, cell rows from lo_y; ``rows`` from
+    ``neighbours.row_starts`` at the last rebuild, the particles having moved less than
+    (rc - 2h)/2 since). A node row then takes the fluid of its cell row and the two
+    beside it, one contiguous index range, and each particle adds W to the nodes of that
+    row within 2h of it: every node sums its fluid in ascending index order, the order of
+    a gather over a node list built from the same sort, so the fluid sums are those of
+    ``kernel_sums`` to the last bit (the extra particles come after the fluid, where a
+    gather takes them cell by cell: equal to round-off). Rows in parallel: each node is
+    written by one thread (results independent of the thread count).
+    """
+    nc = values.shape[1]
+    if nc > 2:
+        raise ValueError("grid_sums: at most 2 value columns")
+    nq = ngx * ngy
+    s0 = np.zeros(nq)
+    s = np.zeros((nq, nc))
+    reach = 2.0 * h
+    ncy = rows.shape[0] - 1
+    inv = 1.0 / rc
+    x0 = nodes[0, 0]
+    idg = 1.0 / (nodes[1, 0] - x0) if ngx > 1 else 1.0
+    for r in numba.prange(ngy):
+        yq = nodes[r * ngx, 1]
+        cy = min(max(int((yq - lo_y) * inv), 0), ncy - 1)
+        fluid_to = rows[min(cy + 2, ncy)]
+        for k in range(rows[max(cy - 1, 0)], fluid_to + extra[1] - extra[0]):
+            j = k if k < fluid_to else extra[0] + k - fluid_to
+            dy = yq - pos[j, 1]
+            if abs(dy) >= reach:
+                continue
+            # the nodes of this row strictly inside the support (those on its edge add 0)
+            xj = pos[j, 0]
+            half = math.sqrt(reach * reach - dy * dy)
+            i0 = max(int(math.ceil((xj - half - x0) * idg)), 0)
+            i1 = min(int(math.floor((xj + half - x0) * idg)), ngx - 1)
+            wj = weight[j]
+            u = values[j, 0] if nc > 0 else 0.0
+            v = values[j, 1] if nc > 1 else 0.0
+            for i in range(i0, i1 + 1):
+                q = r * ngx + i
+                dx = nodes[q, 0] - xj
+                wq = wj * w(math.sqrt(dx * dx + dy * dy), h)
+                s0[q] += wq
+                if nc > 0:
+                    s[q, 0] += wq * u
+                if nc > 1:
+                    s[q, 1] += wq * v
+    return s0, s

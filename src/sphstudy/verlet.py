@@ -75,7 +75,8 @@ def rebuild(pos, vel, rho, p, m, n, lo, hi, periodic, wall_on, wall_vel, corner_
             full):
     """Ghost list, value arrays for fluid + ghosts, and the fluid neighbour lists:
     (src, shift, mirror, start, idx, pos_all, vk_all, vv_all, rho_all, p_all, m_all,
-    hstart, hidx, scratch); the full list (start, idx) is empty unless ``full``."""
+    hstart, hidx, pr, fk); the full list (start, idx) is empty unless ``full``; pr (fluid +
+    ghosts) and fk (one per listed pair) are scratch of ``equations.pair_rates``."""
     src, shift, mirror = make_ghosts(pos, n, lo, hi, periodic, wall_on, rc)
     ntot = n + src.shape[0]
     pos_all = np.empty((ntot, 2))
@@ -97,7 +98,7 @@ def rebuild(pos, vel, rho, p, m, n, lo, hi, periodic, wall_on, wall_vel, corner_
         start, idx = np.zeros(0, np.int64), np.zeros(0, np.int64)
         hstart, hidx = neighbour_list(pos_all, n, pos_all, ntot, *box, rc, HALF)
     return (src, shift, mirror, start, idx, pos_all, vk_all, vv_all, rho_all, p_all, m_all,
-            hstart, hidx, np.empty(ntot))
+            hstart, hidx, np.empty(ntot), np.empty(hidx.shape[0]))
 
 
 @numba.njit(cache=True)

@@ -37,7 +37,7 @@ import numpy as np
 from . import guard, timers
 from .timers import INTERACTIONS, NEIGHBOURS, OTHER, lap
 from .eos import tait
-from .equations import acoustic_dt_limit, kernel_sums, pair_buffer, pair_rates
+from .equations import F_COMPUTE, acoustic_dt_limit, kernel_sums, pair_buffer, pair_rates
 from .kernel import w
 from .verlet import maybe_rebuild, refresh
 
@@ -68,12 +68,14 @@ def _prime(pos, vel, rho, p, m, pid, acc_p, acc_v, drho, pos_ref, nb, lo, hi, pe
     tait(rho, p, n, rho0, c, gamma)
     refresh(pos, vel, rho, p, n, nb, lo, hi, wall_vel, corner_mode)
     pair_rates(nb[5], nb[6], nb[7], nb[8], nb[9], nb[10], n, nb[11], nb[12], h, nu, eta2,
-               viscous_form, True, True, False, diffusion, drho, acc_v, buf, nb[13])
+               viscous_form, True, True, False, diffusion, drho, acc_v, buf, nb[13], nb[14],
+               F_COMPUTE)
     for i in range(n):
         acc_v[i, 0] += force[0]
         acc_v[i, 1] += force[1]
     pair_rates(nb[5], nb[6], nb[7], nb[8], nb[9], nb[10], n, nb[11], nb[12], h, nu, eta2,
-               viscous_form, False, False, True, 0.0, drho, acc_p, buf, nb[13])
+               viscous_form, False, False, True, 0.0, drho, acc_p, buf, nb[13], nb[14],
+               F_COMPUTE)
     return nb
 
 
@@ -105,11 +107,12 @@ def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_p, acc_v, drho, pos_ref,
         refresh(xh, uh, rho, p, n, nb, lo, hi, wall_vel, corner_mode)
         if summation:
             pair_rates(nb[5], nb[6], nb[7], nb[8], nb[9], nb[10], n, nb[11], nb[12], h, nu,
-                       eta2, viscous_form, False, True, False, 0.0, drho, acc_v, buf, nb[13])
+                       eta2, viscous_form, False, True, False, 0.0, drho, acc_v, buf, nb[13],
+                       nb[14], F_COMPUTE)
         else:
             pair_rates(nb[5], nb[6], nb[7], nb[8], nb[9], nb[10], n, nb[11], nb[12], h, nu,
                        eta2, viscous_form, True, True, False, diffusion, drho, acc_v, buf,
-                       nb[13])
+                       nb[13], nb[14], F_COMPUTE)
         t0 = lap(on, tacc, INTERACTIONS, t0)
         if has_force:
             for i in range(n):
@@ -129,7 +132,8 @@ def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_p, acc_v, drho, pos_ref,
         t0 = lap(on, tacc, OTHER, t0)
         refresh(pos, vel, rho, p, n, nb, lo, hi, wall_vel, corner_mode)
         pair_rates(nb[5], nb[6], nb[7], nb[8], nb[9], nb[10], n, nb[11], nb[12], h, nu, eta2,
-                   viscous_form, False, False, True, 0.0, drho, acc_new, buf, nb[13])
+                   viscous_form, False, False, True, 0.0, drho, acc_new, buf, nb[13], nb[14],
+                   F_COMPUTE)
         t0 = lap(on, tacc, INTERACTIONS, t0)
         for i in range(n):
             for d in range(2):
@@ -182,7 +186,8 @@ def _advance_ab3(n_steps, dt, pos, vel, rho, p, m, pid, acc, drho, hist, ab_stat
         tait(rho, p, n, rho0, c, gamma)
         refresh(pos, vel, rho, p, n, nb, lo, hi, wall_vel, corner_mode)
         pair_rates(nb[5], nb[6], nb[7], nb[8], nb[9], nb[10], n, nb[11], nb[12], h, nu, eta2,
-                   viscous_form, True, True, True, diffusion, drho, acc, buf, nb[13])
+                   viscous_form, True, True, True, diffusion, drho, acc, buf, nb[13], nb[14],
+                   F_COMPUTE)
         t0 = lap(on, tacc, INTERACTIONS, t0)
         if has_force:
             for i in range(n):
