@@ -44,15 +44,15 @@ def rates(nb, n, h, nu, eta2, cleary, diffusion):
 
 
 @numba.njit
-def fast_rates(nb, n, h, nu, eta2, form, diffusion):
-    """The solver's kernel (equations.pair_rates), term by term, in the same layout."""
+def fast_rates(nb, n, h, nu, eta2, form, diffusion, unit):
+    """The solver's kernel (equations.pair_rates), term by term, in the same layout; unit:
+    every mass is nb[10][0] (``pair_rates``' unit_mass)."""
     buf = np.zeros((4, n, 3))
     drho, pres, visc, unused = np.zeros(n), np.zeros((n, 2)), np.zeros((n, 2)), np.zeros(n)
-    pair_rates(nb[5], nb[6], nb[7], nb[8], nb[9], nb[10], n, nb[11], nb[12], h, nu, eta2,
-               form, True, False, False, diffusion, drho, np.zeros((n, 2)), buf, nb[13], nb[14],
-               F_COMPUTE)
-    pair_rates(nb[5], nb[6], nb[7], nb[8], nb[9], nb[10], n, nb[11], nb[12], h, nu, eta2,
-               form, False, False, True, 0.0, unused, pres, buf, nb[13], nb[14], F_COMPUTE)
-    pair_rates(nb[5], nb[6], nb[7], nb[8], nb[9], nb[10], n, nb[11], nb[12], h, nu, eta2,
-               form, False, True, False, 0.0, unused, visc, buf, nb[13], nb[14], F_COMPUTE)
+    pair_rates(nb, n, h, nu, eta2, form, True, False, False, diffusion, drho, np.zeros((n, 2)),
+               buf, F_COMPUTE, unit)
+    pair_rates(nb, n, h, nu, eta2, form, False, False, True, 0.0, unused, pres, buf, F_COMPUTE,
+               unit)
+    pair_rates(nb, n, h, nu, eta2, form, False, True, False, 0.0, unused, visc, buf, F_COMPUTE,
+               unit)
     return drho, pres, visc

@@ -107,9 +107,8 @@ def test_kept_kernel_gradients_give_the_same_sums():
 
     def rates(do_viscous, f_mode):
         acc = np.zeros((n, 2))
-        pair_rates(nb[5], nb[6], nb[7], nb[8], nb[9], nb[10], n, nb[11], nb[12], sim.h,
-                   sim.nu_visc, sim.eta2, sim.viscous_form, False, do_viscous,
-                   not do_viscous, 0.0, np.zeros(0), acc, sim.buf, nb[13], nb[14], f_mode)
+        pair_rates(nb, n, sim.h, sim.nu_visc, sim.eta2, sim.viscous_form, False, do_viscous,
+                   not do_viscous, 0.0, np.zeros(0), acc, sim.buf, f_mode, sim.unit_mass)
         return acc
 
     nb[14][:] = np.nan

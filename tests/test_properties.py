@@ -37,7 +37,7 @@ def test_pair_forces_conserve_linear_momentum_in_periodic_box(n, seed, h):
     nb = rebuild(pos, vel, rho, p, m, n, lo, hi, np.array([True, True]), np.zeros(4, bool),
                  np.zeros((4, 2)), 0, 2.1 * h, True)
     for form in (0, 1):
-        _, pres, visc = fast_rates(nb, n, h, 0.1, 0.01 * h * h, form, 0.0)
+        _, pres, visc = fast_rates(nb, n, h, 0.1, 0.01 * h * h, form, 0.0, True)
         acc = pres + visc
         total = (m[:, None] * acc).sum(axis=0)
         scale = (m[:, None] * np.abs(acc)).sum() + 1e-300
@@ -46,22 +46,23 @@ def test_pair_forces_conserve_linear_momentum_in_periodic_box(n, seed, h):
 
 @FAST
 @given(st.integers(30, 150), st.integers(0, 2**31 - 1), st.sampled_from([0, 1]),
-       st.booleans())
-def test_pair_loop_equals_plain_formulas(n, seed, form, walls):
-    """The solver's half-list loop (each pair once, both partners updated) gives the sums
-    of the plain formulas (numpy gather over full lists) for every term, ghosts included."""
+       st.booleans(), st.booleans())
+def test_pair_loop_equals_plain_formulas(n, seed, form, walls, unit):
+    """The solver's half-list loop (each pair once, both partners updated, fluid partners
+    before ghosts) gives the sums of the plain formulas (numpy gather over full lists) for
+    every term, ghosts included, with per-particle masses and with the unit-mass path."""
     rng = np.random.default_rng(seed)
     pos = 0.02 + 0.96 * rng.random((n, 2))
     vel = rng.normal(size=(n, 2))
     rho = 1 + 0.05 * rng.random(n)
     p = rng.normal(size=n)
-    m = rng.uniform(0.5, 1.5, n) / n
+    m = np.full(n, 1.0 / n) if unit else rng.uniform(0.5, 1.5, n) / n
     h = 0.1
     wall_on = np.array([walls] * 4)
     nb = rebuild(pos, vel, rho, p, m, n, np.zeros(2), np.ones(2),
                  np.array([not walls, not walls]), wall_on, np.array([[0, 0], [0, 0], [0, 0],
                                                                       [1.0, 0]]), 0, 2.1 * h, True)
-    fast = fast_rates(nb, n, h, 0.1, 0.01 * h * h, form, 0.3)
+    fast = fast_rates(nb, n, h, 0.1, 0.01 * h * h, form, 0.3, unit)
     ref = rates(nb, n, h, 0.1, 0.01 * h * h, form == 0, 0.3)
     for name, a, b in zip(("continuity", "pressure", "viscous"), fast, ref):
         assert np.allclose(a, b, rtol=1e-10, atol=1e-10 * np.abs(b).max()), name

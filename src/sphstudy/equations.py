@@ -40,37 +40,74 @@ F_COMPUTE, F_STORE, F_LOAD = 0, 1, 2   # pair_rates: kernel gradients computed /
 
 
 @numba.njit(cache=True, inline="always")
-def _pair(dx, dy, r2, fij, vix, viy, vkx, vky, vvx, vvy, rhoi, rhoj, pri, prj, nu, eta2,
-          viscous_form, do_continuity, do_viscous, do_pressure, diffusion):
+def _pair(dx, dy, r2, fij, kx, ky, vx, vy, rhoi, rhoj, pri, prj, nu, eta2, viscous_form,
+          do_continuity, do_viscous, do_pressure, diffusion, with_diffusion):
     """The terms of pair (a, b) per unit mass of the partner: a gains m_b (cont + dif/rho_b)
     in d rho/dt and m_b (fx, fy) in acceleration; a fluid b gains m_a (cont - dif/rho_a)
-    and -m_a (fx, fy). pri, prj = p/rho^2 of a and b."""
-    gx = fij * dx
-    gy = fij * dy
+    and -m_a (fx, fy). (kx, ky) = u_a - u_b with the kinematic ghost velocity, (vx, vy)
+    with the no-slip one (the same for a fluid b); pri, prj = p/rho^2 of a and b. The
+    pressure and the Cleary viscosity both act along r_ab: one coefficient carries both."""
     cont = 0.0
     dif = 0.0
+    if do_continuity:
+        cont = fij * (kx * dx + ky * dy)
+        if with_diffusion:
+            dif = diffusion * (rhoi - rhoj) * fij
     fx = 0.0
     fy = 0.0
-    if do_continuity:
-        cont = (vix - vkx) * gx + (viy - vky) * gy
-        if diffusion != 0.0:
-            dif = diffusion * (rhoi - rhoj) * fij
+    along = 0.0
     if do_pressure:
-        c = pri + prj
-        fx -= c * gx
-        fy -= c * gy
+        along = -(pri + prj)
     if do_viscous:
-        vx = vix - vvx
-        vy = viy - vvy
         if viscous_form == CLEARY:
-            c = 16.0 * nu * (vx * dx + vy * dy) / ((rhoi + rhoj) * (r2 + eta2))
-            fx += c * gx
-            fy += c * gy
+            visc = 16.0 * nu * (vx * dx + vy * dy) / ((rhoi + rhoj) * (r2 + eta2))
+            along = visc - (pri + prj) if do_pressure else visc
         else:
             c = nu * (rhoi + rhoj) * fij * r2 / (rhoi * rhoj * (r2 + eta2))
-            fx += c * vx
-            fy += c * vy
+            fx = c * vx
+            fy = c * vy
+    if do_pressure or (do_viscous and viscous_form == CLEARY):
+        along *= fij
+        if do_viscous and viscous_form == MORRIS:
+            fx += along * dx
+            fy += along * dy
+        else:
+            fx = along * dx
+            fy = along * dy
     return cont, dif, fx, fy
+
+
+@numba.njit(cache=True, inline="always")
+def _partner(k, j, ghost, pos, vk, vv, rho, pr, m, fk, xi, yi, vix, viy, rhoi, pri, h, nu,
+             eta2, viscous_form, do_continuity, do_viscous, do_pressure, diffusion,
+             with_diffusion, f_mode, unit_mass):
+    """Pair (i, j = idx[k]) of ``_pair_rates``: i's gains (d rho/dt, a_x, a_y), mass
+    included, and j's per unit mass of i (d rho/dt, -a_x, -a_y)."""
+    dx = xi - pos[j, 0]
+    dy = yi - pos[j, 1]
+    r2 = dx * dx + dy * dy
+    rhoj = rho[j]
+    if f_mode == F_LOAD:
+        fij = fk[k]
+    else:
+        fij = f(math.sqrt(r2), h)
+        if f_mode == F_STORE:
+            fk[k] = fij
+    vx = vix - vv[j, 0]
+    vy = viy - vv[j, 1]
+    kx = vix - vk[j, 0] if ghost else vx
+    ky = viy - vk[j, 1] if ghost else vy
+    cont, dif, fx, fy = _pair(dx, dy, r2, fij, kx, ky, vx, vy, rhoi, rhoj, pri, pr[j], nu,
+                              eta2, viscous_form, do_continuity, do_viscous, do_pressure,
+                              diffusion, with_diffusion)
+    mj = 1.0 if unit_mass else m[j]
+    dsi = 0.0
+    if do_continuity:
+        dsi = mj * cont
+        if with_diffusion:
+            dsi += mj * dif / rhoj
+            cont -= dif / rhoi
+    return dsi, mj * fx, mj * fy, cont, fx, fy
 
 
 def pair_buffer(n, chunks=4):
@@ -78,32 +115,63 @@ def pair_buffer(n, chunks=4):
     return np.zeros((chunks, n, 3))
 
 
-@numba.njit(cache=True, parallel=True)
-def pair_rates(pos, vk, vv, rho, p, m, n, start, idx, h, nu, eta2, viscous_form,
-               do_continuity, do_viscous, do_pressure, diffusion, drho, acc, buf, pr, fk,
-               f_mode):
+@numba.njit(cache=True)
+def pair_rates(nb, n, h, nu, eta2, viscous_form, do_continuity, do_viscous, do_pressure,
+               diffusion, drho, acc, buf, f_mode, unit_mass):
     """Fill drho[:n] (if do_continuity) and acc[:n] with the selected terms of the module
-    docstring; ``diffusion`` is the delta-SPH coefficient 2 delta h c (0: off).
+    docstring, from the neighbour list nb (``verlet.rebuild``); ``diffusion`` is the
+    delta-SPH coefficient 2 delta h c (0: off).
 
     The loop runs over the half list (``verlet.half_list``: each fluid pair once, every
-    fluid-ghost pair) and adds the pair terms to both partners: half the kernel
-    evaluations of a gather over full lists (tests/reference_sums.py is that gather, in
-    numpy, for the tests).
+    fluid-ghost pair; in each row the fluid partners first) and adds the pair terms to both
+    partners: half the kernel evaluations of a gather over full lists (tests/reference_sums.py
+    is that gather, in numpy, for the tests). A row's fluid partners take one velocity for
+    both ghost kinds and are updated in turn; its ghosts are not.
 
-    ``f_mode``: F_COMPUTE evaluates F_ab; F_STORE also keeps it in fk[k] (one per listed
-    pair); F_LOAD reads it back instead, for a second pass at the same positions (an ISPH
-    step: the sqrt and kernel are 45 % of a pressure pass), bitwise the same sums.
+    ``f_mode``: F_COMPUTE evaluates F_ab; F_STORE also keeps it in nb's per-pair scratch;
+    F_LOAD reads it back instead, for a second pass at the same positions (an ISPH step:
+    the sqrt and kernel are 45 % of a pressure pass), bitwise the same sums.
+    ``unit_mass``: every particle has the mass m[0], so the sums are taken per unit mass
+    and scaled once per particle (no mass per pair).
 
-    The three term flags and f_mode must be constants (the loop is compiled for each
-    combination).
-    The fluid is cut into buf.shape[0] fixed chunks, each adding into its own rows of buf;
-    the rows are then summed in chunk order. The chunks do not depend on the thread count,
-    so neither do the results (bitwise). pr (fluid + ghosts) is scratch for p/rho^2.
+    The three term flags and f_mode must be constants: the loop is compiled for each
+    combination, and for unit mass and diffusion each on and off (a runtime test in the
+    loop cost 14 % of the pass). The fluid is cut into buf.shape[0] fixed chunks, each
+    adding into its own rows of buf; the rows are then summed in chunk order. The chunks do
+    not depend on the thread count, so neither do the results (bitwise).
     """
     numba.literally(do_continuity)
     numba.literally(do_viscous)
     numba.literally(do_pressure)
     numba.literally(f_mode)
+    # runtime flags here, constants below (numba cannot mix the two kinds of literal)
+    if unit_mass and diffusion == 0.0:
+        _pair_rates(nb, n, h, nu, eta2, viscous_form, do_continuity, do_viscous, do_pressure,
+                    diffusion, drho, acc, buf, f_mode, True, False)
+    elif unit_mass:
+        _pair_rates(nb, n, h, nu, eta2, viscous_form, do_continuity, do_viscous, do_pressure,
+                    diffusion, drho, acc, buf, f_mode, True, True)
+    elif diffusion == 0.0:
+        _pair_rates(nb, n, h, nu, eta2, viscous_form, do_continuity, do_viscous, do_pressure,
+                    diffusion, drho, acc, buf, f_mode, False, False)
+    else:
+        _pair_rates(nb, n, h, nu, eta2, viscous_form, do_continuity, do_viscous, do_pressure,
+                    diffusion, drho, acc, buf, f_mode, False, True)
+
+
+@numba.njit(cache=True, parallel=True)
+def _pair_rates(nb, n, h, nu, eta2, viscous_form, do_continuity, do_viscous, do_pressure,
+                diffusion, drho, acc, buf, f_mode, unit_mass, with_diffusion):
+    """``pair_rates`` with every flag a compile-time constant (with_diffusion: diffusion
+    is not 0)."""
+    numba.literally(do_continuity)
+    numba.literally(do_viscous)
+    numba.literally(do_pressure)
+    numba.literally(f_mode)
+    numba.literally(unit_mass)
+    numba.literally(with_diffusion)
+    pos, vk, vv, rho, p, m = nb[5], nb[6], nb[7], nb[8], nb[9], nb[10]
+    start, idx, pr, fk, mid = nb[11], nb[12], nb[13], nb[14], nb[15]
     if do_pressure:
         for j in numba.prange(pos.shape[0]):
             pr[j] = p[j] / (rho[j] * rho[j])
@@ -117,43 +185,36 @@ def pair_rates(pos, vk, vv, rho, p, m, n, start, idx, h, nu, eta2, viscous_form,
             vix = vv[i, 0]
             viy = vv[i, 1]
             rhoi = rho[i]
-            mi = m[i]
+            mi = 1.0 if unit_mass else m[i]
             pri = pr[i]
             sd = 0.0
             ax = 0.0
             ay = 0.0
-            for k in range(start[i], start[i + 1]):
+            for k in range(start[i], mid[i]):          # fluid partners: both gain
                 j = idx[k]
-                dx = xi - pos[j, 0]
-                dy = yi - pos[j, 1]
-                r2 = dx * dx + dy * dy
-                rhoj = rho[j]
-                if f_mode == F_LOAD:
-                    fij = fk[k]
-                else:
-                    fij = f(math.sqrt(r2), h)
-                    if f_mode == F_STORE:
-                        fk[k] = fij
-                cont, dif, fx, fy = _pair(dx, dy, r2, fij, vix, viy,
-                                          vk[j, 0], vk[j, 1], vv[j, 0], vv[j, 1], rhoi, rhoj,
-                                          pri, pr[j], nu, eta2, viscous_form,
-                                          do_continuity, do_viscous, do_pressure, diffusion)
-                mj = m[j]
-                ax += mj * fx
-                ay += mj * fy
+                dsi, axi, ayi, cj, fx, fy = _partner(
+                    k, j, False, pos, vk, vv, rho, pr, m, fk, xi, yi, vix, viy, rhoi, pri, h,
+                    nu, eta2, viscous_form, do_continuity, do_viscous, do_pressure, diffusion,
+                    with_diffusion, f_mode, unit_mass)
+                sd += dsi
+                ax += axi
+                ay += ayi
                 if do_continuity:
-                    sd += mj * cont
-                    if diffusion != 0.0:
-                        sd += mj * dif / rhoj
-                        cont -= dif / rhoi
-                if j < n:
-                    if do_continuity:
-                        b[j, 0] += mi * cont
-                    b[j, 1] -= mi * fx
-                    b[j, 2] -= mi * fy
+                    b[j, 0] += mi * cj
+                b[j, 1] -= mi * fx
+                b[j, 2] -= mi * fy
+            for k in range(mid[i], start[i + 1]):      # ghosts: only i gains
+                dsi, axi, ayi, _, _, _ = _partner(
+                    k, idx[k], True, pos, vk, vv, rho, pr, m, fk, xi, yi, vix, viy, rhoi, pri,
+                    h, nu, eta2, viscous_form, do_continuity, do_viscous, do_pressure,
+                    diffusion, with_diffusion, f_mode, unit_mass)
+                sd += dsi
+                ax += axi
+                ay += ayi
             b[i, 0] += sd
             b[i, 1] += ax
             b[i, 2] += ay
+    scale = m[0] if unit_mass else 1.0
     for i in numba.prange(n):
         sd = 0.0
         ax = 0.0
@@ -163,9 +224,9 @@ def pair_rates(pos, vk, vv, rho, p, m, n, start, idx, h, nu, eta2, viscous_form,
             ax += buf[c, i, 1]
             ay += buf[c, i, 2]
         if do_continuity:
-            drho[i] = sd
-        acc[i, 0] = ax
-        acc[i, 1] = ay
+            drho[i] = scale * sd
+        acc[i, 0] = scale * ax
+        acc[i, 1] = scale * ay
 
 
 @numba.njit(cache=True, parallel=True)

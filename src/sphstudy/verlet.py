@@ -75,7 +75,8 @@ def rebuild(pos, vel, rho, p, m, n, lo, hi, periodic, wall_on, wall_vel, corner_
             full):
     """Ghost list, value arrays for fluid + ghosts, and the fluid neighbour lists:
     (src, shift, mirror, start, idx, pos_all, vk_all, vv_all, rho_all, p_all, m_all,
-    hstart, hidx, pr, fk); the full list (start, idx) is empty unless ``full``; pr (fluid +
+    hstart, hidx, pr, fk, hmid); the full list (start, idx) is empty unless ``full``; the
+    half list's rows hold the fluid partners first, its ghosts from hmid[i]; pr (fluid +
     ghosts) and fk (one per listed pair) are scratch of ``equations.pair_rates``."""
     src, shift, mirror = make_ghosts(pos, n, lo, hi, periodic, wall_on, rc)
     ntot = n + src.shape[0]
@@ -97,8 +98,9 @@ def rebuild(pos, vel, rho, p, m, n, lo, hi, periodic, wall_on, wall_vel, corner_
     else:
         start, idx = np.zeros(0, np.int64), np.zeros(0, np.int64)
         hstart, hidx = neighbour_list(pos_all, n, pos_all, ntot, *box, rc, HALF)
+    hmid = fluid_first(hstart, hidx, n)
     return (src, shift, mirror, start, idx, pos_all, vk_all, vv_all, rho_all, p_all, m_all,
-            hstart, hidx, np.empty(ntot), np.empty(hidx.shape[0]))
+            hstart, hidx, np.empty(ntot), np.empty(hidx.shape[0]), hmid)
 
 
 @numba.njit(cache=True)
@@ -115,3 +117,28 @@ def half_list(start, idx, n):
                 k += 1
         hstart[i + 1] = k
     return hstart, hidx[:k]
+
+
+@numba.njit(cache=True)
+def fluid_first(start, idx, n):
+    """Reorder each row of the list (start, idx) in place, the fluid partners (j < n) first
+    and then the ghosts, each in their listed order; returns where each row's ghosts begin."""
+    mid = np.empty(n, np.int64)
+    width = 0
+    for i in range(n):
+        width = max(width, start[i + 1] - start[i])
+    ghosts = np.empty(width, np.int64)
+    for i in range(n):
+        k = start[i]
+        g = 0
+        for s in range(start[i], start[i + 1]):
+            j = idx[s]
+            if j < n:
+                idx[k] = j
+                k += 1
+            else:
+                ghosts[g] = j
+                g += 1
+        mid[i] = k
+        idx[k:k + g] = ghosts[:g]
+    return mid
