@@ -44,15 +44,15 @@ def rates(nb, n, h, nu, eta2, cleary, diffusion):
 
 
 @numba.njit
-def fast_rates(nb, n, h, nu, eta2, form, diffusion, unit):
-    """The solver's kernel (equations.pair_rates), term by term, in the same layout; unit:
-    every mass is nb[10][0] (``pair_rates``' unit_mass)."""
+def fast_rates(nb, n, h, nu, eta2, form, diffusion, uniform_mass):
+    """The solver's kernel (equations.pair_rates), term by term, in the same layout
+    (diffusion and uniform_mass: None or a value, as there)."""
     buf = np.zeros((4, n, 3))
     drho, pres, visc, unused = np.zeros(n), np.zeros((n, 2)), np.zeros((n, 2)), np.zeros(n)
     pair_rates(nb, n, h, nu, eta2, form, True, False, False, diffusion, drho, np.zeros((n, 2)),
-               buf, F_COMPUTE, unit)
-    pair_rates(nb, n, h, nu, eta2, form, False, False, True, 0.0, unused, pres, buf, F_COMPUTE,
-               unit)
-    pair_rates(nb, n, h, nu, eta2, form, False, True, False, 0.0, unused, visc, buf, F_COMPUTE,
-               unit)
+               buf, F_COMPUTE, uniform_mass)
+    pair_rates(nb, n, h, nu, eta2, form, False, False, True, None, unused, pres, buf, F_COMPUTE,
+               uniform_mass)
+    pair_rates(nb, n, h, nu, eta2, form, False, True, False, None, unused, visc, buf, F_COMPUTE,
+               uniform_mass)
     return drho, pres, visc

@@ -108,7 +108,7 @@ def test_kept_kernel_gradients_give_the_same_sums():
     def rates(do_viscous, f_mode):
         acc = np.zeros((n, 2))
         pair_rates(nb, n, sim.h, sim.nu_visc, sim.eta2, sim.viscous_form, False, do_viscous,
-                   not do_viscous, 0.0, np.zeros(0), acc, sim.buf, f_mode, sim.unit_mass)
+                   not do_viscous, None, np.zeros(0), acc, sim.buf, f_mode, sim.uniform_mass)
         return acc
 
     nb[14][:] = np.nan

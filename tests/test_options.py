@@ -31,7 +31,7 @@ def test_delta_sph_leaves_uniform_state_alone_and_conserves_mass():
                              (1 + 0.01 * rng.normal(size=len(pos)), False)):
         nb = cavity_lists(pos, rho, h, periodic=True)
         drho, _, _ = fast_rates(nb, len(pos), h, 1e-3, 0.01 * h * h, 0, 2 * 0.1 * h * 10.0,
-                                 True)
+                                 1.0 / len(pos))
         if expect_zero:
             assert np.max(np.abs(drho)) < 1e-12       # uniform density, fluid at rest
         else:

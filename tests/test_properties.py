@@ -37,7 +37,7 @@ def test_pair_forces_conserve_linear_momentum_in_periodic_box(n, seed, h):
     nb = rebuild(pos, vel, rho, p, m, n, lo, hi, np.array([True, True]), np.zeros(4, bool),
                  np.zeros((4, 2)), 0, 2.1 * h, True)
     for form in (0, 1):
-        _, pres, visc = fast_rates(nb, n, h, 0.1, 0.01 * h * h, form, 0.0, True)
+        _, pres, visc = fast_rates(nb, n, h, 0.1, 0.01 * h * h, form, None, 1.0 / n)
         acc = pres + visc
         total = (m[:, None] * acc).sum(axis=0)
         scale = (m[:, None] * np.abs(acc)).sum() + 1e-300
@@ -62,7 +62,7 @@ def test_pair_loop_equals_plain_formulas(n, seed, form, walls, unit):
     nb = rebuild(pos, vel, rho, p, m, n, np.zeros(2), np.ones(2),
                  np.array([not walls, not walls]), wall_on, np.array([[0, 0], [0, 0], [0, 0],
                                                                       [1.0, 0]]), 0, 2.1 * h, True)
-    fast = fast_rates(nb, n, h, 0.1, 0.01 * h * h, form, 0.3, unit)
+    fast = fast_rates(nb, n, h, 0.1, 0.01 * h * h, form, 0.3, m[0] if unit else None)
     ref = rates(nb, n, h, 0.1, 0.01 * h * h, form == 0, 0.3)
     for name, a, b in zip(("continuity", "pressure", "viscous"), fast, ref):
         assert np.allclose(a, b, rtol=1e-10, atol=1e-10 * np.abs(b).max()), name

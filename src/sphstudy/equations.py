@@ -41,7 +41,7 @@ F_COMPUTE, F_STORE, F_LOAD = 0, 1, 2   # pair_rates: kernel gradients computed /
 
 @numba.njit(cache=True, inline="always")
 def _pair(dx, dy, r2, fij, kx, ky, vx, vy, rhoi, rhoj, pri, prj, nu, eta2, viscous_form,
-          do_continuity, do_viscous, do_pressure, diffusion, with_diffusion):
+          do_continuity, do_viscous, do_pressure, diffusion):
     """The terms of pair (a, b) per unit mass of the partner: a gains m_b (cont + dif/rho_b)
     in d rho/dt and m_b (fx, fy) in acceleration; a fluid b gains m_a (cont - dif/rho_a)
     and -m_a (fx, fy). (kx, ky) = u_a - u_b with the kinematic ghost velocity, (vx, vy)
@@ -51,7 +51,7 @@ def _pair(dx, dy, r2, fij, kx, ky, vx, vy, rhoi, rhoj, pri, prj, nu, eta2, visco
     dif = 0.0
     if do_continuity:
         cont = fij * (kx * dx + ky * dy)
-        if with_diffusion:
+        if diffusion is not None:
             dif = diffusion * (rhoi - rhoj) * fij
     fx = 0.0
     fy = 0.0
@@ -79,9 +79,9 @@ def _pair(dx, dy, r2, fij, kx, ky, vx, vy, rhoi, rhoj, pri, prj, nu, eta2, visco
 
 @numba.njit(cache=True, inline="always")
 def _partner(k, j, ghost, pos, vk, vv, rho, pr, m, fk, xi, yi, vix, viy, rhoi, pri, h, nu,
-             eta2, viscous_form, do_continuity, do_viscous, do_pressure, diffusion,
-             with_diffusion, f_mode, unit_mass):
-    """Pair (i, j = idx[k]) of ``_pair_rates``: i's gains (d rho/dt, a_x, a_y), mass
+             eta2, viscous_form, do_continuity, do_viscous, do_pressure, diffusion, f_mode,
+             uniform_mass):
+    """Pair (i, j = idx[k]) of ``pair_rates``: i's gains (d rho/dt, a_x, a_y), mass
     included, and j's per unit mass of i (d rho/dt, -a_x, -a_y)."""
     dx = xi - pos[j, 0]
     dy = yi - pos[j, 1]
@@ -99,12 +99,12 @@ def _partner(k, j, ghost, pos, vk, vv, rho, pr, m, fk, xi, yi, vix, viy, rhoi, p
     ky = viy - vk[j, 1] if ghost else vy
     cont, dif, fx, fy = _pair(dx, dy, r2, fij, kx, ky, vx, vy, rhoi, rhoj, pri, pr[j], nu,
                               eta2, viscous_form, do_continuity, do_viscous, do_pressure,
-                              diffusion, with_diffusion)
-    mj = 1.0 if unit_mass else m[j]
+                              diffusion)
+    mj = 1.0 if uniform_mass is not None else m[j]
     dsi = 0.0
     if do_continuity:
         dsi = mj * cont
-        if with_diffusion:
+        if diffusion is not None:
             dsi += mj * dif / rhoj
             cont -= dif / rhoi
     return dsi, mj * fx, mj * fy, cont, fx, fy
@@ -115,12 +115,12 @@ def pair_buffer(n, chunks=4):
     return np.zeros((chunks, n, 3))
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, parallel=True)
 def pair_rates(nb, n, h, nu, eta2, viscous_form, do_continuity, do_viscous, do_pressure,
-               diffusion, drho, acc, buf, f_mode, unit_mass):
+               diffusion, drho, acc, buf, f_mode, uniform_mass):
     """Fill drho[:n] (if do_continuity) and acc[:n] with the selected terms of the module
     docstring, from the neighbour list nb (``verlet.rebuild``); ``diffusion`` is the
-    delta-SPH coefficient 2 delta h c (0: off).
+    delta-SPH coefficient 2 delta h c, or None (off).
 
     The loop runs over the half list (``verlet.half_list``: each fluid pair once, every
     fluid-ghost pair; in each row the fluid partners first) and adds the pair terms to both
@@ -131,45 +131,20 @@ def pair_rates(nb, n, h, nu, eta2, viscous_form, do_continuity, do_viscous, do_p
     ``f_mode``: F_COMPUTE evaluates F_ab; F_STORE also keeps it in nb's per-pair scratch;
     F_LOAD reads it back instead, for a second pass at the same positions (an ISPH step:
     the sqrt and kernel are 45 % of a pressure pass), bitwise the same sums.
-    ``unit_mass``: every particle has the mass m[0], so the sums are taken per unit mass
-    and scaled once per particle (no mass per pair).
+    ``uniform_mass``: the mass of every particle, or None (the masses m of nb): with one
+    mass the sums are taken per unit mass and scaled once per particle.
 
-    The three term flags and f_mode must be constants: the loop is compiled for each
-    combination, and for unit mass and diffusion each on and off (a runtime test in the
-    loop cost 14 % of the pass). The fluid is cut into buf.shape[0] fixed chunks, each
-    adding into its own rows of buf; the rows are then summed in chunk order. The chunks do
-    not depend on the thread count, so neither do the results (bitwise).
+    The three term flags and f_mode must be constants (the loop is compiled for each
+    combination); diffusion and uniform_mass select a variant by their type (None or a
+    float), which numba compiles separately: a runtime test in the loop cost 14 % of the
+    pass. The fluid is cut into buf.shape[0] fixed chunks, each adding into its own rows of
+    buf; the rows are then summed in chunk order. The chunks do not depend on the thread
+    count, so neither do the results (bitwise).
     """
     numba.literally(do_continuity)
     numba.literally(do_viscous)
     numba.literally(do_pressure)
     numba.literally(f_mode)
-    # runtime flags here, constants below (numba cannot mix the two kinds of literal)
-    if unit_mass and diffusion == 0.0:
-        _pair_rates(nb, n, h, nu, eta2, viscous_form, do_continuity, do_viscous, do_pressure,
-                    diffusion, drho, acc, buf, f_mode, True, False)
-    elif unit_mass:
-        _pair_rates(nb, n, h, nu, eta2, viscous_form, do_continuity, do_viscous, do_pressure,
-                    diffusion, drho, acc, buf, f_mode, True, True)
-    elif diffusion == 0.0:
-        _pair_rates(nb, n, h, nu, eta2, viscous_form, do_continuity, do_viscous, do_pressure,
-                    diffusion, drho, acc, buf, f_mode, False, False)
-    else:
-        _pair_rates(nb, n, h, nu, eta2, viscous_form, do_continuity, do_viscous, do_pressure,
-                    diffusion, drho, acc, buf, f_mode, False, True)
-
-
-@numba.njit(cache=True, parallel=True)
-def _pair_rates(nb, n, h, nu, eta2, viscous_form, do_continuity, do_viscous, do_pressure,
-                diffusion, drho, acc, buf, f_mode, unit_mass, with_diffusion):
-    """``pair_rates`` with every flag a compile-time constant (with_diffusion: diffusion
-    is not 0)."""
-    numba.literally(do_continuity)
-    numba.literally(do_viscous)
-    numba.literally(do_pressure)
-    numba.literally(f_mode)
-    numba.literally(unit_mass)
-    numba.literally(with_diffusion)
     pos, vk, vv, rho, p, m = nb[5], nb[6], nb[7], nb[8], nb[9], nb[10]
     start, idx, pr, fk, mid = nb[11], nb[12], nb[13], nb[14], nb[15]
     if do_pressure:
@@ -185,7 +160,7 @@ def _pair_rates(nb, n, h, nu, eta2, viscous_form, do_continuity, do_viscous, do_
             vix = vv[i, 0]
             viy = vv[i, 1]
             rhoi = rho[i]
-            mi = 1.0 if unit_mass else m[i]
+            mi = 1.0 if uniform_mass is not None else m[i]
             pri = pr[i]
             sd = 0.0
             ax = 0.0
@@ -195,7 +170,7 @@ def _pair_rates(nb, n, h, nu, eta2, viscous_form, do_continuity, do_viscous, do_
                 dsi, axi, ayi, cj, fx, fy = _partner(
                     k, j, False, pos, vk, vv, rho, pr, m, fk, xi, yi, vix, viy, rhoi, pri, h,
                     nu, eta2, viscous_form, do_continuity, do_viscous, do_pressure, diffusion,
-                    with_diffusion, f_mode, unit_mass)
+                    f_mode, uniform_mass)
                 sd += dsi
                 ax += axi
                 ay += ayi
@@ -207,14 +182,16 @@ def _pair_rates(nb, n, h, nu, eta2, viscous_form, do_continuity, do_viscous, do_
                 dsi, axi, ayi, _, _, _ = _partner(
                     k, idx[k], True, pos, vk, vv, rho, pr, m, fk, xi, yi, vix, viy, rhoi, pri,
                     h, nu, eta2, viscous_form, do_continuity, do_viscous, do_pressure,
-                    diffusion, with_diffusion, f_mode, unit_mass)
+                    diffusion, f_mode, uniform_mass)
                 sd += dsi
                 ax += axi
                 ay += ayi
             b[i, 0] += sd
             b[i, 1] += ax
             b[i, 2] += ay
-    scale = m[0] if unit_mass else 1.0
+    scale = 1.0
+    if uniform_mass is not None:
+        scale = uniform_mass
     for i in numba.prange(n):
         sd = 0.0
         ax = 0.0

@@ -118,7 +118,7 @@ def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_v, pos_ref, nb, rows, lo
              periodic, wall_on, wall_vel, corner_mode, force, has_force, h, nu, eta2,
              viscous_form, rho0, skin, ke_max, nodes, ngx, ngy, dgx, dgy, solver, pg, qx, lx,
              qy, ly, omega, tol, max_iter, density_relax, shift_coef, sph_gradient, p_back, buf,
-             unit_mass, tacc):
+             uniform_mass, tacc):
     """n_steps projection steps in place. Returns (nb, rows, status, steps, reflections,
     last iterations, last residual, cap hits)."""
     n = pos.shape[0]
@@ -137,8 +137,8 @@ def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_v, pos_ref, nb, rows, lo
                                   skin, shift_coef > 0.0)
         t0 = lap(on, tacc, NEIGHBOURS, t0)
         refresh(pos, vel, rho, p, n, nb, lo, hi, wall_vel, corner_mode)
-        pair_rates(nb, n, h, nu, eta2, viscous_form, False, True, False, 0.0, drho, acc_v, buf,
-                   F_STORE, unit_mass)
+        pair_rates(nb, n, h, nu, eta2, viscous_form, False, True, False, None, drho, acc_v, buf,
+                   F_STORE, uniform_mass)
         if shift_coef > 0.0:
             concentration_gradient(nb[5], nb[10], nb[8], n, nb[3], nb[4], h, shift)
         for a in range(n):
@@ -159,8 +159,8 @@ def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_v, pos_ref, nb, rows, lo
             _particle_pressure(pg, lo, dgx, dgy, ngx, ngy, px, py, pos, n, p)
             p[:n] += p_back - p[:n].min()
             refresh(pos, ustar, rho, p, n, nb, lo, hi, wall_vel, corner_mode)
-            pair_rates(nb, n, h, nu, eta2, viscous_form, False, False, True, 0.0, drho, corr,
-                       buf, F_LOAD, unit_mass)
+            pair_rates(nb, n, h, nu, eta2, viscous_form, False, False, True, None, drho, corr,
+                       buf, F_LOAD, uniform_mass)
             corr *= dt
         else:
             grid_correction(pg, pos, n, ngx, ngy, dgx, dgy, lo, px, py, rho0, dt, corr)
@@ -235,7 +235,7 @@ def advance(sim, n_steps, dt):
         sim.dgx, sim.dgy, sim.solver, sim.pg, *sim.spectral, sim.omega, prm["poisson_tol"],
         int(prm["poisson_max_iter"]), prm["density_correction"],
         prm["shifting"] * sim.scene.U, prm["isph_gradient"] == "sph",
-        prm["background_pressure"] * sim.rho0 * sim.scene.U ** 2, sim.buf, sim.unit_mass,
+        prm["background_pressure"] * sim.rho0 * sim.scene.U ** 2, sim.buf, sim.uniform_mass,
         sim.phase_time)
     sim.reflections += refl
     sim.cap_hits += caps

@@ -57,7 +57,7 @@ class Simulation:
         self.rho = np.full(n, self.rho0)
         self.p = np.zeros(n)
         self.m = np.full(n, self.rho0 * dx * dx)
-        self.unit_mass = True              # all masses equal: pair sums skip m per pair
+        self.uniform_mass = self.m[0]      # one mass for all (else None): no mass per pair
         self.pid = np.arange(n)
         self.acc_p = np.zeros((n, 2))
         self.acc_v = np.zeros((n, 2))
@@ -122,7 +122,7 @@ class Simulation:
         self.rho[:] = rho
         if m is not None:
             self.m[:] = m
-            self.unit_mass = bool(np.all(self.m == self.m[0]))
+            self.uniform_mass = self.m[0] if np.all(self.m == self.m[0]) else None
         self.pos_ref[:] = self.pos
         self.build_lists()
 

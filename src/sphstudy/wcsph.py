@@ -59,7 +59,7 @@ def _summation(rho, n, nb, h):
 @numba.njit(cache=True)
 def _prime(pos, vel, rho, p, m, pid, acc_p, acc_v, drho, pos_ref, nb, lo, hi, periodic,
           wall_on, wall_vel, corner_mode, force, h, nu, eta2, viscous_form, rho0, c, gamma,
-          skin, summation, diffusion, buf, unit_mass):
+          skin, summation, diffusion, buf, uniform_mass):
     """Rates at the initial state (a_p^0, a_v^0) and a fresh neighbour list."""
     n = pos.shape[0]
     nb, _ = maybe_rebuild(True, pos, vel, rho, p, m, pid, (acc_p, acc_v), (drho,), pos_ref,
@@ -68,12 +68,12 @@ def _prime(pos, vel, rho, p, m, pid, acc_p, acc_v, drho, pos_ref, nb, lo, hi, pe
     tait(rho, p, n, rho0, c, gamma)
     refresh(pos, vel, rho, p, n, nb, lo, hi, wall_vel, corner_mode)
     pair_rates(nb, n, h, nu, eta2, viscous_form, True, True, False, diffusion, drho, acc_v, buf,
-               F_COMPUTE, unit_mass)
+               F_COMPUTE, uniform_mass)
     for i in range(n):
         acc_v[i, 0] += force[0]
         acc_v[i, 1] += force[1]
-    pair_rates(nb, n, h, nu, eta2, viscous_form, False, False, True, 0.0, drho, acc_p, buf,
-               F_COMPUTE, unit_mass)
+    pair_rates(nb, n, h, nu, eta2, viscous_form, False, False, True, None, drho, acc_p, buf,
+               F_COMPUTE, uniform_mass)
     return nb
 
 
@@ -81,7 +81,7 @@ def _prime(pos, vel, rho, p, m, pid, acc_p, acc_v, drho, pos_ref, nb, lo, hi, pe
 def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_p, acc_v, drho, pos_ref, nb, lo, hi,
             periodic, wall_on, wall_vel, corner_mode, force, has_force, h, nu, eta2,
             viscous_form, rho0, c, gamma, skin, summation, rho_dev_max, ke_max, diffusion, buf,
-            unit_mass, tacc):
+            uniform_mass, tacc):
     """Take n_steps steps of size dt in place.
     Returns (nb, status, steps_taken, wall reflections)."""
     n = pos.shape[0]
@@ -104,11 +104,11 @@ def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_p, acc_v, drho, pos_ref,
         t0 = lap(on, tacc, OTHER, t0)
         refresh(xh, uh, rho, p, n, nb, lo, hi, wall_vel, corner_mode)
         if summation:
-            pair_rates(nb, n, h, nu, eta2, viscous_form, False, True, False, 0.0, drho, acc_v,
-                       buf, F_COMPUTE, unit_mass)
+            pair_rates(nb, n, h, nu, eta2, viscous_form, False, True, False, None, drho, acc_v,
+                       buf, F_COMPUTE, uniform_mass)
         else:
             pair_rates(nb, n, h, nu, eta2, viscous_form, True, True, False, diffusion, drho,
-                       acc_v, buf, F_COMPUTE, unit_mass)
+                       acc_v, buf, F_COMPUTE, uniform_mass)
         t0 = lap(on, tacc, INTERACTIONS, t0)
         if has_force:
             for i in range(n):
@@ -127,8 +127,8 @@ def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_p, acc_v, drho, pos_ref,
         tait(rho, p, n, rho0, c, gamma)
         t0 = lap(on, tacc, OTHER, t0)
         refresh(pos, vel, rho, p, n, nb, lo, hi, wall_vel, corner_mode)
-        pair_rates(nb, n, h, nu, eta2, viscous_form, False, False, True, 0.0, drho, acc_new,
-                   buf, F_COMPUTE, unit_mass)
+        pair_rates(nb, n, h, nu, eta2, viscous_form, False, False, True, None, drho, acc_new,
+                   buf, F_COMPUTE, uniform_mass)
         t0 = lap(on, tacc, INTERACTIONS, t0)
         for i in range(n):
             for d in range(2):
@@ -164,7 +164,7 @@ def ab_weights(levels, dt, h1, h2):
 def _advance_ab3(n_steps, dt, pos, vel, rho, p, m, pid, acc, drho, hist, ab_state, pos_ref,
                  nb, lo, hi, periodic, wall_on, wall_vel, corner_mode, force, has_force, h,
                  nu, eta2, viscous_form, rho0, c, gamma, skin, rho_dev_max, ke_max,
-                 diffusion, buf, unit_mass, tacc):
+                 diffusion, buf, uniform_mass, tacc):
     """``_advance`` with the one-pass AB3 scheme (module docstring). hist holds the rates
     of the last two steps, ab_state = (stored levels, their two step sizes)."""
     n = pos.shape[0]
@@ -181,7 +181,7 @@ def _advance_ab3(n_steps, dt, pos, vel, rho, p, m, pid, acc, drho, hist, ab_stat
         tait(rho, p, n, rho0, c, gamma)
         refresh(pos, vel, rho, p, n, nb, lo, hi, wall_vel, corner_mode)
         pair_rates(nb, n, h, nu, eta2, viscous_form, True, True, True, diffusion, drho, acc, buf,
-                   F_COMPUTE, unit_mass)
+                   F_COMPUTE, uniform_mass)
         t0 = lap(on, tacc, INTERACTIONS, t0)
         if has_force:
             for i in range(n):
@@ -249,7 +249,7 @@ def full_list(prm):
 def setup(sim):
     """Density update (continuity or summation) and the delta-SPH coefficient."""
     sim.summation = sim.prm["density"] == "summation"
-    sim.diffusion = 2.0 * sim.prm["delta"] * sim.h * sim.c
+    sim.diffusion = 2.0 * sim.prm["delta"] * sim.h * sim.c if sim.prm["delta"] > 0 else None
     sim.buf = pair_buffer(sim.n)
 
 
@@ -272,7 +272,7 @@ def prime(sim):
         return
     sim.nb = _prime(*_state(sim), sim.h, sim.nu_visc, sim.eta2, sim.viscous_form, sim.rho0, sim.c,
                     sim.prm["gamma"], sim.skin, sim.summation, sim.diffusion, sim.buf,
-                    sim.unit_mass)
+                    sim.uniform_mass)
 
 
 def advance(sim, n_steps, dt):
@@ -284,12 +284,12 @@ def advance(sim, n_steps, dt):
             n_steps, dt, sim.pos, sim.vel, sim.rho, sim.p, sim.m, sim.pid, sim.acc_v, sim.drho,
             sim.hist, sim.ab_state, sim.pos_ref, sim.nb, sim.lo, sim.hi, sim.periodic,
             sim.wall_on, sim.wall_vel, sim.corner_mode, sim.force, sim.has_force, *common,
-            sim.prm["rho_dev_max"], sim.ke_max, sim.diffusion, sim.buf, sim.unit_mass,
+            sim.prm["rho_dev_max"], sim.ke_max, sim.diffusion, sim.buf, sim.uniform_mass,
             sim.phase_time)
     else:
         sim.nb, status, done, refl = _advance(
             n_steps, dt, *_state(sim), sim.has_force, *common, sim.summation,
-            sim.prm["rho_dev_max"], sim.ke_max, sim.diffusion, sim.buf, sim.unit_mass,
+            sim.prm["rho_dev_max"], sim.ke_max, sim.diffusion, sim.buf, sim.uniform_mass,
             sim.phase_time)
     sim.reflections += refl
     return status, done
