@@ -146,9 +146,8 @@ def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_v, pos_ref, nb, rows, lo
             ustar[a, 1] = vel[a, 1] + dt * (acc_v[a, 1] + force[1])
         refresh(pos, ustar, rho, p, n, nb, lo, hi, wall_vel, corner_mode)
         iters, res, t0 = project(pos, ustar, n, nb, nodes, rows, 2.0 * h + skin, ngx, ngy,
-                                 dgx, dgy,
-                                 lo, hi, px, py, h, rho0, dt, solver, pg, qx, lx, qy, ly,
-                                 omega, tol, max_iter, density_relax, on, tacc, t0)
+                                 dgx, dgy, lo, hi, px, py, h, rho0, dt, solver, pg, qx, lx,
+                                 qy, ly, omega, tol, max_iter, density_relax, on, tacc, t0)
         if iters >= max_iter:
             caps += 1
         if sph_gradient:

@@ -12,6 +12,13 @@ import numpy as np
 
 
 @numba.njit(cache=True)
+def _cells(lo_x, lo_y, hi_x, hi_y, rc):
+    """(1/rc, ncx, ncy): the cells of side >= rc covering the box."""
+    inv = 1.0 / rc
+    return inv, max(1, int((hi_x - lo_x) * inv) + 1), max(1, int((hi_y - lo_y) * inv) + 1)
+
+
+@numba.njit(cache=True)
 def _cell_of(x, y, lo_x, lo_y, inv, ncx, ncy):
     cx = int((x - lo_x) * inv)
     cy = int((y - lo_y) * inv)
@@ -84,9 +91,7 @@ def neighbour_list(qpos, nq, pos, npart, lo_x, lo_y, hi_x, hi_y, rc, mode):
     ghosts of those cells are scanned, and in its own cell a query scans from the query
     after it; the list is the same, in the same order.
     """
-    inv = 1.0 / rc
-    ncx = max(1, int((hi_x - lo_x) * inv) + 1)
-    ncy = max(1, int((hi_y - lo_y) * inv) + 1)
+    inv, ncx, ncy = _cells(lo_x, lo_y, hi_x, hi_y, rc)
     order, cstart = bin_particles(pos, npart, lo_x, lo_y, inv, ncx, ncy)
     ncell = ncx * ncy
     bx = np.empty(npart)
@@ -160,9 +165,7 @@ def neighbour_list(qpos, nq, pos, npart, lo_x, lo_y, hi_x, hi_y, rc, mode):
 @numba.njit(cache=True)
 def cell_order(pos, n, lo_x, lo_y, hi_x, hi_y, rc):
     """Permutation of pos[:n] that sorts particles by cell (row-major), for cache locality."""
-    inv = 1.0 / rc
-    ncx = max(1, int((hi_x - lo_x) * inv) + 1)
-    ncy = max(1, int((hi_y - lo_y) * inv) + 1)
+    inv, ncx, ncy = _cells(lo_x, lo_y, hi_x, hi_y, rc)
     order, _ = bin_particles(pos, n, lo_x, lo_y, inv, ncx, ncy)
     return order
 
@@ -172,9 +175,7 @@ def row_starts(pos, n, lo_x, lo_y, hi_x, hi_y, rc):
     """For pos[:n] sorted by cell (``cell_order``, same box and rc): rows[r] is the first
     index in cell row r or above (rows[ncy] = n), so cell rows r0..r1 hold the contiguous
     index range rows[r0]:rows[r1 + 1]."""
-    inv = 1.0 / rc
-    ncx = max(1, int((hi_x - lo_x) * inv) + 1)
-    ncy = max(1, int((hi_y - lo_y) * inv) + 1)
+    inv, ncx, ncy = _cells(lo_x, lo_y, hi_x, hi_y, rc)
     rows = np.zeros(ncy + 1, np.int64)
     for i in range(n):
         _, cy = _cell_of(pos[i, 0], pos[i, 1], lo_x, lo_y, inv, ncx, ncy)
