@@ -34,8 +34,9 @@ def _brute(qpos, nq, pos, rc, mode):
 @given(st.integers(5, 150), st.integers(0, 2**31 - 1), st.booleans(), st.booleans())
 def test_lists_are_the_brute_force_pairs(n, seed, cell_sorted, with_ghosts):
     """Every mode lists exactly the pairs within rc, for queries in any order and for
-    cell-sorted ones (where HALF skips the fluid of lower cells); HALF is FULL with the
-    partners j <= i struck out, in the same order."""
+    cell-sorted ones (where HALF skips the fluid of lower cells); each FULL and HALF row
+    holds its fluid partners first, up to mid; HALF is FULL with the partners j <= i
+    struck out, in the same order."""
     rng = np.random.default_rng(seed)
     rc = rng.uniform(0.05, 0.4)
     fluid = rng.random((n, 2))
@@ -46,13 +47,16 @@ def test_lists_are_the_brute_force_pairs(n, seed, cell_sorted, with_ghosts):
     box = (-rc, -rc, 1 + rc, 1 + rc)
     rows = {}
     for mode in (FULL, HALF):
-        start, idx = neighbour_list(pos, n, pos, len(pos), *box, rc, mode)
+        start, idx, mid = neighbour_list(pos, n, pos, len(pos), *box, rc, mode)
         rows[mode] = [idx[start[i]:start[i + 1]] for i in range(n)]
         assert [set(r.tolist()) for r in rows[mode]] == _brute(pos, n, pos, rc, mode)
+        for i in range(n):
+            assert start[i] <= mid[i] <= start[i + 1]
+            assert np.all(idx[start[i]:mid[i]] < n) and np.all(idx[mid[i]:start[i + 1]] >= n)
     for i, (full, half) in enumerate(zip(rows[FULL], rows[HALF])):
         assert np.array_equal(full[full > i], half)
     nodes = rng.random((17, 2))
-    start, idx = neighbour_list(nodes, 17, pos, len(pos), *box, rc, POINTS)
+    start, idx, _ = neighbour_list(nodes, 17, pos, len(pos), *box, rc, POINTS)
     assert ([set(idx[start[q]:start[q + 1]].tolist()) for q in range(17)]
             == _brute(nodes, 17, pos, rc, POINTS))
 
@@ -80,7 +84,7 @@ def test_grid_sums_are_the_node_gather(n, seed, ng, moved):
     nodes = np.column_stack([gx.ravel(), gy.ravel()])
     weight = rng.uniform(0.5, 1.5, len(pos))
     values = rng.normal(size=(len(pos), 2))
-    start, idx = neighbour_list(nodes, len(nodes), pos, len(pos), *box, rc, POINTS)
+    start, idx, _ = neighbour_list(nodes, len(nodes), pos, len(pos), *box, rc, POINTS)
     fluid_only = weight.copy()
     fluid_only[n:] = 0.0
     ref0, ref = kernel_sums(nodes, len(nodes), start, idx, pos, fluid_only, values, h)
@@ -140,7 +144,7 @@ def test_skin_rule():
     paper = _sim("wcsph", {})                                    # 8 U dt = 0.0052 h
     assert isph.skin == 0.0 and ab3.skin == 0.0
     assert kdk.skin == pytest.approx(0.5 * kdk.h)
-    assert paper.skin == pytest.approx(0.15 * paper.h)
+    assert paper.skin > 0.0 and paper.skin == pytest.approx(paper.prm["skin_factor"] * paper.h)
 
 
 @pytest.mark.parametrize("method, opts", [

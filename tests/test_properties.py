@@ -138,4 +138,5 @@ def test_half_list_built_directly_is_the_full_list_halved(n, seed, walls):
             np.zeros((4, 2)), 0, 0.21)
     full, half = rebuild(*args, True), rebuild(*args, False)
     assert np.array_equal(full[11], half[11]) and np.array_equal(full[12], half[12])
+    assert np.array_equal(full[15], half[15])
     assert half[4].size == 0 and full[4].size == 2 * full[12].size - np.sum(full[12] >= n)

@@ -10,8 +10,8 @@ def _sums(sim, qpts, weight, values):
     pos_all = sim.nb[5]
     lo, hi = sim.lo, sim.hi
     r = 2.0 * sim.h
-    start, idx = neighbour_list(qpts, qpts.shape[0], pos_all, pos_all.shape[0],
-                                lo[0] - r, lo[1] - r, hi[0] + r, hi[1] + r, r, POINTS)
+    start, idx, _ = neighbour_list(qpts, qpts.shape[0], pos_all, pos_all.shape[0],
+                                   lo[0] - r, lo[1] - r, hi[0] + r, hi[1] + r, r, POINTS)
     return kernel_sums(qpts, qpts.shape[0], start, idx, pos_all, weight, values, sim.h)
 
 

@@ -77,8 +77,10 @@ def neighbour_list(qpos, nq, pos, npart, lo_x, lo_y, hi_x, hi_y, rc, mode):
     ``mode``: POINTS, the queries are other points (grid nodes); FULL, the queries are the
     particles pos[:nq] themselves, each not listed as its own neighbour; HALF, as FULL but
     only partners j > i (every pair of queries once; every j >= nq, the ghosts, kept).
-    Returns (start, idx): the neighbours of query i are idx[start[i]:start[i+1]], in cell
-    order (so HALF is FULL with the partners j <= i struck out).
+    Returns (start, idx, mid): the neighbours of query i are idx[start[i]:start[i+1]]; in
+    FULL and HALF mode each row holds the query partners (j < nq) first, from start[i] to
+    mid[i], then the ghosts, each part in cell order (so HALF is FULL with the partners
+    j <= i struck out; POINTS rows are in cell order, mid = start[1:]).
 
     One distance pass: each query gets room for every particle of its 3 x 3 cell block
     (counted from the cell sizes alone). Queries are taken in blocks of BLOCK: a block fills
@@ -86,10 +88,11 @@ def neighbour_list(qpos, nq, pos, npart, lo_x, lo_y, hi_x, hi_y, rc, mode):
     into idx, whose upper-bound capacity is never touched beyond the listed pairs. The
     candidates are read in cell order (positions copied so) and appended without a branch
     (write, then advance by the test's outcome), which keeps the unpredictable distance test
-    off the branch predictor. In HALF mode with the queries sorted by cell (as ``verlet``
-    keeps them), the queries in a lower-numbered cell all have lower indices, so only the
-    ghosts of those cells are scanned, and in its own cell a query scans from the query
-    after it; the list is the same, in the same order.
+    off the branch predictor. Within a cell the queries come before the ghosts (the sort is
+    stable), so the block is scanned twice, queries then ghosts. In HALF mode with the
+    queries sorted by cell (as ``verlet`` keeps them), the queries in a lower-numbered cell
+    all have lower indices, so they are not scanned, and in its own cell a query scans from
+    the query after it; the list is the same, in the same order.
     """
     inv, ncx, ncy = _cells(lo_x, lo_y, hi_x, hi_y, rc)
     order, cstart = bin_particles(pos, npart, lo_x, lo_y, inv, ncx, ncy)
@@ -100,9 +103,10 @@ def neighbour_list(qpos, nq, pos, npart, lo_x, lo_y, hi_x, hi_y, rc, mode):
         bx[s] = pos[order[s], 0]
         by[s] = pos[order[s], 1]
     skip_lower = mode == HALF and _sorted_by_cell(qpos, nq, lo_x, lo_y, inv, ncx, ncy)
-    # where the ghosts of each cell begin: the queries (index < nq) lead it (stable sort)
+    # where the ghosts of each cell begin: the queries (index < nq) lead it (stable sort);
+    # POINTS queries are not particles: the whole cell is one part
     qend = cstart[1:].copy()
-    if skip_lower:
+    if mode != POINTS:
         for c in range(ncell):
             for s in range(cstart[c], cstart[c + 1]):
                 if order[s] >= nq:
@@ -125,6 +129,7 @@ def neighbour_list(qpos, nq, pos, npart, lo_x, lo_y, hi_x, hi_y, rc, mode):
         widest = max(widest, room[min(b0 + BLOCK, nq)] - room[b0])
     scratch = np.empty(widest, np.int64)
     count = np.zeros(nq + 1, np.int64)
+    n_first = np.empty(nq, np.int64)
     idx = np.empty(room[nq], np.int64)
     for b0 in range(0, nq, BLOCK):
         b1 = min(b0 + BLOCK, nq)
@@ -134,32 +139,43 @@ def neighbour_list(qpos, nq, pos, npart, lo_x, lo_y, hi_x, hi_y, rc, mode):
             yi = qpos[i, 1]
             cx, cy = _cell_of(xi, yi, lo_x, lo_y, inv, ncx, ncy)
             own = cx + ncx * cy
-            k = room[i] - base
-            for ny in range(max(cy - 1, 0), min(cy + 2, ncy)):
-                for c in range(max(cx - 1, 0) + ncx * ny, min(cx + 2, ncx) + ncx * ny):
-                    first = cstart[c]
-                    if skip_lower and c < own:
-                        first = qend[c]
-                    elif skip_lower and c == own:   # the queries of the cell after i
-                        first += i - order[first] + 1
-                    for s in range(first, cstart[c + 1]):
-                        j = order[s]
-                        dx = xi - bx[s]
-                        dy = yi - by[s]
-                        if mode == HALF:        # the same branch every time: predicted
-                            other = j > i
+            k0 = room[i] - base
+            k = k0
+            for part in range(2):
+                ghosts = part == 1
+                if ghosts:
+                    n_first[i] = k - k0
+                    if mode == POINTS:
+                        break
+                for ny in range(max(cy - 1, 0), min(cy + 2, ncy)):
+                    for c in range(max(cx - 1, 0) + ncx * ny, min(cx + 2, ncx) + ncx * ny):
+                        if ghosts:
+                            first, last = qend[c], cstart[c + 1]
                         else:
-                            other = mode == POINTS or j != i
-                        scratch[k] = j
-                        k += (dx * dx + dy * dy < rc2) & other
-            count[i + 1] = k - (room[i] - base)
+                            first, last = cstart[c], qend[c]
+                            if skip_lower and c < own:
+                                first = last
+                            elif skip_lower and c == own:   # the queries after i
+                                first += i - order[first] + 1
+                        for s in range(first, last):
+                            j = order[s]
+                            dx = xi - bx[s]
+                            dy = yi - by[s]
+                            if mode == HALF:        # the same branch every time: predicted
+                                other = j > i
+                            else:
+                                other = mode == POINTS or j != i
+                            scratch[k] = j
+                            k += (dx * dx + dy * dy < rc2) & other
+            count[i + 1] = k - k0
         for i in range(b0, b1):
             count[i + 1] += count[i]
         for i in numba.prange(b0, b1):
             n_i = count[i + 1] - count[i]
             k = room[i] - base
             idx[count[i]:count[i] + n_i] = scratch[k:k + n_i]
-    return count, idx[:count[nq]]
+    mid = count[:nq] + n_first
+    return count, idx[:count[nq]], mid
 
 
 @numba.njit(cache=True)

@@ -37,7 +37,7 @@ DEFAULTS = {
     "dt_factor": 1.0,       # dt / dt_CFL in cfl mode
     "cfl": 0.25,            # dt <= cfl h / (c + U) (WCSPH) or cfl h / U (ISPH)
     "visc_cfl": None,       # dt <= visc_cfl h^2 / nu; None = the operator's (0.03 | 0.125)
-    "skin_factor": 0.15,    # Verlet skin / h (speed only: results do not depend on it)
+    "skin_factor": 0.05,    # Verlet skin / h (speed only: results do not depend on it)
     "n_samples": 100,       # time-series samples between 0 and t_end
     "poisson_solver": "spectral",  # spectral (exact, fast) | sor (the paper's iterative)
     "poisson_tol": 1e-6,    # SOR relative-residual tolerance

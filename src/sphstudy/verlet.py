@@ -93,52 +93,32 @@ def rebuild(pos, vel, rho, p, m, n, lo, hi, periodic, wall_on, wall_vel, corner_
                   pos_all, vk_all, vv_all, rho_all, p_all)
     box = (lo[0] - rc, lo[1] - rc, hi[0] + rc, hi[1] + rc)
     if full:
-        start, idx = neighbour_list(pos_all, n, pos_all, ntot, *box, rc, FULL)
-        hstart, hidx = half_list(start, idx, n)
+        start, idx, mid = neighbour_list(pos_all, n, pos_all, ntot, *box, rc, FULL)
+        hstart, hidx, hmid = half_list(start, idx, mid, n)
     else:
         start, idx = np.zeros(0, np.int64), np.zeros(0, np.int64)
-        hstart, hidx = neighbour_list(pos_all, n, pos_all, ntot, *box, rc, HALF)
-    hmid = fluid_first(hstart, hidx, n)
+        hstart, hidx, hmid = neighbour_list(pos_all, n, pos_all, ntot, *box, rc, HALF)
     return (src, shift, mirror, start, idx, pos_all, vk_all, vv_all, rho_all, p_all, m_all,
             hstart, hidx, np.empty(ntot), np.empty(hidx.shape[0]), hmid)
 
 
 @numba.njit(cache=True)
-def half_list(start, idx, n):
-    """The pairs of the full list taken once: fluid partners j > i, and every ghost."""
+def half_list(start, idx, mid, n):
+    """The pairs of the full list (fluid partners of row i before mid[i]) taken once:
+    fluid partners j > i, then every ghost; returns (start, idx, mid) of the half list."""
     hstart = np.zeros(n + 1, np.int64)
     hidx = np.empty(idx.shape[0], np.int64)
+    hmid = np.empty(n, np.int64)
     k = 0
     for i in range(n):
-        for s in range(start[i], start[i + 1]):
+        for s in range(start[i], mid[i]):
             j = idx[s]
             if j > i:
                 hidx[k] = j
                 k += 1
+        hmid[i] = k
+        for s in range(mid[i], start[i + 1]):
+            hidx[k] = idx[s]
+            k += 1
         hstart[i + 1] = k
-    return hstart, hidx[:k]
-
-
-@numba.njit(cache=True)
-def fluid_first(start, idx, n):
-    """Reorder each row of the list (start, idx) in place, the fluid partners (j < n) first
-    and then the ghosts, each in their listed order; returns where each row's ghosts begin."""
-    mid = np.empty(n, np.int64)
-    width = 0
-    for i in range(n):
-        width = max(width, start[i + 1] - start[i])
-    ghosts = np.empty(width, np.int64)
-    for i in range(n):
-        k = start[i]
-        g = 0
-        for s in range(start[i], start[i + 1]):
-            j = idx[s]
-            if j < n:
-                idx[k] = j
-                k += 1
-            else:
-                ghosts[g] = j
-                g += 1
-        mid[i] = k
-        idx[k:k + g] = ghosts[:g]
-    return mid
+    return hstart, hidx[:k], hmid
