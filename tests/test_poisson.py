@@ -57,3 +57,32 @@ def test_projected_face_velocity_is_divergence_free():
         corrected = (fx[:, 1:] - fx[:, :-1]) / d + (fy[1:] - fy[:-1]) / d
         assert np.max(np.abs(corrected)) < 1e-9 * np.max(np.abs(div))
         assert abs(div.mean()) < 1e-12            # compatible: wall faces carry no flux
+
+
+def test_projection_sees_the_fluid_across_a_periodic_edge():
+    """A divergence-free u* (stream function sin(2 pi x) sin^2(pi y): periodic in x, no
+    flux through the walls) on the Couette particles: the grid pressure that the
+    projection (4.7) finds for it is interpolation error only, and the nodes next to the
+    periodic edge take the fluid on the far side through its periodic copies, so their
+    correction is no larger than in the interior (from the fluid alone: 3x larger)."""
+    from sphstudy import isph
+    from sphstudy.run import resolve
+    from sphstudy.solver import Simulation
+    from sphstudy.verlet import refresh
+    sc, side, prm = resolve("couette", "isph", 1600, {})
+    sim = Simulation(sc, "isph", side, prm)
+    sim.dt = sim.time_step()
+    sim.skin = sim.verlet_skin(sim.dt)
+    sim.method.prime(sim)
+    x, y = sim.pos[:, 0], sim.pos[:, 1]
+    ustar = np.column_stack([math.pi * np.sin(2 * math.pi * x) * np.sin(2 * math.pi * y),
+                             -2 * math.pi * np.cos(2 * math.pi * x) * np.sin(math.pi * y) ** 2])
+    refresh(sim.pos, ustar, sim.rho, sim.p, sim.n, sim.nb, sim.lo, sim.hi, sim.wall_vel,
+            sim.corner_mode)
+    isph.project(sim.pos, ustar, sim.n, sim.nb, sim.grid_nodes, sim.node_rows,
+                 2 * sim.h + sim.skin, sim.ngx, sim.ngy, sim.dgx, sim.dgy, sim.lo, sim.hi,
+                 True, False, sim.h, sim.rho0, sim.dt, isph.SPECTRAL, sim.pg, *sim.spectral,
+                 1.0, 1e-8, 1, 0.0, False, sim.phase_time, 0.0)
+    corr = np.abs(np.diff(sim.pg, axis=1)) * sim.dt / (sim.rho0 * sim.dgx)   # |dt/rho dp/dx|
+    edge = max(corr[:, :2].max(), corr[:, -2:].max())
+    assert edge <= corr[:, 5:-5].max() < 0.01 * np.abs(ustar).max()

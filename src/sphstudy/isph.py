@@ -7,7 +7,7 @@ One step, in this order (all at the positions x^n):
 1. predictor (4.4): u* = u^n + dt (nu lap u^n + f), viscous term (3.13) with the no-slip
    ghost velocities of u^n;
 2. u* to the grid: Shepard-normalised SPH interpolation (2.8) at the nodes from the fluid
-   particles;
+   particles and their periodic copies;
 3. divergence of u* as the flux balance of each grid cell (node velocities averaged onto
    faces, zero normal velocity on wall faces), then (4.7) with rho = rho0:
    lap p = rho0 div u* / dt, Neumann at walls, periodic where the scene is;
@@ -59,14 +59,22 @@ def project(pos, ustar, n, nb, nodes, rows, rc, ngx, ngy, dgx, dgy, lo, hi, px, 
     cell rows ``rows`` of cells rc): the grid pressure pg of (4.7); returns (iterations,
     residual, timer start)."""
     pos_all = nb[5]
-    # Shepard interpolation from the fluid alone: mirrored ghosts would cancel the normal
-    # velocity of the particles next to a wall, hiding from the projection the very flux
-    # into the wall it must remove
-    vol = np.zeros(pos_all.shape[0])
+    ntot = pos_all.shape[0]
+    # Shepard interpolation from the fluid and its periodic copies (the same fluid across a
+    # periodic edge), not the wall images: mirrored ghosts would cancel the normal velocity
+    # of the particles next to a wall, hiding from the projection the very flux into the
+    # wall it must remove
+    vol = np.zeros(ntot)
     vol[:n] = nb[10][:n] / nb[8][:n]
-    fluid_only = np.zeros(2, np.int64)
+    copies = np.zeros(2, np.int64)
+    if px or py:
+        mirror = nb[2]
+        for g in range(ntot - n):
+            if mirror[g, 0] == 0 and mirror[g, 1] == 0:
+                vol[n + g] = nb[10][n + g] / nb[8][n + g]
+        copies[0], copies[1] = n, ntot
     s0, s = grid_sums(nodes, ngx, ngy, pos_all, n, rows, lo[1] - rc, rc, vol, nb[6], h,
-                      fluid_only)
+                      copies)
     ug = (s[:, 0] / s0).reshape(ngy, ngx)
     vg = (s[:, 1] / s0).reshape(ngy, ngx)
     rhs = face_divergence(ug, vg, dgx, dgy, px, py) * (rho0 / dt)
