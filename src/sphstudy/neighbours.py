@@ -2,8 +2,8 @@
 
 All particles -- fluid, periodic copies and wall images -- live in one flat array, so the
 search itself never wraps: periodicity is carried by the copies (see ``boundary.py``).
-Particles are binned into square cells of side >= rc by a counting sort; a query point scans
-the 3 x 3 block of cells around it. The list is built with a radius rc = 2h + skin and reused
+Particles are binned into square cells of side rc/SUB by a counting sort; a query point scans
+the (2 SUB + 1)^2 block of cells around it. The list is built with a radius rc = 2h + skin and reused
 until some particle has moved more than skin/2 (a Verlet list), which keeps every pair with
 r < 2h in the list.
 """
@@ -11,10 +11,13 @@ import numba
 import numpy as np
 
 
+SUB = 2   # cells per rc: a query scans the (2 SUB + 1)^2 cells around its own
+
+
 @numba.njit(cache=True)
 def _cells(lo_x, lo_y, hi_x, hi_y, rc):
-    """(1/rc, ncx, ncy): the cells of side >= rc covering the box."""
-    inv = 1.0 / rc
+    """(1/a, ncx, ncy): the cells of side a = rc/SUB covering the box."""
+    inv = SUB / rc
     return inv, max(1, int((hi_x - lo_x) * inv) + 1), max(1, int((hi_y - lo_y) * inv) + 1)
 
 
@@ -79,48 +82,47 @@ def neighbour_list(qpos, nq, pos, npart, lo_x, lo_y, hi_x, hi_y, rc, mode):
     only partners j > i (every pair of queries once; every j >= nq, the ghosts, kept).
     Returns (start, idx, mid): the neighbours of query i are idx[start[i]:start[i+1]]; in
     FULL and HALF mode each row holds the query partners (j < nq) first, from start[i] to
-    mid[i], then the ghosts, each part in cell order (so HALF is FULL with the partners
-    j <= i struck out; POINTS rows are in cell order, mid = start[1:]).
+    mid[i], then the ghosts, each part row of cells by row of cells (so HALF is FULL with
+    the partners j <= i struck out; POINTS rows are one part, mid = start[1:]).
 
-    One distance pass: each query gets room for every particle of its 3 x 3 cell block
-    (counted from the cell sizes alone). Queries are taken in blocks of BLOCK: a block fills
-    a scratch buffer that is reused by the next one (it stays in cache) and is then packed
-    into idx, whose upper-bound capacity is never touched beyond the listed pairs. The
-    candidates are read in cell order (positions copied so) and appended without a branch
-    (write, then advance by the test's outcome), which keeps the unpredictable distance test
-    off the branch predictor. Within a cell the queries come before the ghosts (the sort is
-    stable), so the block is scanned twice, queries then ghosts. In HALF mode with the
-    queries sorted by cell (as ``verlet`` keeps them), the queries in a lower-numbered cell
-    all have lower indices, so they are not scanned, and in its own cell a query scans from
-    the query after it; the list is the same, in the same order.
+    The particles are binned into cells of side rc/SUB, the fluid (j < nq) and the ghosts
+    each by its own counting sort, so that the cells of one row of the block around a
+    query are one contiguous run of each bin: a query reads 2 (2 SUB + 1) runs, and the
+    finer cells leave fewer candidates per pair (a 3 x 3 block of cells of side rc holds
+    5.7 times the area within rc, the 5 x 5 block of side rc/2 4.0 times). Each query gets
+    room for every candidate (counted from the bins alone). Queries are taken in blocks of
+    BLOCK: a block fills a scratch buffer that is reused by the next one (it stays in
+    cache) and is then packed into idx, whose upper-bound capacity is never touched beyond
+    the listed pairs. The candidates are read in bin order (positions copied so) and
+    appended without a branch (write, then advance by the test's outcome), which keeps the
+    unpredictable distance test off the branch predictor. In HALF mode with the queries
+    sorted by cell (as ``verlet`` keeps them) the fluid bin is the index order, so the
+    fluid partners of query i are found from index i + 1 on: the rows of cells below its
+    own are not read, and its own row from the query after it.
     """
     inv, ncx, ncy = _cells(lo_x, lo_y, hi_x, hi_y, rc)
-    order, cstart = bin_particles(pos, npart, lo_x, lo_y, inv, ncx, ncy)
-    ncell = ncx * ncy
-    bx = np.empty(npart)
-    by = np.empty(npart)
-    for s in range(npart):
-        bx[s] = pos[order[s], 0]
-        by[s] = pos[order[s], 1]
+    n1 = npart if mode == POINTS else nq         # the queries' own bin; the ghosts after
+    n2 = npart - n1
+    order1, start1 = bin_particles(pos, n1, lo_x, lo_y, inv, ncx, ncy)
+    order2, start2 = bin_particles(pos[n1:npart], n2, lo_x, lo_y, inv, ncx, ncy)
+    x1, y1 = np.empty(n1), np.empty(n1)
+    for s in range(n1):
+        x1[s] = pos[order1[s], 0]
+        y1[s] = pos[order1[s], 1]
+    x2, y2 = np.empty(n2), np.empty(n2)
+    for s in range(n2):
+        x2[s] = pos[n1 + order2[s], 0]
+        y2[s] = pos[n1 + order2[s], 1]
     skip_lower = mode == HALF and _sorted_by_cell(qpos, nq, lo_x, lo_y, inv, ncx, ncy)
-    # where the ghosts of each cell begin: the queries (index < nq) lead it (stable sort);
-    # POINTS queries are not particles: the whole cell is one part
-    qend = cstart[1:].copy()
-    if mode != POINTS:
-        for c in range(ncell):
-            for s in range(cstart[c], cstart[c + 1]):
-                if order[s] >= nq:
-                    qend[c] = s
-                    break
     rc2 = rc * rc
     room = np.zeros(nq + 1, np.int64)
     for i in numba.prange(nq):
         cx, cy = _cell_of(qpos[i, 0], qpos[i, 1], lo_x, lo_y, inv, ncx, ncy)
         total = 1          # one slot past the last: the branch-free append writes it
-        for ny in range(max(cy - 1, 0), min(cy + 2, ncy)):
-            c0 = max(cx - 1, 0) + ncx * ny
-            c1 = min(cx + 2, ncx) + ncx * ny
-            total += cstart[c1] - cstart[c0]
+        for ny in range(max(cy - SUB, 0), min(cy + SUB + 1, ncy)):
+            c0 = max(cx - SUB, 0) + ncx * ny
+            c1 = min(cx + SUB + 1, ncx) + ncx * ny
+            total += start1[c1] - start1[c0] + start2[c1] - start2[c0]
         room[i + 1] = total
     for i in range(nq):
         room[i + 1] += room[i]
@@ -138,35 +140,31 @@ def neighbour_list(qpos, nq, pos, npart, lo_x, lo_y, hi_x, hi_y, rc, mode):
             xi = qpos[i, 0]
             yi = qpos[i, 1]
             cx, cy = _cell_of(xi, yi, lo_x, lo_y, inv, ncx, ncy)
-            own = cx + ncx * cy
             k0 = room[i] - base
             k = k0
-            for part in range(2):
-                ghosts = part == 1
-                if ghosts:
-                    n_first[i] = k - k0
-                    if mode == POINTS:
-                        break
-                for ny in range(max(cy - 1, 0), min(cy + 2, ncy)):
-                    for c in range(max(cx - 1, 0) + ncx * ny, min(cx + 2, ncx) + ncx * ny):
-                        if ghosts:
-                            first, last = qend[c], cstart[c + 1]
-                        else:
-                            first, last = cstart[c], qend[c]
-                            if skip_lower and c < own:
-                                first = last
-                            elif skip_lower and c == own:   # the queries after i
-                                first += i - order[first] + 1
-                        for s in range(first, last):
-                            j = order[s]
-                            dx = xi - bx[s]
-                            dy = yi - by[s]
-                            if mode == HALF:        # the same branch every time: predicted
-                                other = j > i
-                            else:
-                                other = mode == POINTS or j != i
-                            scratch[k] = j
-                            k += (dx * dx + dy * dy < rc2) & other
+            for ny in range(max(cy - SUB, 0), min(cy + SUB + 1, ncy)):
+                first = start1[max(cx - SUB, 0) + ncx * ny]
+                last = start1[min(cx + SUB + 1, ncx) + ncx * ny]
+                if skip_lower:
+                    first = max(first, i + 1)
+                for s in range(first, last):
+                    j = order1[s]
+                    dx = xi - x1[s]
+                    dy = yi - y1[s]
+                    if mode == HALF:        # the same branch every time: predicted
+                        other = j > i
+                    else:
+                        other = mode == POINTS or j != i
+                    scratch[k] = j
+                    k += (dx * dx + dy * dy < rc2) & other
+            n_first[i] = k - k0
+            for ny in range(max(cy - SUB, 0), min(cy + SUB + 1, ncy)):
+                for s in range(start2[max(cx - SUB, 0) + ncx * ny],
+                               start2[min(cx + SUB + 1, ncx) + ncx * ny]):
+                    dx = xi - x2[s]
+                    dy = yi - y2[s]
+                    scratch[k] = n1 + order2[s]
+                    k += dx * dx + dy * dy < rc2
             count[i + 1] = k - k0
         for i in range(b0, b1):
             count[i + 1] += count[i]

@@ -28,6 +28,7 @@ import numba
 import numpy as np
 
 from .kernel import w
+from .neighbours import SUB
 
 
 def second_difference(n, d, periodic):
@@ -210,10 +211,10 @@ def grid_sums(nodes, ngx, ngy, pos, n, rows, lo_y, rc, weight, values, h, extra)
     """``equations.kernel_sums`` at the grid nodes (nodes[j ngx + i] = node (j, i)) from
     the fluid pos[:n] and the extra particles pos[extra[0]:extra[1]], without a node list.
 
-    The fluid must be sorted by cell (side rc, cell rows from lo_y; ``rows`` from
-    ``neighbours.row_starts`` at the last rebuild, the particles having moved less than
-    (rc - 2h)/2 since). A node row then takes the fluid of its cell row and the two
-    beside it, one contiguous index range, and each particle adds W to the nodes of that
+    The fluid must be sorted by cell (``neighbours.cell_order`` for rc, cell rows from
+    lo_y; ``rows`` from ``neighbours.row_starts`` at the last rebuild, the particles having
+    moved less than (rc - 2h)/2 since). A node row then takes the fluid of its cell row and
+    the SUB rows on each side (those within rc), one contiguous index range, and each particle adds W to the nodes of that
     row within 2h of it: every node sums its fluid in ascending index order, the order of
     a gather over a node list built from the same sort, so the fluid sums are those of
     ``kernel_sums`` to the last bit (the extra particles come after the fluid, where a
@@ -228,14 +229,14 @@ def grid_sums(nodes, ngx, ngy, pos, n, rows, lo_y, rc, weight, values, h, extra)
     s = np.zeros((nq, nc))
     reach = 2.0 * h
     ncy = rows.shape[0] - 1
-    inv = 1.0 / rc
+    inv = SUB / rc
     x0 = nodes[0, 0]
     idg = 1.0 / (nodes[1, 0] - x0) if ngx > 1 else 1.0
     for r in numba.prange(ngy):
         yq = nodes[r * ngx, 1]
         cy = min(max(int((yq - lo_y) * inv), 0), ncy - 1)
-        fluid_to = rows[min(cy + 2, ncy)]
-        for k in range(rows[max(cy - 1, 0)], fluid_to + extra[1] - extra[0]):
+        fluid_to = rows[min(cy + SUB + 1, ncy)]
+        for k in range(rows[max(cy - SUB, 0)], fluid_to + extra[1] - extra[0]):
             j = k if k < fluid_to else extra[0] + k - fluid_to
             dy = yq - pos[j, 1]
             if abs(dy) >= reach:
