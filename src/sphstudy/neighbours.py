@@ -2,10 +2,10 @@
 
 All particles -- fluid, periodic copies and wall images -- live in one flat array, so the
 search itself never wraps: periodicity is carried by the copies (see ``boundary.py``).
-Particles are binned into square cells of side rc/SUB by a counting sort; a query point scans
-the (2 SUB + 1)^2 block of cells around it. The list is built with a radius rc = 2h + skin and reused
-until some particle has moved more than skin/2 (a Verlet list), which keeps every pair with
-r < 2h in the list.
+Particles are binned into square cells of side rc/SUB by a counting sort; a query point
+scans the (2 SUB + 1)^2 block of cells around it. The list is built with a radius
+rc = 2h + skin and reused until some particle has moved more than skin/2 (a Verlet list),
+which keeps every pair with r < 2h in the list.
 """
 import numba
 import numpy as np
