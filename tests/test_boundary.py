@@ -1,8 +1,7 @@
 """Ghost images obey (5.1) and (5.2); corner images and no-slip."""
 import numpy as np
 
-from sphstudy.boundary import (BOTTOM, CORNER_LID, CORNER_PAPER, LEFT, RIGHT, TOP,
-                               make_ghosts, update_ghosts)
+from sphstudy.boundary import CORNER_LID, CORNER_PAPER, TOP, make_ghosts, update_ghosts
 
 LO, HI = np.zeros(2), np.ones(2)
 

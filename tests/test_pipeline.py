@@ -1,5 +1,4 @@
 """The study pipeline: quick study end to end, caching, config validation."""
-import shutil
 import subprocess
 import sys
 from pathlib import Path

@@ -1,5 +1,4 @@
 """Robust runs: kill and resume bitwise, signals, no half-written results."""
-import os
 import random
 import signal
 import subprocess

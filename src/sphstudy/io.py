@@ -3,7 +3,6 @@ import os
 import tempfile
 
 import numpy as np
-import xarray as xr
 
 # name -> (long_name, units); all quantities are non-dimensional (L, U, rho0 scaled) as in
 # the paper, except the CPU and wall times.

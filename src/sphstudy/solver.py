@@ -8,7 +8,7 @@ import time
 
 import numpy as np
 
-from . import diagnostics, guard, isph, wcsph
+from . import guard, isph, wcsph
 from .boundary import CORNER_LID, CORNER_PAPER
 from .equations import CLEARY, MORRIS, lattice_laplacian
 from .verlet import rebuild, refresh
