@@ -63,8 +63,11 @@ def first_step_seconds():
 SIZES = [400, 1600, 3600, 14400, 57600]
 STEPS = {"wcsph": 400, "isph": 100}
 rows = []
+# compile (or load from the disk cache) every loop the cases below take, so that no timed
+# loop includes it: with a cold cache the first KDK case had taken 31 ms per step
 t0 = time.perf_counter()
 sphstudy.run("cavity", "wcsph", 400, t_end=1e-3, n_samples=1)
+sphstudy.run("cavity", "wcsph", 400, t_end=1e-3, n_samples=1, integrator="kdk")
 sphstudy.run("cavity", "isph", 400, t_end=1e-2, n_samples=1)
 compile_s = time.perf_counter() - t0
 
