@@ -215,11 +215,12 @@ def grid_sums(nodes, ngx, ngy, pos, n, rows, lo_y, rc, weight, values, h, extra)
     lo_y; ``rows`` from ``neighbours.row_starts`` at the last rebuild, the particles having
     moved less than (rc - 2h)/2 since). A node row then takes the fluid of its cell row and
     the SUB rows on each side (those within rc), one contiguous index range, and each
-    particle adds W to the nodes of that row within 2h of it: every node sums its fluid in ascending index order, the order of
-    a gather over a node list built from the same sort, so the fluid sums are those of
-    ``kernel_sums`` to the last bit (the extra particles come after the fluid, where a
-    gather takes them cell by cell: equal to round-off). Rows in parallel: each node is
-    written by one thread (results independent of the thread count).
+    particle adds W to the nodes of that row within 2h of it: every node sums its fluid in
+    ascending index order, the order of a gather over a node list built from the same sort,
+    so the fluid sums are those of ``kernel_sums`` to the last bit (the extra particles come
+    after the fluid, where a gather takes them cell by cell: equal to round-off). Rows in
+    parallel: each node is written by one thread (results independent of the thread
+    count).
     """
     nc = values.shape[1]
     if nc > 2:
