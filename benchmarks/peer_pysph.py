@@ -94,7 +94,9 @@ def run_ours(spec, tf, threads):
     import sphstudy
     method, n, *sets = spec.split()
     params = dict(s.split("=", 1) for s in sets)
-    sphstudy.run("cavity", method, 400, t_end=0.01, dt_mode="cfl", n_samples=1)   # compile
+    # compile (or load from the disk cache) the loops this configuration takes, untimed
+    sphstudy.run("cavity", method, 400, **{"dt_mode": "cfl", **params, "t_end": 0.01,
+                                          "n_samples": 1})
     t0 = time.perf_counter()
     ds = sphstudy.run("cavity", method, int(n), t_end=tf, threads=threads, n_samples=20,
                       **params)
