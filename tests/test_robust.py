@@ -8,8 +8,10 @@ import time
 import numpy as np
 import xarray as xr
 
+# t = 30: ~2 s of stepping after the first checkpoint, so a kill up to 0.8 s after it comes
+# mid-run (at t = 12 the run took 0.75 s in all and a late kill failed the test by chance)
 RUN = [sys.executable, "-m", "sphstudy.cli", "run", "--scene", "cavity", "--n", "400",
-       "--t-end", "12", "--set", "dt_mode=cfl", "--threads", "1", "--quiet"]
+       "--t-end", "30", "--set", "dt_mode=cfl", "--threads", "1", "--quiet"]
 
 
 def _start(out, *extra):
@@ -28,21 +30,18 @@ def _wait_for(path, proc, timeout=120):
 def test_sigkill_then_resume_is_bitwise_the_uninterrupted_run(tmp_path):
     out = tmp_path / "run.nc"
     ckpt = tmp_path / ".run.nc.checkpoint"
-    # t = 30: ~2 s of stepping after the first checkpoint (t = 12 took 0.75 s in all, and a
-    # kill after the run had finished made the test fail by chance)
-    longer = ("--t-end", "30")
-    proc = _start(out, *longer, "--checkpoint-every", "0.3")
+    proc = _start(out, "--checkpoint-every", "0.3")
     _wait_for(ckpt, proc)
     time.sleep(random.uniform(0.0, 0.8))          # a random moment after the first one
     assert proc.poll() is None                    # still running: the kill is mid-run
     proc.kill()
     proc.wait()
     assert not out.exists()                       # a killed run leaves no result
-    r = subprocess.run([*RUN, *longer, "--resume", "--checkpoint-every", "0.3", "--out",
-                        str(out)], capture_output=True, text=True)
+    r = subprocess.run([*RUN, "--resume", "--checkpoint-every", "0.3", "--out", str(out)],
+                       capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     ref = tmp_path / "ref.nc"
-    assert subprocess.run([*RUN, *longer, "--out", str(ref)]).returncode == 0
+    assert subprocess.run([*RUN, "--out", str(ref)]).returncode == 0
     a, b = xr.load_dataset(out), xr.load_dataset(ref)
     assert a.attrs["resumed"] == "True"
     for name in a.data_vars:   # NaN where a quantity is undefined (the indicator at rest)

@@ -81,7 +81,7 @@ def project(pos, ustar, n, nb, nodes, rows, rc, ngx, ngy, dgx, dgy, lo, hi, px, 
     if density_relax > 0.0:
         # Pozorski & Wawrenczuk (2002) second, density-invariant source: pushes the node
         # density (fluid and ghosts) back to rho0 over ~1/density_relax steps
-        ghosts = np.array([n, pos_all.shape[0]])
+        ghosts = np.array([n, ntot])
         rho_node, _ = grid_sums(nodes, ngx, ngy, pos_all, n, rows, lo[1] - rc, rc, nb[10],
                                 np.zeros((pos_all.shape[0], 0)), h, ghosts)
         rhs -= (density_relax / (dt * dt)) * (rho_node.reshape(ngy, ngx) - rho0)

@@ -14,21 +14,35 @@ import numpy as np
 SUB = 2   # cells per rc: a query scans the (2 SUB + 1)^2 cells around its own
 
 
+@numba.njit(cache=True, inline="always")
+def _inv_side(rc):
+    """1/a for the cells of side a = rc/SUB."""
+    return SUB / rc
+
+
 @numba.njit(cache=True)
 def _cells(lo_x, lo_y, hi_x, hi_y, rc):
     """(1/a, ncx, ncy): the cells of side a = rc/SUB covering the box."""
-    inv = SUB / rc
+    inv = _inv_side(rc)
     return inv, max(1, int((hi_x - lo_x) * inv) + 1), max(1, int((hi_y - lo_y) * inv) + 1)
+
+
+@numba.njit(cache=True, inline="always")
+def _axis_cell(v, lo, inv, nc):
+    # Clamp: a particle that escaped the box still lands in a cell (the guard reports it).
+    return min(max(int((v - lo) * inv), 0), nc - 1)
 
 
 @numba.njit(cache=True)
 def _cell_of(x, y, lo_x, lo_y, inv, ncx, ncy):
-    cx = int((x - lo_x) * inv)
-    cy = int((y - lo_y) * inv)
-    # Clamp: a particle that escaped the box still lands in a cell (the guard reports it).
-    cx = min(max(cx, 0), ncx - 1)
-    cy = min(max(cy, 0), ncy - 1)
-    return cx, cy
+    return _axis_cell(x, lo_x, inv, ncx), _axis_cell(y, lo_y, inv, ncy)
+
+
+@numba.njit(cache=True)
+def cell_row(y, lo_y, rc, ncy):
+    """The row of cells (side rc/SUB, rows from lo_y, ncy of them) holding height y, as
+    ``cell_order`` counts it."""
+    return _axis_cell(y, lo_y, _inv_side(rc), ncy)
 
 
 @numba.njit(cache=True)
@@ -189,11 +203,10 @@ def row_starts(pos, n, lo_x, lo_y, hi_x, hi_y, rc):
     """For pos[:n] sorted by cell (``cell_order``, same box and rc): rows[r] is the first
     index in cell row r or above (rows[ncy] = n), so cell rows r0..r1 hold the contiguous
     index range rows[r0]:rows[r1 + 1]."""
-    inv, ncx, ncy = _cells(lo_x, lo_y, hi_x, hi_y, rc)
+    _, _, ncy = _cells(lo_x, lo_y, hi_x, hi_y, rc)
     rows = np.zeros(ncy + 1, np.int64)
     for i in range(n):
-        _, cy = _cell_of(pos[i, 0], pos[i, 1], lo_x, lo_y, inv, ncx, ncy)
-        rows[cy + 1] = i + 1
+        rows[cell_row(pos[i, 1], lo_y, rc, ncy) + 1] = i + 1
     for r in range(ncy):
         rows[r + 1] = max(rows[r + 1], rows[r])
     return rows

@@ -28,7 +28,7 @@ import numba
 import numpy as np
 
 from .kernel import w
-from .neighbours import SUB
+from .neighbours import SUB, cell_row
 
 
 def second_difference(n, d, periodic):
@@ -230,12 +230,11 @@ def grid_sums(nodes, ngx, ngy, pos, n, rows, lo_y, rc, weight, values, h, extra)
     s = np.zeros((nq, nc))
     reach = 2.0 * h
     ncy = rows.shape[0] - 1
-    inv = SUB / rc
     x0 = nodes[0, 0]
     idg = 1.0 / (nodes[1, 0] - x0) if ngx > 1 else 1.0
     for r in numba.prange(ngy):
         yq = nodes[r * ngx, 1]
-        cy = min(max(int((yq - lo_y) * inv), 0), ncy - 1)
+        cy = cell_row(yq, lo_y, rc, ncy)
         fluid_to = rows[min(cy + SUB + 1, ncy)]
         for k in range(rows[max(cy - SUB, 0)], fluid_to + extra[1] - extra[0]):
             j = k if k < fluid_to else extra[0] + k - fluid_to
