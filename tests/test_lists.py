@@ -7,7 +7,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from sphstudy.equations import F_COMPUTE, F_LOAD, F_STORE, kernel_sums, pair_rates
-from sphstudy.neighbours import FULL, HALF, POINTS, cell_order, neighbour_list, row_starts
+from sphstudy.kernel import SIGMA
+from sphstudy.neighbours import FULL, HALF, POINTS, cell_order, neighbour_list, row_members
 from sphstudy.poisson import grid_sums
 from sphstudy.run import resolve
 from sphstudy.solver import Simulation
@@ -64,21 +65,22 @@ def test_lists_are_the_brute_force_pairs(n, seed, cell_sorted, with_ghosts):
 @LISTS
 @given(st.integers(5, 300), st.integers(0, 2**31 - 1), st.integers(2, 12), st.booleans())
 def test_grid_sums_are_the_node_gather(n, seed, ng, moved):
-    """poisson.grid_sums (no list) gives kernel_sums over a node list of the fluid: to the
-    last bit on the positions the fluid was sorted at, to round-off once the particles
-    have moved (less than half the skin), and with extra particles (ghosts) included."""
+    """poisson.grid_sums (no list) gives kernel_sums over a node list: for the fluid alone
+    (the ghosts weighted 0) to the last bit on the positions the fluid was sorted at, to
+    round-off once the particles have moved (less than half the skin) and with the
+    ghosts weighted; its kernel-gradient moments are the brute-force sums."""
     rng = np.random.default_rng(seed)
     h = rng.uniform(0.02, 0.3)
     rc = 2 * h + rng.uniform(0.0, 0.5) * h
     box = (-rc, -rc, 1 + rc, 1 + rc)
     fluid = rng.random((n, 2))
     fluid = fluid[cell_order(fluid, n, *box, rc)]
-    rows = row_starts(fluid, n, *box, rc)
-    if moved:
-        step = rng.normal(size=(n, 2))
-        fluid += step * (0.49 * (rc - 2 * h) / np.linalg.norm(step, axis=1))[:, None]
     ghosts = rng.uniform(-rc, 1 + rc, (rng.integers(0, 30), 2))
     pos = np.vstack([fluid, ghosts])
+    rows, members = row_members(pos, len(pos), *box, rc)
+    if moved:
+        step = rng.normal(size=pos.shape)
+        pos += step * (0.49 * (rc - 2 * h) / np.linalg.norm(step, axis=1))[:, None]
     g = (np.arange(ng) + 0.5) / ng
     gx, gy = np.meshgrid(g, g)
     nodes = np.column_stack([gx.ravel(), gy.ravel()])
@@ -88,17 +90,23 @@ def test_grid_sums_are_the_node_gather(n, seed, ng, moved):
     fluid_only = weight.copy()
     fluid_only[n:] = 0.0
     ref0, ref = kernel_sums(nodes, len(nodes), start, idx, pos, fluid_only, values, h)
-    s0, s = grid_sums(nodes, ng, ng, pos, n, rows, box[1], rc, weight, values, h,
-                      np.zeros(2, np.int64))
+    s0, s, _ = grid_sums(nodes, ng, ng, pos, rows, members, box[1], rc, fluid_only, values,
+                         h, False)
     if moved:
         assert np.allclose(s0, ref0, rtol=1e-13, atol=1e-13 * ref0.max())
         assert np.allclose(s, ref, rtol=1e-13, atol=1e-13 * np.abs(ref).max())
     else:
         assert np.array_equal(s0, ref0) and np.array_equal(s, ref)
     all0, _ = kernel_sums(nodes, len(nodes), start, idx, pos, weight, values, h)
-    s0, _ = grid_sums(nodes, ng, ng, pos, n, rows, box[1], rc, weight, values, h,
-                      np.array([n, len(pos)]))
+    s0, _, mom = grid_sums(nodes, ng, ng, pos, rows, members, box[1], rc, weight, values, h,
+                           True)
     assert np.allclose(s0, all0, rtol=1e-13, atol=1e-13 * all0.max())
+    d = nodes[:, None, :] - pos[None, :, :]                 # r_qb
+    r = np.linalg.norm(d, axis=2)
+    fw = weight * np.where(r < 2 * h, -5 * SIGMA / h ** 4 * np.clip(1 - r / (2 * h), 0, None) ** 3, 0)
+    brute = np.stack([(fw * np.einsum("qbc,bc->qb", d, values)).sum(1),
+                      (fw * d[..., 0]).sum(1), (fw * d[..., 1]).sum(1)], axis=1)
+    assert np.allclose(mom, brute, rtol=1e-11, atol=1e-11 * np.abs(brute).max())
 
 
 def test_kept_kernel_gradients_give_the_same_sums():

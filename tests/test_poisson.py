@@ -59,30 +59,62 @@ def test_projected_face_velocity_is_divergence_free():
         assert abs(div.mean()) < 1e-12            # compatible: wall faces carry no flux
 
 
-def test_projection_sees_the_fluid_across_a_periodic_edge():
+def _isph_at_rest(scene, n):
+    """An ISPH simulation of ``scene`` on its initial lattice, lists built."""
+    from sphstudy.run import resolve
+    from sphstudy.solver import Simulation
+    sc, side, prm = resolve(scene, "isph", n, {})
+    sim = Simulation(sc, "isph", side, prm)
+    sim.dt = sim.time_step()
+    sim.skin = sim.verlet_skin(sim.dt)
+    sim.method.prime(sim)
+    return sim
+
+
+def _grid_pressure(sim, ustar, sph_divergence):
+    """The grid pressure of (4.7) that ``isph.project`` finds for velocities ustar."""
+    from sphstudy import isph
+    from sphstudy.verlet import refresh
+    refresh(sim.pos, ustar, sim.rho, sim.p, sim.n, sim.nb, sim.lo, sim.hi, sim.wall_vel,
+            sim.corner_mode)
+    isph.project(sim.pos, ustar, sim.n, sim.nb, sim.grid_nodes, sim.node_cells,
+                 2 * sim.h + sim.skin, sim.ngx, sim.ngy, sim.dgx, sim.dgy, sim.lo, sim.hi,
+                 bool(sim.periodic[0]), bool(sim.periodic[1]), sim.h, sim.rho0, sim.dt,
+                 isph.SPECTRAL, sim.pg, *sim.spectral, 1.0, 1e-8, 1, 0.0, sph_divergence,
+                 False, sim.phase_time, 0.0)
+    return sim.pg
+
+
+@pytest.mark.parametrize("sph_divergence", [True, False])
+def test_projection_sees_the_fluid_across_a_periodic_edge(sph_divergence):
     """A divergence-free u* (stream function sin(2 pi x) sin^2(pi y): periodic in x, no
     flux through the walls) on the Couette particles: the grid pressure that the
     projection (4.7) finds for it is interpolation error only, and the nodes next to the
     periodic edge take the fluid on the far side through its periodic copies, so their
     correction is no larger than in the interior (from the fluid alone: 3x larger)."""
-    from sphstudy import isph
-    from sphstudy.run import resolve
-    from sphstudy.solver import Simulation
-    from sphstudy.verlet import refresh
-    sc, side, prm = resolve("couette", "isph", 1600, {})
-    sim = Simulation(sc, "isph", side, prm)
-    sim.dt = sim.time_step()
-    sim.skin = sim.verlet_skin(sim.dt)
-    sim.method.prime(sim)
+    sim = _isph_at_rest("couette", 1600)
     x, y = sim.pos[:, 0], sim.pos[:, 1]
     ustar = np.column_stack([math.pi * np.sin(2 * math.pi * x) * np.sin(2 * math.pi * y),
                              -2 * math.pi * np.cos(2 * math.pi * x) * np.sin(math.pi * y) ** 2])
-    refresh(sim.pos, ustar, sim.rho, sim.p, sim.n, sim.nb, sim.lo, sim.hi, sim.wall_vel,
-            sim.corner_mode)
-    isph.project(sim.pos, ustar, sim.n, sim.nb, sim.grid_nodes, sim.node_rows,
-                 2 * sim.h + sim.skin, sim.ngx, sim.ngy, sim.dgx, sim.dgy, sim.lo, sim.hi,
-                 True, False, sim.h, sim.rho0, sim.dt, isph.SPECTRAL, sim.pg, *sim.spectral,
-                 1.0, 1e-8, 1, 0.0, False, sim.phase_time, 0.0)
-    corr = np.abs(np.diff(sim.pg, axis=1)) * sim.dt / (sim.rho0 * sim.dgx)   # |dt/rho dp/dx|
+    pg = _grid_pressure(sim, ustar, sph_divergence)
+    corr = np.abs(np.diff(pg, axis=1)) * sim.dt / (sim.rho0 * sim.dgx)   # |dt/rho dp/dx|
     edge = max(corr[:, :2].max(), corr[:, -2:].max())
     assert edge <= corr[:, 5:-5].max() < 0.01 * np.abs(ustar).max()
+
+
+def test_sph_divergence_is_exact_to_the_walls():
+    """isph_divergence = sph, (3.8) at the nodes with the ghosts: for u* = (sin pi x,
+    sin pi y) in the cavity (normal velocity odd and tangential even about every wall, as
+    the kinematic images carry it) the source of (4.7), read back as the grid Laplacian of
+    the pressure, is pi (cos pi x + cos pi y) within 1 % at every node, the wall-adjacent
+    ones included (measured 0.4 % at N = 1600; the face balance of fluid-only Shepard node
+    velocities, isph_divergence = grid: 9 %, at the walls)."""
+    sim = _isph_at_rest("cavity", 1600)
+    x, y = sim.pos[:, 0], sim.pos[:, 1]
+    ustar = np.column_stack([np.sin(math.pi * x), np.sin(math.pi * y)])
+    pg = _grid_pressure(sim, ustar, True)
+    div = laplacian(pg, sim.dgx, sim.dgy, False, False) * sim.dt / sim.rho0
+    xq, yq = (sim.grid_nodes[:, c].reshape(sim.ngy, sim.ngx) for c in (0, 1))
+    exact = math.pi * (np.cos(math.pi * xq) + np.cos(math.pi * yq))
+    exact -= exact.mean()          # (4.7) is solved for the source less its mean
+    assert np.abs(div - exact).max() < 0.01 * np.abs(exact).max()

@@ -6,17 +6,23 @@ One step, in this order (all at the positions x^n):
 
 1. predictor (4.4): u* = u^n + dt (nu lap u^n + f), viscous term (3.13) with the no-slip
    ghost velocities of u^n;
-2. u* to the grid: Shepard-normalised SPH interpolation (2.8) at the nodes from the fluid
-   particles and their periodic copies;
-3. divergence of u* as the flux balance of each grid cell (node velocities averaged onto
-   faces, zero normal velocity on wall faces), then (4.7) with rho = rho0:
-   lap p = rho0 div u* / dt, Neumann at walls, periodic where the scene is;
+2. the source of (4.7) at the grid nodes, div u* (``isph_divergence``):
+   ``sph`` (the default): the paper's SPH divergence in its difference form (3.8),
+   sum_b V_b (u*_b - u*_q) . grad_q W_qb, with u*_q the Shepard interpolation (2.8), over
+   the fluid and all its ghosts with their kinematic velocities (5.1): a wall's images
+   reverse the normal velocity, so a flux into the wall shows as convergence beside it;
+   ``grid``: u* Shepard-interpolated to the nodes from the fluid and its periodic copies,
+   averaged onto the cell faces (zero normal velocity on wall faces) and balanced per
+   cell -- with ``isph_gradient: grid`` the exact discrete projection at the grid scale;
+3. (4.7) with rho = rho0: lap p = rho0 div u* / dt on the five-point stencil, Neumann at
+   walls, periodic where the scene is;
 4. correction (4.5): u^(n+1) = u* - dt/rho ∇p, with ∇p/rho the SPH pressure term (3.12)
    of the grid pressure interpolated to the particles and their ghosts (5.1), gauged to
    p >= 0 (``isph_gradient: sph``, the paper's SPH form: the default); or the grid's own
-   face gradients interpolated bilinearly to the particles (``isph_gradient: grid``: the
-   exact discrete projection at the grid scale, which leaves the particle scale
-   uncorrected: the particles cluster, node density RMS 50-120 % on the cavity);
+   face gradients interpolated bilinearly to the particles (``isph_gradient: grid``; with
+   ``isph_divergence: grid`` the exact discrete projection at the grid scale, which
+   leaves the particle scale uncorrected: the particles cluster, node density RMS
+   50-120 % on the cavity);
 5. move with the corrected velocity: x^(n+1) = x^n + dt u^(n+1).
 
 The particles keep rho = rho0; the density deviations the method allows show in the node
@@ -29,61 +35,69 @@ import numpy as np
 from . import guard, timers
 from .timers import INTERACTIONS, NEIGHBOURS, OTHER, POISSON, lap
 from .equations import F_LOAD, F_STORE, concentration_gradient, pair_buffer, pair_rates
-from .neighbours import row_starts
-from .poisson import (bilinear, face_gradient, face_divergence, grid_sums, solve_sor,
-                      solve_spectral, sor_omega, spectral_setup)
+from .neighbours import row_members
+from .poisson import (bilinear, face_gradient, face_divergence, grid_sums, node_divergence,
+                      solve_sor, solve_spectral, sor_omega, spectral_setup)
 from .verlet import maybe_rebuild, refresh
 
 SPECTRAL, SOR = 0, 1
 
 
 @numba.njit(cache=True)
-def _maybe_rebuild(force_rebuild, pos, vel, rho, p, m, pid, acc_v, pos_ref, nb, rows, n,
+def _maybe_rebuild(force_rebuild, pos, vel, rho, p, m, pid, acc_v, pos_ref, nb, cells, n,
                    lo, hi, periodic, wall_on, wall_vel, corner_mode, h, skin, full):
-    """The particle lists (verlet.maybe_rebuild) and, with them, where each cell row of the
-    sorted fluid begins (``poisson.grid_sums`` takes the node sums from it)."""
+    """The particle lists (verlet.maybe_rebuild) and, with them, the fluid and ghosts by
+    row of cells (``neighbours.row_members``: ``poisson.grid_sums`` takes the node sums
+    from it)."""
     nb, rebuilt = maybe_rebuild(force_rebuild, pos, vel, rho, p, m, pid, (acc_v,), (), pos_ref,
                                 nb, n, lo, hi, periodic, wall_on, wall_vel, corner_mode, h,
                                 skin, full)
     if rebuilt:
         rc = 2.0 * h + skin
-        rows = row_starts(pos, n, lo[0] - rc, lo[1] - rc, hi[0] + rc, hi[1] + rc, rc)
-    return nb, rows
+        pos_all = nb[5]
+        cells = row_members(pos_all, pos_all.shape[0], lo[0] - rc, lo[1] - rc, hi[0] + rc,
+                           hi[1] + rc, rc)
+    return nb, cells
 
 
 @numba.njit(cache=True)
-def project(pos, ustar, n, nb, nodes, rows, rc, ngx, ngy, dgx, dgy, lo, hi, px, py, h,
+def project(pos, ustar, n, nb, nodes, cells, rc, ngx, ngy, dgx, dgy, lo, hi, px, py, h,
             rho0, dt, solver, pg, qx, lx, qy, ly, omega, tol, max_iter, density_relax,
-            on, tacc, t0):
-    """Steps 2-3 for velocities ustar at pos (ghost arrays in nb already refreshed, fluid
-    cell rows ``rows`` of cells rc): the grid pressure pg of (4.7); returns (iterations,
-    residual, timer start)."""
+            sph_divergence, on, tacc, t0):
+    """Steps 2-3 for velocities ustar at pos (ghost arrays in nb already refreshed; the
+    particles by row of cells rc in ``cells`` = (rows, members)): the grid pressure pg of
+    (4.7); returns (iterations, residual, timer start)."""
     pos_all = nb[5]
     ntot = pos_all.shape[0]
-    # Shepard interpolation from the fluid and its periodic copies (the same fluid across a
-    # periodic edge), not the wall images: mirrored ghosts would cancel the normal velocity
-    # of the particles next to a wall, hiding from the projection the very flux into the
-    # wall it must remove
-    vol = np.zeros(ntot)
-    vol[:n] = nb[10][:n] / nb[8][:n]
-    copies = np.zeros(2, np.int64)
-    if px or py:
+    rows, members = cells
+    vol = nb[10] / nb[8]
+    if sph_divergence:
+        # (3.8) at the nodes over the fluid and all its images, with their kinematic
+        # velocities: a wall's images carry the fluid's normal velocity reversed, so a flux
+        # into the wall shows as convergence at the nodes beside it
+        s0, s, g = grid_sums(nodes, ngx, ngy, pos_all, rows, members, lo[1] - rc, rc, vol,
+                             nb[6], h, True)
+        div = node_divergence(s0, s, g).reshape(ngy, ngx)
+    else:
+        # Shepard node velocities from the fluid and its periodic copies (the same fluid
+        # across a periodic edge), not the wall images: mirrored ghosts would cancel the
+        # normal velocity of the particles next to a wall, hiding from the face balance
+        # the very flux into the wall it must remove
         mirror = nb[2]
-        for g in range(ntot - n):
-            if mirror[g, 0] == 0 and mirror[g, 1] == 0:
-                vol[n + g] = nb[10][n + g] / nb[8][n + g]
-        copies[0], copies[1] = n, ntot
-    s0, s = grid_sums(nodes, ngx, ngy, pos_all, n, rows, lo[1] - rc, rc, vol, nb[6], h,
-                      copies)
-    ug = (s[:, 0] / s0).reshape(ngy, ngx)
-    vg = (s[:, 1] / s0).reshape(ngy, ngx)
-    rhs = face_divergence(ug, vg, dgx, dgy, px, py) * (rho0 / dt)
+        for k in range(ntot - n):
+            if mirror[k, 0] != 0 or mirror[k, 1] != 0:
+                vol[n + k] = 0.0
+        s0, s, _ = grid_sums(nodes, ngx, ngy, pos_all, rows, members, lo[1] - rc, rc, vol,
+                             nb[6], h, False)
+        ug = (s[:, 0] / s0).reshape(ngy, ngx)
+        vg = (s[:, 1] / s0).reshape(ngy, ngx)
+        div = face_divergence(ug, vg, dgx, dgy, px, py)
+    rhs = div * (rho0 / dt)
     if density_relax > 0.0:
         # Pozorski & Wawrenczuk (2002) second, density-invariant source: pushes the node
         # density (fluid and ghosts) back to rho0 over ~1/density_relax steps
-        ghosts = np.array([n, ntot])
-        rho_node, _ = grid_sums(nodes, ngx, ngy, pos_all, n, rows, lo[1] - rc, rc, nb[10],
-                                np.zeros((pos_all.shape[0], 0)), h, ghosts)
+        rho_node, _, _ = grid_sums(nodes, ngx, ngy, pos_all, rows, members, lo[1] - rc, rc,
+                                   nb[10], np.zeros((ntot, 0)), h, False)
         rhs -= (density_relax / (dt * dt)) * (rho_node.reshape(ngy, ngx) - rho0)
     rhs -= rhs.mean()
     t0 = lap(on, tacc, INTERACTIONS, t0)
@@ -122,12 +136,12 @@ def _particle_pressure(pg, lo, dgx, dgy, ngx, ngy, px, py, pos, n, p):
 
 
 @numba.njit(cache=True)
-def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_v, pos_ref, nb, rows, lo, hi,
+def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_v, pos_ref, nb, cells, lo, hi,
              periodic, wall_on, wall_vel, corner_mode, force, has_force, h, nu, eta2,
              viscous_form, rho0, skin, ke_max, nodes, ngx, ngy, dgx, dgy, solver, pg, qx, lx,
-             qy, ly, omega, tol, max_iter, density_relax, shift_coef, sph_gradient, p_back, buf,
-             uniform_mass, tacc):
-    """n_steps projection steps in place. Returns (nb, rows, status, steps, reflections,
+             qy, ly, omega, tol, max_iter, density_relax, sph_divergence, shift_coef,
+             sph_gradient, p_back, buf, uniform_mass, tacc):
+    """n_steps projection steps in place. Returns (nb, cells, status, steps, reflections,
     last iterations, last residual, cap hits)."""
     n = pos.shape[0]
     ustar = np.empty((n, 2))
@@ -140,9 +154,9 @@ def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_v, pos_ref, nb, rows, lo
     for step in range(n_steps):
         on = step % timers.EVERY == 0
         t0 = timers.clock(on)
-        nb, rows = _maybe_rebuild(False, pos, vel, rho, p, m, pid, acc_v, pos_ref, nb, rows,
-                                  n, lo, hi, periodic, wall_on, wall_vel, corner_mode, h,
-                                  skin, shift_coef > 0.0)
+        nb, cells = _maybe_rebuild(False, pos, vel, rho, p, m, pid, acc_v, pos_ref, nb, cells,
+                                   n, lo, hi, periodic, wall_on, wall_vel, corner_mode, h,
+                                   skin, shift_coef > 0.0)
         t0 = lap(on, tacc, NEIGHBOURS, t0)
         refresh(pos, vel, rho, p, n, nb, lo, hi, wall_vel, corner_mode)
         pair_rates(nb, n, h, nu, eta2, viscous_form, False, True, False, None, drho, acc_v, buf,
@@ -153,9 +167,10 @@ def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_v, pos_ref, nb, rows, lo
             ustar[a, 0] = vel[a, 0] + dt * (acc_v[a, 0] + force[0])
             ustar[a, 1] = vel[a, 1] + dt * (acc_v[a, 1] + force[1])
         refresh(pos, ustar, rho, p, n, nb, lo, hi, wall_vel, corner_mode)
-        iters, res, t0 = project(pos, ustar, n, nb, nodes, rows, 2.0 * h + skin, ngx, ngy,
+        iters, res, t0 = project(pos, ustar, n, nb, nodes, cells, 2.0 * h + skin, ngx, ngy,
                                  dgx, dgy, lo, hi, px, py, h, rho0, dt, solver, pg, qx, lx,
-                                 qy, ly, omega, tol, max_iter, density_relax, on, tacc, t0)
+                                 qy, ly, omega, tol, max_iter, density_relax, sph_divergence,
+                                 on, tacc, t0)
         if iters >= max_iter:
             caps += 1
         if sph_gradient:
@@ -188,10 +203,10 @@ def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_v, pos_ref, nb, rows, lo
         if (step + 1) % 16 == 0 or step == n_steps - 1:
             status = guard.check(pos, vel, rho, m, n, lo, hi, periodic, rho0, 1.0, ke_max)
             if status != guard.OK:
-                return nb, rows, status, step + 1, reflections, iters, res, caps
+                return nb, cells, status, step + 1, reflections, iters, res, caps
         lap(on, tacc, OTHER, t0)
     _particle_pressure(pg, lo, dgx, dgy, ngx, ngy, px, py, pos, n, p)
-    return nb, rows, guard.OK, n_steps, reflections, iters, res, caps
+    return nb, cells, guard.OK, n_steps, reflections, iters, res, caps
 
 
 def sums_at_checked_positions(sim):
@@ -224,24 +239,24 @@ def setup(sim):
 
 
 def prime(sim):
-    """Fresh particle lists and fluid cell rows; each projection step starts from u^n
+    """Fresh particle lists and rows of cells; each projection step starts from u^n
     alone."""
-    sim.nb, sim.node_rows = _maybe_rebuild(
+    sim.nb, sim.node_cells = _maybe_rebuild(
         True, sim.pos, sim.vel, sim.rho, sim.p, sim.m, sim.pid, sim.acc_v, sim.pos_ref,
-        sim.nb, np.zeros(1, np.int64), sim.n, sim.lo, sim.hi, sim.periodic, sim.wall_on,
+        sim.nb, (np.zeros(1, np.int64), np.zeros(0, np.int64)), sim.n, sim.lo, sim.hi, sim.periodic, sim.wall_on,
         sim.wall_vel, sim.corner_mode, sim.h, sim.skin, full_list(sim.prm))
 
 
 def advance(sim, n_steps, dt):
     prm = sim.prm
-    (sim.nb, sim.node_rows, status, done, refl, sim.last_iters, sim.last_res, caps) = _advance(
+    (sim.nb, sim.node_cells, status, done, refl, sim.last_iters, sim.last_res, caps) = _advance(
         n_steps, dt, sim.pos, sim.vel, sim.rho, sim.p, sim.m, sim.pid, sim.acc_v,
-        sim.pos_ref, sim.nb, sim.node_rows, sim.lo, sim.hi, sim.periodic, sim.wall_on,
+        sim.pos_ref, sim.nb, sim.node_cells, sim.lo, sim.hi, sim.periodic, sim.wall_on,
         sim.wall_vel, sim.corner_mode, sim.force, sim.has_force, sim.h, sim.nu_visc, sim.eta2,
         sim.viscous_form, sim.rho0, sim.skin, sim.ke_max, sim.grid_nodes, sim.ngx, sim.ngy,
         sim.dgx, sim.dgy, sim.solver, sim.pg, *sim.spectral, sim.omega, prm["poisson_tol"],
         int(prm["poisson_max_iter"]), prm["density_correction"],
-        prm["shifting"] * sim.scene.U, prm["isph_gradient"] == "sph",
+        prm["isph_divergence"] == "sph", prm["shifting"] * sim.scene.U, prm["isph_gradient"] == "sph",
         prm["background_pressure"] * sim.rho0 * sim.scene.U ** 2, sim.buf, sim.uniform_mass,
         sim.phase_time)
     sim.reflections += refl

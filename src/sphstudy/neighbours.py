@@ -199,14 +199,11 @@ def cell_order(pos, n, lo_x, lo_y, hi_x, hi_y, rc):
 
 
 @numba.njit(cache=True)
-def row_starts(pos, n, lo_x, lo_y, hi_x, hi_y, rc):
-    """For pos[:n] sorted by cell (``cell_order``, same box and rc): rows[r] is the first
-    index in cell row r or above (rows[ncy] = n), so cell rows r0..r1 hold the contiguous
-    index range rows[r0]:rows[r1 + 1]."""
-    _, _, ncy = _cells(lo_x, lo_y, hi_x, hi_y, rc)
-    rows = np.zeros(ncy + 1, np.int64)
-    for i in range(n):
-        rows[cell_row(pos[i, 1], lo_y, rc, ncy) + 1] = i + 1
-    for r in range(ncy):
-        rows[r + 1] = max(rows[r + 1], rows[r])
-    return rows
+def row_members(pos, npart, lo_x, lo_y, hi_x, hi_y, rc):
+    """The particles pos[:npart] by row of cells (side rc/SUB, rows of the box counted as in
+    ``cell_order``): (rows, members) with row r's particles at members[rows[r]:rows[r+1]]
+    in index order (a stable counting sort), so rows r0..r1 are the one contiguous run
+    members[rows[r0]:rows[r1 + 1]]."""
+    inv, _, ncy = _cells(lo_x, lo_y, hi_x, hi_y, rc)
+    members, rows = bin_particles(pos, npart, lo_x, lo_y, inv, 1, ncy)
+    return rows, members

@@ -27,7 +27,7 @@ import math
 import numba
 import numpy as np
 
-from .kernel import w
+from .kernel import f, w
 from .neighbours import SUB, cell_row
 
 
@@ -207,27 +207,31 @@ def bilinear(field, x0, y0, dgx, dgy, nx, ny, px, py, pos, n, out, col):
 
 
 @numba.njit(cache=True, parallel=True)
-def grid_sums(nodes, ngx, ngy, pos, n, rows, lo_y, rc, weight, values, h, extra):
-    """``equations.kernel_sums`` at the grid nodes (nodes[j ngx + i] = node (j, i)) from
-    the fluid pos[:n] and the extra particles pos[extra[0]:extra[1]], without a node list.
+def grid_sums(nodes, ngx, ngy, pos, rows, members, lo_y, rc, weight, values, h, moments):
+    """``equations.kernel_sums`` at the grid nodes (nodes[j ngx + i] = node (j, i)) without
+    a node list: s0[q] = sum_b weight_b W_qb and s[q, c] = sum_b weight_b values[b, c] W_qb;
+    with ``moments`` (a constant) also the kernel-gradient moments
+    g[q] = sum_b weight_b F_qb ((r_qb . values_b), x_qb, y_qb), r_qb = r_q - r_b, of which
+    ``node_divergence`` takes the SPH divergence (else g has no rows).
 
-    The fluid must be sorted by cell (``neighbours.cell_order`` for rc, cell rows from
-    lo_y; ``rows`` from ``neighbours.row_starts`` at the last rebuild, the particles having
-    moved less than (rc - 2h)/2 since). A node row then takes the fluid of its cell row and
-    the SUB rows on each side (those within rc), one contiguous index range, and each
-    particle adds W to the nodes of that row within 2h of it: every node sums its fluid in
-    ascending index order, the order of a gather over a node list built from the same sort,
-    so the fluid sums are those of ``kernel_sums`` to the last bit (the extra particles come
-    after the fluid, where a gather takes them cell by cell: equal to round-off). Rows in
-    parallel: each node is written by one thread (results independent of the thread
-    count).
+    The particles come by row of cells (``neighbours.row_members`` with rc, rows from
+    lo_y, built when the particles last moved less than (rc - 2h)/2 from where they are): a
+    node row takes the members of its cell row and the SUB rows on each side (those within
+    rc), one contiguous run, and each particle adds to the nodes of that row within 2h of
+    it. A node thus sums its particles row by row of cells, each row in index order: for
+    fluid sorted by cell (and zero weight elsewhere) the order of a gather over a node list
+    built from the same sort, so the sums are those of ``kernel_sums`` to the last bit.
+    Rows in parallel: each node is written by one thread (results independent of the
+    thread count).
     """
+    numba.literally(moments)
     nc = values.shape[1]
     if nc > 2:
         raise ValueError("grid_sums: at most 2 value columns")
     nq = ngx * ngy
     s0 = np.zeros(nq)
     s = np.zeros((nq, nc))
+    g = np.zeros((nq if moments else 0, 3))
     reach = 2.0 * h
     ncy = rows.shape[0] - 1
     x0 = nodes[0, 0]
@@ -235,11 +239,10 @@ def grid_sums(nodes, ngx, ngy, pos, n, rows, lo_y, rc, weight, values, h, extra)
     for r in numba.prange(ngy):
         yq = nodes[r * ngx, 1]
         cy = cell_row(yq, lo_y, rc, ncy)
-        fluid_to = rows[min(cy + SUB + 1, ncy)]
-        for k in range(rows[max(cy - SUB, 0)], fluid_to + extra[1] - extra[0]):
-            j = k if k < fluid_to else extra[0] + k - fluid_to
+        for k in range(rows[max(cy - SUB, 0)], rows[min(cy + SUB + 1, ncy)]):
+            j = members[k]
             dy = yq - pos[j, 1]
-            if abs(dy) >= reach:
+            if abs(dy) >= reach or weight[j] == 0.0:
                 continue
             # the nodes of this row strictly inside the support (those on its edge add 0)
             xj = pos[j, 0]
@@ -252,10 +255,25 @@ def grid_sums(nodes, ngx, ngy, pos, n, rows, lo_y, rc, weight, values, h, extra)
             for i in range(i0, i1 + 1):
                 q = r * ngx + i
                 dx = nodes[q, 0] - xj
-                wq = wj * w(math.sqrt(dx * dx + dy * dy), h)
+                r_qj = math.sqrt(dx * dx + dy * dy)
+                wq = wj * w(r_qj, h)
                 s0[q] += wq
                 if nc > 0:
                     s[q, 0] += wq * u
                 if nc > 1:
                     s[q, 1] += wq * v
-    return s0, s
+                if moments:
+                    fq = wj * f(r_qj, h)
+                    g[q, 0] += fq * (dx * u + dy * v)
+                    g[q, 1] += fq * dx
+                    g[q, 2] += fq * dy
+    return s0, s, g
+
+
+@numba.njit(cache=True)
+def node_divergence(s0, s, g):
+    """div u at the nodes from the sums of ``grid_sums`` (weight m/rho, values u, with
+    moments): the paper's difference form (3.8), sum_b V_b (u_b - u_q) . grad_q W_qb, with
+    the node velocity u_q the Shepard interpolation (2.8) s/s0 (exact for a uniform
+    field)."""
+    return g[:, 0] - (s[:, 0] * g[:, 1] + s[:, 1] * g[:, 2]) / s0

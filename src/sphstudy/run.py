@@ -46,6 +46,8 @@ DEFAULTS = {
     "delta": 0.0,           # WCSPH: delta-SPH density diffusion coefficient (0.1 typical)
     "shifting": 0.0,        # ISPH: particle shifting, D = shifting h U dt (2 typical)
     "density_correction": 0.0,  # ISPH: Pozorski-Wawrenczuk density source, relaxation/step
+    "isph_divergence": "sph",  # ISPH source of (4.7): sph ((3.8) at the nodes, fluid and
+                               # ghosts) | grid (face balance of Shepard node velocities)
     "isph_gradient": "sph",  # ISPH correction (4.5): sph ((3.12) of p) | grid (face gradients)
     "background_pressure": 0.0,  # ISPH, sph gradient: p_b / (rho0 U^2) added above min p
     "grid_factor": 0.5,     # Poisson grid nodes per side / particles per side (N/4 nodes)
@@ -58,7 +60,7 @@ DEFAULTS = {
 BOOLEAN = {"viscous_normalise"}
 CHOICES = {"viscous": tuple(VISCOUS), "density": ("continuity", "summation"),
            "corner": tuple(CORNERS), "dt_mode": ("paper", "cfl"),
-           "poisson_solver": ("spectral", "sor"),
+           "poisson_solver": ("spectral", "sor"), "isph_divergence": ("grid", "sph"),
            "isph_gradient": ("grid", "sph"), "integrator": ("auto", "kdk", "ab3")}
 NONNEGATIVE = {"background_pressure", "stop_at_steady", "delta", "shifting", "density_correction", "threads"}
 POSITIVE = {"h_factor", "c_factor", "gamma", "rho0", "Re", "t_end", "dt", "dt_factor", "cfl",
