@@ -112,9 +112,11 @@ def main():
     ap.add_argument("--ours", action="append",
                     default=None, help='"method N key=value ..." (repeatable)')
     args = ap.parse_args()
-    # default: the variant isph_best of config.yaml (the study's best accuracy per second)
-    ours = args.ours or ["isph 3600 isph_gradient=grid shifting=2 h_factor=1.5 viscous=morris "
-                         "viscous_normalise=true"]
+    # default: the variant isph_best of config.yaml at its CFL step on N = 1600 (the fastest
+    # configuration of the study no worse than PySPH in u and v) and at the paper's on 3600
+    # (the study's most accurate cavity)
+    best = "isph_gradient=grid shifting=2 h_factor=1.5 viscous=morris viscous_normalise=true"
+    ours = args.ours or [f"isph 1600 {best} dt_mode=cfl", f"isph 3600 {best}"]
     rows = []
     if not args.skip_peer:
         py = ensure_pysph()

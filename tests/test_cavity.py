@@ -34,8 +34,9 @@ def test_short_cavity_run(method):
 
 def test_isph_sph_gradient_keeps_particles_ordered():
     """The paper's SPH correction (3.12) of the grid pressure (gauged to p >= 0) regularises
-    the particles that the exact grid projection leaves to cluster: node density RMS at
-    t = 5 (N = 400; measured 0.065 against 0.129)."""
+    the particles that the grid's face gradients leave to cluster: node density RMS at
+    t = 5 (N = 400; measured 0.032 against 0.118; with isph_divergence = grid 0.065 against
+    0.129)."""
     rms = {}
     for form in ("sph", "grid"):
         ds = sphstudy.run("cavity", "isph", 400, t_end=5.0, isph_gradient=form,
