@@ -22,7 +22,7 @@ One step, in this order (all at the positions x^n):
    face gradients interpolated bilinearly to the particles (``isph_gradient: grid``; with
    ``isph_divergence: grid`` the exact discrete projection at the grid scale, which
    leaves the particle scale uncorrected: the particles cluster, node density RMS
-   50-120 % on the cavity);
+   114-125 % on the cavity at t = 55);
 5. move with the corrected velocity: x^(n+1) = x^n + dt u^(n+1).
 
 The particles keep rho = rho0; the density deviations the method allows show in the node
