@@ -243,8 +243,9 @@ def prime(sim):
     alone."""
     sim.nb, sim.node_cells = _maybe_rebuild(
         True, sim.pos, sim.vel, sim.rho, sim.p, sim.m, sim.pid, sim.acc_v, sim.pos_ref,
-        sim.nb, (np.zeros(1, np.int64), np.zeros(0, np.int64)), sim.n, sim.lo, sim.hi, sim.periodic, sim.wall_on,
-        sim.wall_vel, sim.corner_mode, sim.h, sim.skin, full_list(sim.prm))
+        sim.nb, (np.zeros(1, np.int64), np.zeros(0, np.int64)), sim.n, sim.lo, sim.hi,
+        sim.periodic, sim.wall_on, sim.wall_vel, sim.corner_mode, sim.h, sim.skin,
+        full_list(sim.prm))
 
 
 def advance(sim, n_steps, dt):
@@ -256,7 +257,8 @@ def advance(sim, n_steps, dt):
         sim.viscous_form, sim.rho0, sim.skin, sim.ke_max, sim.grid_nodes, sim.ngx, sim.ngy,
         sim.dgx, sim.dgy, sim.solver, sim.pg, *sim.spectral, sim.omega, prm["poisson_tol"],
         int(prm["poisson_max_iter"]), prm["density_correction"],
-        prm["isph_divergence"] == "sph", prm["shifting"] * sim.scene.U, prm["isph_gradient"] == "sph",
+        prm["isph_divergence"] == "sph", prm["shifting"] * sim.scene.U,
+        prm["isph_gradient"] == "sph",
         prm["background_pressure"] * sim.rho0 * sim.scene.U ** 2, sim.buf, sim.uniform_mass,
         sim.phase_time)
     sim.reflections += refl

@@ -87,6 +87,24 @@ def _sorted_by_cell(pos, n, lo_x, lo_y, inv, ncx, ncy):
     return True
 
 
+@numba.njit(cache=True, inline="always")
+def _append_within(xi, yi, i, xs, ys, order, offset, first, last, rc2, mode, scratch, k):
+    """Append to scratch[k:] the candidates s in first..last of one bin (positions xs, ys
+    in bin order, particle offset + order[s]) within rc of query i at (xi, yi), without a
+    branch: each is written, and k advances by the test's outcome. Returns the new k."""
+    for s in range(first, last):
+        j = offset + order[s]
+        dx = xi - xs[s]
+        dy = yi - ys[s]
+        if mode == HALF:        # the same branch every time: predicted
+            other = j > i
+        else:
+            other = mode == POINTS or j != i
+        scratch[k] = j
+        k += (dx * dx + dy * dy < rc2) & other
+    return k
+
+
 @numba.njit(cache=True, parallel=True)
 def neighbour_list(qpos, nq, pos, npart, lo_x, lo_y, hi_x, hi_y, rc, mode):
     """CSR list of the particles pos[:npart] within rc of each query point qpos[:nq].
@@ -158,27 +176,17 @@ def neighbour_list(qpos, nq, pos, npart, lo_x, lo_y, hi_x, hi_y, rc, mode):
             k = k0
             for ny in range(max(cy - SUB, 0), min(cy + SUB + 1, ncy)):
                 first = start1[max(cx - SUB, 0) + ncx * ny]
-                last = start1[min(cx + SUB + 1, ncx) + ncx * ny]
                 if skip_lower:
                     first = max(first, i + 1)
-                for s in range(first, last):
-                    j = order1[s]
-                    dx = xi - x1[s]
-                    dy = yi - y1[s]
-                    if mode == HALF:        # the same branch every time: predicted
-                        other = j > i
-                    else:
-                        other = mode == POINTS or j != i
-                    scratch[k] = j
-                    k += (dx * dx + dy * dy < rc2) & other
+                k = _append_within(xi, yi, i, x1, y1, order1, 0, first,
+                                   start1[min(cx + SUB + 1, ncx) + ncx * ny], rc2, mode,
+                                   scratch, k)
             n_first[i] = k - k0
             for ny in range(max(cy - SUB, 0), min(cy + SUB + 1, ncy)):
-                for s in range(start2[max(cx - SUB, 0) + ncx * ny],
-                               start2[min(cx + SUB + 1, ncx) + ncx * ny]):
-                    dx = xi - x2[s]
-                    dy = yi - y2[s]
-                    scratch[k] = n1 + order2[s]
-                    k += dx * dx + dy * dy < rc2
+                k = _append_within(xi, yi, i, x2, y2, order2, n1,
+                                   start2[max(cx - SUB, 0) + ncx * ny],
+                                   start2[min(cx + SUB + 1, ncx) + ncx * ny], rc2, mode,
+                                   scratch, k)
             count[i + 1] = k - k0
         for i in range(b0, b1):
             count[i + 1] += count[i]
