@@ -15,6 +15,7 @@ scenes:                     # per-scene end time and output times (the paper's)
 dt_mode: paper              # paper: the paper's dt where it gives one, else CFL | cfl
 dt: null                    # a fixed dt for every run (overrides dt_mode)
 threads: 1                  # numba threads per run; Snakemake runs jobs side by side
+reference: {cells: 256}     # the cavity's finite-difference reference: grid cells per side
 poisson_solver: spectral    # ISPH grid solver: spectral (exact, fast) | sor (the paper's)
 params:                     # any other sphstudy parameter (sphstudy run --set KEY=VALUE)
   all: {}                   # for every run

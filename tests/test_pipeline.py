@@ -11,7 +11,7 @@ ROOT = Path(__file__).resolve().parents[1]
 SNAKEMAKE = [sys.executable, "-m", "snakemake", "-s", str(ROOT / "Snakefile")]
 FIGURES = ["fig04_couette_profiles", "fig05_couette_density", "fig06_couette_cpu_time",
            "fig08_cavity_wcsph_ghia", "fig09_cavity_isph_ghia", "fig10_cavity_density",
-           "fig11_cavity_cpu_time", "cavity_flow"]
+           "fig11_cavity_cpu_time", "cavity_flow", "cavity_steady"]
 
 
 def snakemake(workdir, *args, configfile=ROOT / "workflow" / "quick.yaml"):

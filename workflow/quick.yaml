@@ -12,6 +12,7 @@ scenes:
     t_end: 0.5
     t_out: [0.25, 0.5]
 dt_mode: cfl
+reference: {cells: 32}
 threads: 1
 variants:
   paper: {}

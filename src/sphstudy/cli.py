@@ -1,4 +1,5 @@
-"""Command line: ``sphstudy run --scene couette --method wcsph --n 1600 --out FILE.nc``."""
+"""Command line: ``sphstudy run --scene couette --method wcsph --n 1600 --out FILE.nc``, and
+``sphstudy reference --cells 256 --re 1000 --out FILE.nc`` (the finite-difference cavity)."""
 import argparse
 import os
 import sys
@@ -31,11 +32,33 @@ def parser():
                    help="write a checkpoint (next to --out) every SECONDS of wall time")
     r.add_argument("--resume", action="store_true",
                    help="continue from the checkpoint of --out if there is one")
+    f = sub.add_parser("reference", help="the finite-difference cavity reference (fdcavity.py)")
+    f.add_argument("--cells", type=int, default=256, help="grid cells per side (default 256)")
+    f.add_argument("--re", type=float, default=1000.0, help="Reynolds number (default 1000)")
+    f.add_argument("--t-end", dest="t_end", type=float, default=55.0, help="end time (55)")
+    f.add_argument("--out", required=True, help="output netCDF file (written atomically)")
     return p
+
+
+def reference(args):
+    """``sphstudy reference``: the transient finite-difference cavity to one file."""
+    from .fdcavity import solve
+    from .io import write_netcdf
+    try:
+        ds = solve(args.cells, args.re, args.t_end)
+    except ValueError as err:
+        print(f"sphstudy: error: {err}", file=sys.stderr)
+        return 2
+    write_netcdf(ds, args.out)
+    print(f"{args.out}: {args.cells}^2 cells, Re = {args.re:g}, t = {args.t_end:g}, "
+          f"steady indicator {ds.attrs['steady_indicator_final']:.2e}")
+    return 0
 
 
 def main(argv=None):
     args = parser().parse_args(argv)
+    if args.command == "reference":
+        return reference(args)
     params = {}
     for item in args.set:
         key, sep, value = item.partition("=")

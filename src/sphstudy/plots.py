@@ -122,6 +122,31 @@ def cavity_flow(runs):
 
 # --- campaigns beyond the paper: each takes (table, {run name: Dataset}) ---------------
 
+def cavity_steady(runs, reference=None):
+    """The approach to steady state: the kinetic energy of the flow against time (the
+    field's, ``field_kinetic_energy``) of each cavity run beside the finite-difference
+    reference (``fdcavity.py``), and the steady-state indicator |dE/dt|/E of both."""
+    fig, (ax, axi) = plt.subplots(1, 2, figsize=(12, 4.5))
+    if reference is not None:
+        lab = f"finite differences {reference.attrs['grid'] - 1}^2"
+        ax.plot(reference["time"], reference["kinetic_energy"], "k-", lw=2, label=lab)
+        axi.semilogy(reference["time"], reference["steady_indicator"], "k-", lw=2, label=lab)
+    for ds in sorted(runs, key=lambda d: (d.attrs["method"], d.attrs["n_particles"])):
+        if ds.attrs["status"] != "completed" or "field_kinetic_energy" not in ds:
+            continue
+        style = "-" if ds.attrs["method"] == "isph" else "--"
+        line, = ax.plot(ds["time"], ds["field_kinetic_energy"], style, lw=1, label=_label(ds))
+        axi.semilogy(ds["time"], ds["steady_indicator"], style, lw=1, c=line.get_color(),
+                     label=_label(ds))
+    axi.axhline(1e-3, c="grey", lw=0.8)
+    ax.set_xlabel("t"), ax.set_ylabel("E = 1/2 int |u|^2 dA"), ax.legend(fontsize=7)
+    ax.set_title("Lid-driven cavity: kinetic energy")
+    axi.set_xlabel("t"), axi.set_ylabel("|dE/dt| / E (fit over the last 0.1 t_end)")
+    axi.set_title("steady-state indicator"), axi.legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
 def _ghia_rms(df):
     """The larger of the u and v Ghia rms errors of each row."""
     return np.maximum(df["ghia_u_rms"].astype(float), df["ghia_v_rms"].astype(float))

@@ -1,11 +1,12 @@
 FIGURES = ["fig04_couette_profiles", "fig05_couette_density", "fig06_couette_cpu_time",
            "fig08_cavity_wcsph_ghia", "fig09_cavity_isph_ghia", "fig10_cavity_density",
-           "fig11_cavity_cpu_time", "cavity_flow"]
+           "fig11_cavity_cpu_time", "cavity_flow", "cavity_steady"]
 
 
 rule figures:
     input:
-        run_files(),
+        runs=run_files(),
+        reference=[REFERENCE] if "cavity" in config["sweep"]["scenes"] else [],
     output:
         [report(f"{RESULTS}/figures/{name}.png", category="paper figures") for name in FIGURES],
     log:

@@ -95,6 +95,12 @@ properties:
       time_vs_error: {$ref: "#/$defs/campaign"}
       variants: {$ref: "#/$defs/campaign"}
       convergence: {$ref: "#/$defs/campaign"}
+  reference:                # the finite-difference cavity reference (sphstudy reference)
+    type: object
+    additionalProperties: false
+    required: [cells]
+    properties:
+      cells: {type: integer, minimum: 8}
   resources:
     type: object
     additionalProperties: false

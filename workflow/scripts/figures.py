@@ -1,4 +1,5 @@
-"""Rule figures: the paper's Figs. 4-6, 8-11 and the cavity flow field."""
+"""Rule figures: the paper's Figs. 4-6, 8-11, the cavity flow field and its approach to
+steady state against the finite-difference reference."""
 import os
 import sys
 
@@ -7,7 +8,8 @@ import xarray as xr
 from sphstudy import plots
 
 sys.stderr = open(snakemake.log[0], "w")
-runs = [xr.load_dataset(p) for p in snakemake.input]
+runs = [xr.load_dataset(p) for p in snakemake.input.runs]
+reference = [xr.load_dataset(p) for p in snakemake.input.reference]
 by_scene = {s: [d for d in runs if d.attrs["scene"] == s] for s in ("couette", "cavity")}
 couette, cavity = by_scene["couette"], by_scene["cavity"]
 largest = max((d.attrs["n_particles"] for d in couette), default=0)
@@ -23,6 +25,7 @@ made = {
     "fig10_cavity_density": lambda: plots.density_history(cavity, "Lid-driven cavity"),
     "fig11_cavity_cpu_time": lambda: plots.cpu_time(cavity, "Lid-driven cavity, t = t_end"),
     "cavity_flow": lambda: plots.cavity_flow(cavity),
+    "cavity_steady": lambda: plots.cavity_steady(cavity, *reference),
 }
 for path in snakemake.output:
     name = os.path.splitext(os.path.basename(path))[0]

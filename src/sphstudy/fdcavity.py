@@ -1,0 +1,154 @@
+"""An independent, transient reference for the lid-driven cavity: the incompressible
+Navier-Stokes equations in vorticity / stream-function form on a uniform (M + 1)^2 grid.
+
+Ghia et al. (1982) tabulate the steady state only; this answers what their tables cannot:
+how the flow started from rest evolves, its kinetic energy E(t), and when it is steady
+(the steady-state indicator of ``diagnostics.steady_rate`` on the same samples). Not SPH,
+and sharing none of its code but the indicator, so it can check the particle runs.
+
+    d omega/dt + u . grad omega = nu lap omega,   lap psi = -omega,
+    u = d psi/dy, v = -d psi/dx;
+
+second-order central differences, Thom's wall vorticity (psi = 0 on the walls, the lid
+moving at U), SSP Runge-Kutta 3 in time, and the Poisson equation for psi solved exactly
+(type-I discrete sine transform). Non-dimensional: L = U = 1, nu = 1/Re.
+"""
+import platform
+import time
+
+import numpy as np
+import scipy
+import scipy.fft
+
+from . import __version__
+from .io import annotate
+from .diagnostics import N_LINE, STEADY_WINDOW, ghia_errors, steady_indicator
+from .reference import REYNOLDS
+
+
+class CavityFD:
+    """The square cavity, lid y = 1 moving at +1, on an (M + 1)^2 node grid of spacing 1/M."""
+
+    def __init__(self, m, re):
+        if m < 8:
+            raise ValueError(f"cells (grid cells per side) must be >= 8, got {m}")
+        if not re > 0:
+            raise ValueError(f"Re must be > 0, got {re}")
+        self.m, self.re, self.nu, self.d = m, float(re), 1.0 / re, 1.0 / m
+        k = np.arange(1, m)
+        lam = (2.0 * np.cos(np.pi * k / m) - 2.0) / self.d ** 2   # the 3-point stencil's
+        self.eig = lam[:, None] + lam[None, :]                   # eigenvalues, 2D
+        # RK3: diffusion (real axis, 8 nu / d^2 <= 2.5 / dt) and central convection
+        # (imaginary axis, |u| + |v| <= 2 with sqrt(3) of margin), each with a margin
+        self.dt = min(0.2 * self.d ** 2 / self.nu, 0.5 * self.d)
+        self.omega = np.zeros((m + 1, m + 1))       # [j, i]: y = j d, x = i d
+        self.psi = np.zeros_like(self.omega)
+        self.t = 0.0
+
+    def stream_function(self, omega):
+        """psi of lap psi = -omega, psi = 0 on the walls, with the wall vorticity of Thom's
+        formula set in place on omega's boundary."""
+        psi = np.zeros_like(omega)
+        rhs = scipy.fft.dstn(-omega[1:-1, 1:-1], type=1)
+        psi[1:-1, 1:-1] = scipy.fft.idstn(rhs / self.eig, type=1)
+        d2 = self.d ** 2
+        omega[0, :] = -2.0 * psi[1, :] / d2
+        omega[-1, :] = -2.0 * (psi[-2, :] + self.d) / d2      # the lid: d psi/dy = U = 1
+        omega[:, 0] = -2.0 * psi[:, 1] / d2
+        omega[:, -1] = -2.0 * psi[:, -2] / d2
+        return psi
+
+    def _rate(self, omega):
+        psi = self.stream_function(omega)
+        d = self.d
+        u = (psi[2:, 1:-1] - psi[:-2, 1:-1]) / (2 * d)
+        v = -(psi[1:-1, 2:] - psi[1:-1, :-2]) / (2 * d)
+        c = omega[1:-1, 1:-1]
+        wx = (omega[1:-1, 2:] - omega[1:-1, :-2]) / (2 * d)
+        wy = (omega[2:, 1:-1] - omega[:-2, 1:-1]) / (2 * d)
+        lap = (omega[1:-1, 2:] + omega[1:-1, :-2] + omega[2:, 1:-1] + omega[:-2, 1:-1]
+               - 4.0 * c) / d ** 2
+        r = np.zeros_like(omega)
+        r[1:-1, 1:-1] = self.nu * lap - u * wx - v * wy
+        return r
+
+    def advance(self, t_stop):
+        """SSP-RK3 steps of self.dt (the last one shortened) up to t_stop."""
+        w = self.omega
+        while self.t < t_stop - 1e-12:
+            h = min(self.dt, t_stop - self.t)
+            w1 = w + h * self._rate(w)
+            w2 = 0.75 * w + 0.25 * (w1 + h * self._rate(w1))
+            w = w / 3.0 + (2.0 / 3.0) * (w2 + h * self._rate(w2))
+            self.t += h
+        self.omega = w
+        self.psi = self.stream_function(w)
+
+    def velocity(self):
+        """(u, v) on the nodes, the walls at their own velocity (the lid corners at 1/2)."""
+        u = np.gradient(self.psi, self.d, axis=0)
+        v = -np.gradient(self.psi, self.d, axis=1)
+        u[0, :] = u[:, 0] = u[:, -1] = 0.0
+        u[-1, :] = 1.0
+        u[-1, 0] = u[-1, -1] = 0.5
+        v[0, :] = v[-1, :] = v[:, 0] = v[:, -1] = 0.0
+        return u, v
+
+    def kinetic_energy(self):
+        """E = 1/2 int |u|^2 dA by the trapezoidal rule (rho0 = 1)."""
+        u, v = self.velocity()
+        w = np.ones(self.m + 1)
+        w[0] = w[-1] = 0.5
+        return float(0.5 * np.sum(np.outer(w, w) * (u ** 2 + v ** 2)) * self.d ** 2)
+
+    def centrelines(self, s):
+        """u along x = 1/2 and v along y = 1/2 at the points s (linear interpolation)."""
+        u, v = self.velocity()
+        g = np.linspace(0.0, 1.0, self.m + 1)
+        mid = lambda f: np.array([np.interp(0.5, g, row) for row in f])  # noqa: E731
+        return np.interp(s, g, mid(u)), np.interp(s, g, mid(v.T))
+
+
+def solve(m=256, re=1000.0, t_end=55.0, sample_dt=0.5, out_every=5.0):
+    """Run the cavity from rest to t_end. Returns an xarray Dataset with the kinetic energy
+    and the steady-state indicator at every sample_dt (window STEADY_WINDOW * t_end, as the
+    SPH runs) and the centreline profiles ``u_vertical`` / ``v_horizontal`` (129 points, as
+    the SPH runs) every out_every and at t_end."""
+    import xarray as xr
+    if not t_end > 0 or not sample_dt > 0 or not out_every > 0:
+        raise ValueError("t_end, sample_dt and out_every must be > 0")
+    start = time.perf_counter()
+    fd = CavityFD(m, re)
+    n_samples = int(round(t_end / sample_dt))
+    times = np.linspace(0.0, t_end, n_samples + 1)
+    outs = set(np.round(np.append(np.arange(out_every, t_end, out_every), t_end), 9))
+    s = np.linspace(0.0, 1.0, N_LINE)
+    energy, prof_t, prof_u, prof_v = [], [], [], []
+    for t in times:
+        fd.advance(t)
+        energy.append(fd.kinetic_energy())
+        if round(t, 9) in outs:
+            u, v = fd.centrelines(s)
+            prof_t.append(t)
+            prof_u.append(u)
+            prof_v.append(v)
+    energy = np.array(energy)
+    ds = xr.Dataset(
+        {"kinetic_energy": (("time",), energy),
+         "steady_indicator": (("time",), steady_indicator(times, energy,
+                                                          STEADY_WINDOW * t_end)),
+         "u_vertical": (("t_out", "y_line"), np.array(prof_u)),
+         "v_horizontal": (("t_out", "x_line"), np.array(prof_v))},
+        coords={"time": times, "t_out": np.array(prof_t), "y_line": s, "x_line": s},
+        attrs={"scene": "cavity", "method": "fd_vorticity_streamfunction", "grid": m + 1,
+               "Re": float(re), "dt": fd.dt, "t_end": float(t_end),
+               "steady_indicator_final": float(steady_indicator(times, energy, STEADY_WINDOW
+                                                                * t_end)[-1])})
+    if float(re) == int(re) and int(re) in REYNOLDS:
+        ds.attrs.update(ghia_errors(ds, re))
+    ds.attrs.update(sphstudy_version=__version__, numpy_version=np.__version__,
+                    scipy_version=scipy.__version__,
+                    python_version=platform.python_version(),
+                    wall_time_s=time.perf_counter() - start)
+    ds["kinetic_energy"].attrs["long_name"] = "kinetic energy of the flow, 1/2 int |u|^2 dA"
+    return annotate(ds)

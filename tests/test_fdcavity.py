@@ -1,0 +1,56 @@
+"""The finite-difference cavity reference (fdcavity.py): exact Poisson solve, Ghia at
+Re = 100 and 1000, the steady state it reaches, and its command line."""
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from sphstudy.fdcavity import CavityFD, solve
+
+
+def test_stream_function_inverts_the_five_point_laplacian_exactly():
+    fd = CavityFD(24, 100.0)
+    rng = np.random.default_rng(3)
+    psi = np.zeros((25, 25))
+    psi[1:-1, 1:-1] = rng.standard_normal((23, 23))
+    d = fd.d
+    omega = np.zeros_like(psi)
+    omega[1:-1, 1:-1] = -(psi[1:-1, 2:] + psi[1:-1, :-2] + psi[2:, 1:-1] + psi[:-2, 1:-1]
+                          - 4.0 * psi[1:-1, 1:-1]) / d ** 2
+    got = fd.stream_function(omega)
+    assert np.abs(got - psi).max() < 1e-10
+    # Thom's wall vorticity, the lid moving at +1: -2 (psi_1 + d) / d^2 under the lid
+    assert omega[-1, 5] == pytest.approx(-2.0 * (psi[-2, 5] + d) / d ** 2)
+    assert omega[0, 5] == pytest.approx(-2.0 * psi[1, 5] / d ** 2)
+
+
+def test_re100_reaches_ghia_and_a_steady_state():
+    ds = solve(64, 100.0, 15.0, out_every=5.0)
+    assert ds.attrs["ghia_u_rms"] < 0.003 and ds.attrs["ghia_v_rms"] < 0.005
+    assert ds["steady_indicator"].values[-1] < 1e-3
+    assert list(ds["t_out"].values) == [5.0, 10.0, 15.0]
+
+
+def test_re1000_is_steady_by_t55_at_ghias_distance_of_a_coarse_grid():
+    """The physical flow started from rest is steady by t = 55 (at 64^2; the study's 256^2
+    reference says the same, results/reference), and the energy rises monotonically to it."""
+    ds = solve(64, 1000.0, 55.0, out_every=55.0)
+    assert ds["steady_indicator"].values[-1] < 1e-4
+    e = ds["kinetic_energy"].values
+    assert np.all(np.diff(e[e < 0.99 * e[-1]]) > 0)
+    assert ds.attrs["ghia_u_rms"] < 0.05 and ds.attrs["ghia_v_rms"] < 0.05
+
+
+def test_reference_cli(tmp_path):
+    out = tmp_path / "fd.nc"
+    cmd = [sys.executable, "-m", "sphstudy.cli", "reference", "--cells", "16", "--re", "100",
+           "--t-end", "1", "--out", str(out)]
+    r = subprocess.run(cmd, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    with xr.open_dataset(out) as ds:
+        assert ds["kinetic_energy"].attrs["units"] == "rho0 U^2 L^2"
+        assert ds.attrs["grid"] == 17 and "sphstudy_version" in ds.attrs
+    bad = subprocess.run(cmd[:5] + ["4"] + cmd[6:], capture_output=True, text=True)
+    assert bad.returncode == 2 and bad.stderr.count("\n") == 1 and "cells" in bad.stderr

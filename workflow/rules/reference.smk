@@ -1,0 +1,22 @@
+# The cavity's transient reference (src/sphstudy/fdcavity.py: vorticity / stream function on a
+# regular grid): the kinetic energy history and the approach to steady state that Ghia's
+# steady tables lack, to the cavity's t_end at the study's Re.
+from sphstudy.campaigns import study_params
+
+REFERENCE = f"{RESULTS}/reference/cavity_fd.nc"
+
+
+rule reference:
+    output:
+        REFERENCE,
+    params:
+        cells=config.get("reference", {"cells": 256})["cells"],
+        re=study_params(config, "cavity", "isph").get("Re", 1000),
+        t_end=config["scenes"]["cavity"]["t_end"],
+    log:
+        f"{RESULTS}/logs/reference.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/reference.tsv"
+    shell:
+        "sphstudy reference --cells {params.cells} --re {params.re} --t-end {params.t_end} "
+        "--out {output} > {log} 2>&1"
