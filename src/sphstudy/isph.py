@@ -34,7 +34,7 @@ import numpy as np
 
 from . import guard, timers
 from .timers import INTERACTIONS, NEIGHBOURS, OTHER, POISSON, lap
-from .equations import F_LOAD, F_STORE, concentration_gradient, pair_buffer, pair_rates
+from .equations import F_COMPUTE, F_LOAD, F_STORE, concentration_gradient, pair_buffer, pair_rates
 from .neighbours import row_members
 from .poisson import (bilinear, face_gradient, face_divergence, grid_sums, node_divergence,
                       solve_sor, solve_spectral, sor_omega, spectral_setup)
@@ -159,8 +159,14 @@ def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_v, pos_ref, nb, cells, l
                                    skin, shift_coef > 0.0)
         t0 = lap(on, tacc, NEIGHBOURS, t0)
         refresh(pos, vel, rho, p, n, nb, lo, hi, wall_vel, corner_mode)
-        pair_rates(nb, n, h, nu, eta2, viscous_form, False, True, False, None, drho, acc_v, buf,
-                   F_STORE, uniform_mass)
+        # the kernel gradients are kept for the pressure pass (3.12) only where it follows
+        # (f_mode is a compile-time constant: one call per mode)
+        if sph_gradient:
+            pair_rates(nb, n, h, nu, eta2, viscous_form, False, True, False, None, drho, acc_v,
+                       buf, F_STORE, uniform_mass)
+        else:
+            pair_rates(nb, n, h, nu, eta2, viscous_form, False, True, False, None, drho, acc_v,
+                       buf, F_COMPUTE, uniform_mass)
         if shift_coef > 0.0:
             concentration_gradient(nb[5], nb[10], nb[8], n, nb[3], nb[4], h, shift)
         for a in range(n):
