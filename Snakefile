@@ -27,8 +27,8 @@ if _problem:
 RESULTS = config["results"]
 
 include: "workflow/rules/simulate.smk"
-include: "workflow/rules/analyse.smk"
 include: "workflow/rules/reference.smk"
+include: "workflow/rules/analyse.smk"
 include: "workflow/rules/figures.smk"
 include: "workflow/rules/campaigns.smk"
 

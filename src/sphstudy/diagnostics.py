@@ -109,6 +109,21 @@ def ghia_errors(ds, re):
     return out
 
 
+def reference_errors(ds, ref):
+    """rms error of the final centreline profiles against a transient reference (a
+    ``fdcavity.solve`` Dataset) at the same time and Re, over the interior points of the
+    129-point lines; {} where the reference has no profile at that time or another Re."""
+    t = float(ds["t_out"].values[-1])
+    if float(ref.attrs["Re"]) != float(ds.attrs["Re"]) or t not in ref["t_out"].values:
+        return {}
+    out = {}
+    for var, coord, key in (("u_vertical", "y_line", "u"), ("v_horizontal", "x_line", "v")):
+        s = ds[coord].values[1:-1]
+        r = np.interp(s, ref[coord].values, ref[var].sel(t_out=t).values)
+        out[f"fd_{key}_rms"] = float(np.sqrt(np.mean((ds[var].values[-1][1:-1] - r) ** 2)))
+    return out
+
+
 def vortex_centre(sim, n_grid=101):
     """Primary-vortex centre: the minimum of the stream function psi = int_0^y u dy' of the
     interpolated velocity on a regular grid, refined by a quadratic fit."""

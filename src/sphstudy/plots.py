@@ -319,15 +319,22 @@ def variants_ghia(df, runs):
 
 
 def convergence(df, runs):
-    """Ghia rms error against dx (log-log) per method and variant, with the fitted order."""
+    """rms error against dx (log-log) per method and variant, with the fitted order: against
+    Ghia's steady tables and, where the table has it, against the finite-difference
+    reference at t_end (``fd_*_rms``)."""
     fig, ax = plt.subplots(figsize=(6.5, 5))
     for (method, variant), g in df[~df["diverged"].to_numpy(bool)].groupby(["method", "variant"]):
         dx = 1.0 / np.sqrt(g["n_particles"].to_numpy(float))
-        for col, mk in (("ghia_u_rms", "o-"), ("ghia_v_rms", "s--")):
-            e = g[col].to_numpy(float)
+        for col, mk in (("ghia_u_rms", "o-"), ("ghia_v_rms", "s--"), ("fd_u_rms", "^:"),
+                        ("fd_v_rms", "v:")):
+            e = g[col].to_numpy(float) if col in g else np.full(len(g), np.nan)
+            if np.isnan(e).all():
+                continue
             order = np.polyfit(np.log(dx), np.log(e), 1)[0] if len(g) > 1 else np.nan
-            ax.loglog(dx, e, mk, label=f"{method.upper()} {variant} {col[5]}: order {order:.2f}")
-    ax.set_xlabel("dx"), ax.set_ylabel("Ghia rms error at t_end"), ax.legend(fontsize=7)
+            ref = "Ghia" if col.startswith("ghia") else "FD(t_end)"
+            ax.loglog(dx, e, mk, label=f"{method.upper()} {variant} {col.split('_')[1]} "
+                                       f"vs {ref}: order {order:.2f}")
+    ax.set_xlabel("dx"), ax.set_ylabel("rms error at t_end"), ax.legend(fontsize=7)
     fig.tight_layout()
     return fig
 

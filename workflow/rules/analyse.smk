@@ -1,6 +1,7 @@
 rule summary:
     input:
-        run_files(),
+        runs=run_files(),
+        reference=reference_files(),
     output:
         f"{RESULTS}/summary.csv",
     log:

@@ -45,7 +45,8 @@ if CAMPAIGNS:
             name:
                 f"{_c}_table"
             input:
-                campaign_files(_c),
+                runs=campaign_files(_c),
+                reference=reference_files(),
             output:
                 table=f"{RESULTS}/{TABLES[_c]}",
                 figure=report(f"{RESULTS}/figures/{CAMPAIGN_FIGURES[_c]}.png",

@@ -6,7 +6,7 @@ FIGURES = ["fig04_couette_profiles", "fig05_couette_density", "fig06_couette_cpu
 rule figures:
     input:
         runs=run_files(),
-        reference=[REFERENCE] if "cavity" in config["sweep"]["scenes"] else [],
+        reference=reference_files(),
     output:
         [report(f"{RESULTS}/figures/{name}.png", category="paper figures") for name in FIGURES],
     log:
