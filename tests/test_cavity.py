@@ -87,30 +87,3 @@ def test_load_state_reproduces_the_runs_final_profiles():
     with pytest.raises(ValueError, match="load_state"):
         sim.load_state(np.zeros((3, 2)), np.zeros((3, 2)), np.ones(3))
 
-
-def test_field_kinetic_energy_depends_less_on_where_the_particles_are():
-    """The same steady field sampled by particles jittered by 0.1 dx: the kinetic energy of
-    the interpolated field on the fixed nodes (the steady indicator's E) changes less than
-    the particles' own sum (measured: 1.5e-4 against 4.2e-4, relative)."""
-    from sphstudy import diagnostics
-    from sphstudy.run import resolve
-    from sphstudy.solver import Simulation
-    sc, side, prm = resolve("cavity", "isph", 1600, {})
-    sim = Simulation(sc, "isph", side, prm)
-
-    def field(p):    # a smooth vortex, zero on the walls
-        x, y = p[:, 0], p[:, 1]
-        return np.column_stack([np.sin(np.pi * x) ** 2 * np.sin(2 * np.pi * y),
-                                -np.sin(2 * np.pi * x) * np.sin(np.pi * y) ** 2])
-    rng = np.random.default_rng(0)
-    base = sim.pos.copy()
-    e_part, e_field = [], []
-    for _ in range(8):
-        p = base + 0.1 * sim.dx * rng.uniform(-1.0, 1.0, base.shape)
-        sim.load_state(p, field(p), np.full(sim.n, sim.rho0))
-        sim.refresh_ghosts()
-        e_part.append(diagnostics.kinetic_energy(sim))
-        e_field.append(diagnostics.field_kinetic_energy(sim))
-    exact = 0.1875             # rho0/2 int |u|^2 dA of this field, rho0 = 1
-    assert np.mean(e_field) == pytest.approx(exact, rel=0.02)
-    assert np.std(e_field) < 0.6 * np.std(e_part)

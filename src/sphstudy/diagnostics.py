@@ -5,58 +5,40 @@ from .equations import kernel_sums
 from .neighbours import POINTS, neighbour_list
 
 
-def node_lists(sim, qpts=None):
-    """The fluid and ghosts within 2h of each query point (POINTS lists; by default the
-    regular nodes)."""
-    qpts = sim.nodes if qpts is None else qpts
+def _sums(sim, qpts, weight, values):
+    """Kernel sums of the current particles (fluid + ghosts) at the query points."""
     pos_all = sim.nb[5]
     lo, hi = sim.lo, sim.hi
     r = 2.0 * sim.h
     start, idx, _ = neighbour_list(qpts, qpts.shape[0], pos_all, pos_all.shape[0],
                                    lo[0] - r, lo[1] - r, hi[0] + r, hi[1] + r, r, POINTS)
-    return start, idx
+    return kernel_sums(qpts, qpts.shape[0], start, idx, pos_all, weight, values, sim.h)
 
 
-def _sums(sim, qpts, weight, values, lists=None):
-    """Kernel sums of the current particles (fluid + ghosts) at the query points."""
-    start, idx = node_lists(sim, qpts) if lists is None else lists
-    return kernel_sums(qpts, qpts.shape[0], start, idx, sim.nb[5], weight, values, sim.h)
-
-
-def node_density(sim, lists=None):
+def node_density(sim):
     """rho at the n x n regular nodes: sum_b m_b W(r_node - r_b) over fluid and ghosts, /rho0."""
-    s0, _ = _sums(sim, sim.nodes, sim.nb[10], np.zeros((sim.nb[5].shape[0], 0)), lists)
+    s0, _ = _sums(sim, sim.nodes, sim.nb[10], np.zeros((sim.nb[5].shape[0], 0)))
     return s0 / sim.rho0
 
 
-def density_stats(sim, lists=None):
+def density_stats(sim):
     """Mean density and RMS of its fluctuation on the nodes, eq. (5.3), both / rho0."""
-    r = node_density(sim, lists)
+    r = node_density(sim)
     return float(r.mean()), float(np.sqrt(np.mean((r - r.mean()) ** 2)))
 
 
 def kinetic_energy(sim):
-    """The particles' kinetic energy, sum_a m_a |u_a|^2 / 2."""
     return float(0.5 * np.sum(sim.m * np.sum(sim.vel ** 2, axis=1)))
 
 
-def field_kinetic_energy(sim, lists=None):
-    """The kinetic energy of the velocity field, rho0/2 int |u|^2 dA, by the midpoint rule on
-    the n x n regular nodes (the cell centres of the initial lattice) with the interpolated
-    velocity (2.8). The particles' sum samples the same integral at the particles' own,
-    moving positions: in a steady flow it still changes as particles cross the lid's
-    boundary layer (at N = 1600 one particle more in the top row, u ~ 0.8, adds 0.6 % to
-    E), so its rate of change measures that sampling noise, not the flow's drift."""
-    u = interpolate_velocity(sim, sim.nodes, lists)
-    return float(0.5 * sim.rho0 * sim.dx ** 2 * np.sum(u ** 2))
-
-
-def interpolate_velocity(sim, pts, lists=None):
+def interpolate_velocity(sim, pts):
     """Shepard-normalised SPH interpolation (2.8) of the velocity at pts, ghosts included
     (with their no-slip velocities, so that walls are seen at their own speed)."""
     vol = sim.nb[10] / sim.nb[8]
-    s0, s = _sums(sim, pts, vol, sim.nb[7], lists)
+    s0, s = _sums(sim, pts, vol, sim.nb[7])
     return s / np.maximum(s0, 1e-300)[:, None]
+
+
 def binned_mean(values, coord, edges):
     """Mean of values in the bins [edges[k], edges[k+1])."""
     k = np.clip(np.searchsorted(edges, coord, side="right") - 1, 0, len(edges) - 2)

@@ -10,10 +10,8 @@ VARIABLES = {
     "time": ("simulated time", "L/U"),
     "density_mean": ("mean node density (5.3) / rho0", "1"),
     "density_rms": ("RMS of node density fluctuation (5.3) / rho0", "1"),
-    "kinetic_energy": ("kinetic energy of the fluid particles", "rho0 U^2 L^2"),
-    "field_kinetic_energy": ("kinetic energy of the interpolated velocity field on the "
-                             "regular nodes", "rho0 U^2 L^2"),
-    "steady_indicator": ("relative change of the field kinetic energy per unit time", "U/L"),
+    "kinetic_energy": ("kinetic energy of the fluid", "rho0 U^2 L^2"),
+    "steady_indicator": ("relative change of kinetic energy per unit time", "U/L"),
     "poisson_iterations": ("Poisson solver iterations in the last step", "1"),
     "poisson_residual": ("Poisson solver final relative residual in the last step", "1"),
     "t_out": ("output time", "L/U"),

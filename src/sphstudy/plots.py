@@ -9,6 +9,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from .diagnostics import STEADY_WINDOW, steady_indicator  # noqa: E402
 from .reference import ghia  # noqa: E402
 
 
@@ -123,23 +124,26 @@ def cavity_flow(runs):
 # --- campaigns beyond the paper: each takes (table, {run name: Dataset}) ---------------
 
 def cavity_steady(runs, reference=None):
-    """The approach to steady state: the kinetic energy of the flow against time (the
-    field's, ``field_kinetic_energy``) of each cavity run beside the finite-difference
-    reference (``fdcavity.py``), and the steady-state indicator |dE/dt|/E of both."""
+    """The approach to steady state: the kinetic energy against time of each cavity run
+    beside the finite-difference reference (``fdcavity.py``), and the steady-state
+    indicator |dE/dt|/E of both (``diagnostics.steady_indicator``)."""
     fig, (ax, axi) = plt.subplots(1, 2, figsize=(12, 4.5))
+    curves = []
     if reference is not None:
-        lab = f"finite differences {reference.attrs['grid'] - 1}^2"
-        ax.plot(reference["time"], reference["kinetic_energy"], "k-", lw=2, label=lab)
-        axi.semilogy(reference["time"], reference["steady_indicator"], "k-", lw=2, label=lab)
+        curves.append((reference, f"finite differences {reference.attrs['grid'] - 1}^2",
+                       dict(c="k", ls="-", lw=2)))
     for ds in sorted(runs, key=lambda d: (d.attrs["method"], d.attrs["n_particles"])):
-        if ds.attrs["status"] != "completed" or "field_kinetic_energy" not in ds:
-            continue
-        style = "-" if ds.attrs["method"] == "isph" else "--"
-        line, = ax.plot(ds["time"], ds["field_kinetic_energy"], style, lw=1, label=_label(ds))
-        axi.semilogy(ds["time"], ds["steady_indicator"], style, lw=1, c=line.get_color(),
-                     label=_label(ds))
+        if ds.attrs["status"] == "completed":
+            curves.append((ds, _label(ds), dict(ls="-" if ds.attrs["method"] == "isph"
+                                                 else "--", lw=1)))
+    for ds, label, style in curves:
+        t, e = ds["time"].values, ds["kinetic_energy"].values
+        line, = ax.plot(t, e, label=label, **style)
+        style["c"] = line.get_color()
+        axi.semilogy(t, steady_indicator(t, e, STEADY_WINDOW * float(ds.attrs["t_end"])),
+                     label=label, **style)
     axi.axhline(1e-3, c="grey", lw=0.8)
-    ax.set_xlabel("t"), ax.set_ylabel("E = 1/2 int |u|^2 dA"), ax.legend(fontsize=7)
+    ax.set_xlabel("t"), ax.set_ylabel("kinetic energy / (rho0 U^2 L^2)"), ax.legend(fontsize=7)
     ax.set_title("Lid-driven cavity: kinetic energy")
     axi.set_xlabel("t"), axi.set_ylabel("|dE/dt| / E (fit over the last 0.1 t_end)")
     axi.set_title("steady-state indicator"), axi.legend(fontsize=7)

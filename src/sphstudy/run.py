@@ -192,7 +192,7 @@ def run(scene="couette", method="wcsph", n=1600, progress=False, checkpoint=None
             bar.close()
     ds = rec.dataset()
     ds["steady_indicator"] = (("time",), diagnostics.steady_indicator(
-        ds["time"].values, ds["field_kinetic_energy"].values, rec.steady_window))
+        ds["time"].values, ds["kinetic_energy"].values, rec.steady_window))
     attrs = {
         "scene": sc.name, "method": method, "n_particles": sim.n, "dt": sim.dt,
         "n_steps": sim.steps, "t_end": prm["t_end"], "t_reached": sim.t, "h": sim.h,
@@ -254,13 +254,12 @@ class Recorder:
         filled)."""
         if not tol:
             return None
-        t, e = self.series["time"], self.series["field_kinetic_energy"]
+        t, e = self.series["time"], self.series["kinetic_energy"]
 
         def is_steady(sim):
             if sim.t < self.steady_window:
                 return False
-            sim.refresh_ghosts()
-            return diagnostics.steady_rate(t + [sim.t], e + [diagnostics.field_kinetic_energy(sim)],
+            return diagnostics.steady_rate(t + [sim.t], e + [diagnostics.kinetic_energy(sim)],
                                            self.steady_window) < tol
         return is_steady
 
@@ -273,18 +272,15 @@ class Recorder:
     def __init__(self, sim):
         self.sim = sim
         self.steady_window = diagnostics.STEADY_WINDOW * sim.prm["t_end"]
-        self.series = {"time": [], "density_mean": [], "density_rms": [], "kinetic_energy": [],
-                       "field_kinetic_energy": []}
+        self.series = {"time": [], "density_mean": [], "density_rms": [], "kinetic_energy": []}
         self.extra = {}
         self.out_t, self.profiles, self.coords = [], [], {}
 
     def __call__(self, sim, is_output):
         sim.refresh_ghosts()
-        lists = diagnostics.node_lists(sim)
-        mean, rms = diagnostics.density_stats(sim, lists)
+        mean, rms = diagnostics.density_stats(sim)
         for k, v in (("time", sim.t), ("density_mean", mean), ("density_rms", rms),
-                     ("kinetic_energy", diagnostics.kinetic_energy(sim)),
-                     ("field_kinetic_energy", diagnostics.field_kinetic_energy(sim, lists))):
+                     ("kinetic_energy", diagnostics.kinetic_energy(sim))):
             self.series[k].append(v)
         for k, v in sim.method.sample(sim).items():
             self.extra.setdefault(k, []).append(v)

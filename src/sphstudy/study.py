@@ -25,9 +25,8 @@ def summary_row(path, reference=None):
         row["density_mean_final"] = float(ds["density_mean"].values[-1]) if done else np.nan
         if "steady_indicator_final" in a:   # recomputed: one definition for old files too
             row["steady_indicator_final"] = float(diagnostics.steady_rate(
-                ds["time"].values, ds["field_kinetic_energy"].values,
-                diagnostics.STEADY_WINDOW * a["t_end"])) if "field_kinetic_energy" in ds \
-                else np.nan     # files before session 9: the particles' E only
+                ds["time"].values, ds["kinetic_energy"].values,
+                diagnostics.STEADY_WINDOW * a["t_end"]))
         if reference is not None and done and "u_vertical" in ds:
             row.update(diagnostics.reference_errors(ds, reference))
         row["variant"] = a.get("variant", "paper")
