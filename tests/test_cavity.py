@@ -86,4 +86,3 @@ def test_load_state_reproduces_the_runs_final_profiles():
         assert np.allclose(fields[name][1], ds[name].values[-1], atol=1e-12, rtol=0)
     with pytest.raises(ValueError, match="load_state"):
         sim.load_state(np.zeros((3, 2)), np.zeros((3, 2)), np.ones(3))
-

@@ -156,10 +156,10 @@ def steady_rate(time, ke, window, i=-1):
 def cavity_summary(ds, sim):
     """Ghia errors (at a tabulated Re), the final steady-state indicator and the
     primary-vortex centre of the final field."""
-    from .reference import REYNOLDS
+    from .reference import tabulated
     out = {}
     re = ds.attrs["Re"]
-    if int(re) in REYNOLDS and float(re) == int(re):
+    if tabulated(re):
         out.update(ghia_errors(ds, re))
     out["steady_indicator_final"] = float(ds["steady_indicator"].values[-1])
     out["vortex_x"], out["vortex_y"], out["vortex_psi"] = vortex_centre(sim)

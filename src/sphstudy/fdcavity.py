@@ -13,17 +13,15 @@ second-order central differences, Thom's wall vorticity (psi = 0 on the walls, t
 moving at U), SSP Runge-Kutta 3 in time, and the Poisson equation for psi solved exactly
 (type-I discrete sine transform). Non-dimensional: L = U = 1, nu = 1/Re.
 """
-import platform
 import time
 
 import numpy as np
 import scipy
 import scipy.fft
 
-from . import __version__
-from .io import annotate
 from .diagnostics import N_LINE, STEADY_WINDOW, ghia_errors, steady_indicator
-from .reference import REYNOLDS
+from .io import annotate, versions
+from .reference import tabulated
 
 
 class CavityFD:
@@ -133,22 +131,19 @@ def solve(m=256, re=1000.0, t_end=55.0, sample_dt=0.5, out_every=5.0):
             prof_u.append(u)
             prof_v.append(v)
     energy = np.array(energy)
+    indicator = steady_indicator(times, energy, STEADY_WINDOW * t_end)
     ds = xr.Dataset(
         {"kinetic_energy": (("time",), energy),
-         "steady_indicator": (("time",), steady_indicator(times, energy,
-                                                          STEADY_WINDOW * t_end)),
+         "steady_indicator": (("time",), indicator),
          "u_vertical": (("t_out", "y_line"), np.array(prof_u)),
          "v_horizontal": (("t_out", "x_line"), np.array(prof_v))},
         coords={"time": times, "t_out": np.array(prof_t), "y_line": s, "x_line": s},
         attrs={"scene": "cavity", "method": "fd_vorticity_streamfunction", "grid": m + 1,
                "Re": float(re), "dt": fd.dt, "t_end": float(t_end),
-               "steady_indicator_final": float(steady_indicator(times, energy, STEADY_WINDOW
-                                                                * t_end)[-1])})
-    if float(re) == int(re) and int(re) in REYNOLDS:
+               "steady_indicator_final": float(indicator[-1])})
+    if tabulated(re):
         ds.attrs.update(ghia_errors(ds, re))
-    ds.attrs.update(sphstudy_version=__version__, numpy_version=np.__version__,
-                    scipy_version=scipy.__version__,
-                    python_version=platform.python_version(),
+    ds.attrs.update(versions(), scipy_version=scipy.__version__,
                     wall_time_s=time.perf_counter() - start)
     ds["kinetic_energy"].attrs["long_name"] = "kinetic energy of the flow, 1/2 int |u|^2 dA"
     return annotate(ds)

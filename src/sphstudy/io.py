@@ -1,5 +1,6 @@
 """Dataset assembly (every variable with units and long_name) and atomic netCDF writes."""
 import os
+import platform
 import tempfile
 
 import numpy as np
@@ -30,6 +31,13 @@ VARIABLES = {
     "rho": ("particle density / rho0", "1"),
     "p": ("particle pressure", "rho0 U^2"),
 }
+
+
+def versions():
+    """The versions every output file records: sphstudy, NumPy, Python."""
+    from . import __version__
+    return {"sphstudy_version": __version__, "numpy_version": np.__version__,
+            "python_version": platform.python_version()}
 
 
 def annotate(ds):

@@ -21,6 +21,11 @@ def _table(name):
         return pd.read_csv(fh)
 
 
+def tabulated(re):
+    """Whether Ghia et al. tabulate the Reynolds number re (an integer of REYNOLDS)."""
+    return float(re) == int(re) and int(re) in REYNOLDS
+
+
 def ghia(re, table):
     """(coordinate, value, usable) for table 'u' (u at x = 0.5 against y) or 'v' (v at
     y = 0.5 against x); ``usable`` is False at the walls and at the suspect entries."""

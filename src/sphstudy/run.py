@@ -2,16 +2,15 @@
 its Dataset."""
 import difflib
 import math
-import platform
 import time
 
 import numba
 import numpy as np
 import xarray as xr
 
-from . import __version__, diagnostics, timers
+from . import diagnostics, timers
 from . import checkpoint as ckpt
-from .io import annotate, attr_value
+from .io import annotate, attr_value, versions
 from .scenes import SCENES
 from .solver import CORNERS, METHODS, VISCOUS, Simulation, integrate
 
@@ -198,9 +197,8 @@ def run(scene="couette", method="wcsph", n=1600, progress=False, checkpoint=None
         "n_steps": sim.steps, "t_end": prm["t_end"], "t_reached": sim.t, "h": sim.h,
         "dx": sim.dx, "nu": sim.nu, "Re": prm["Re"], "U": sc.U, "L": sc.L,
         "cpu_time_s": time.process_time() - cpu0, "wall_time_s": time.perf_counter() - wall0,
-        "loop_wall_time_s": loop_s, "status": sim.status, "sphstudy_version": __version__,
-        "numba_version": numba.__version__, "numpy_version": np.__version__,
-        "python_version": platform.python_version(), "threads": numba.get_num_threads(),
+        "loop_wall_time_s": loop_s, "status": sim.status, **versions(),
+        "numba_version": numba.__version__, "threads": numba.get_num_threads(),
         "description": sc.description, "resumed": str(resumed),
         "stopped_at_steady": getattr(sim, "stopped_steady_at", -1.0),
         "variant": prm["variant"],

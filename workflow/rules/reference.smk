@@ -2,6 +2,7 @@
 # regular grid): the kinetic energy history and the approach to steady state that Ghia's
 # steady tables lack, to the cavity's t_end at the study's Re.
 from sphstudy.campaigns import study_params
+from sphstudy.scenes import CAVITY
 
 REFERENCE = f"{RESULTS}/reference/cavity_fd.nc"
 
@@ -17,7 +18,7 @@ rule reference:
         REFERENCE,
     params:
         cells=config.get("reference", {"cells": 256})["cells"],
-        re=study_params(config, "cavity", "isph").get("Re", 1000),
+        re=study_params(config, "cavity", "isph").get("Re", CAVITY.Re),
         t_end=config["scenes"]["cavity"]["t_end"],
     log:
         f"{RESULTS}/logs/reference.log",
