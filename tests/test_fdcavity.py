@@ -54,3 +54,23 @@ def test_reference_cli(tmp_path):
         assert ds.attrs["grid"] == 17 and "sphstudy_version" in ds.attrs
     bad = subprocess.run(cmd[:5] + ["4"] + cmd[6:], capture_output=True, text=True)
     assert bad.returncode == 2 and bad.stderr.count("\n") == 1 and "cells" in bad.stderr
+
+
+def test_reference_errors_measure_profiles_and_energy_at_the_same_time_and_re():
+    """diagnostics.reference_errors against a run whose final lines are the reference's
+    shifted by 0.01 and whose energy is 10 % above it: exactly those errors; none at
+    another Re or at a time the reference has no profile for."""
+    from sphstudy.diagnostics import reference_errors
+    ref = solve(16, 100.0, 5.0, out_every=5.0)
+    run = xr.Dataset(
+        {"u_vertical": (("t_out", "y_line"), ref["u_vertical"].values + 0.01),
+         "v_horizontal": (("t_out", "x_line"), ref["v_horizontal"].values - 0.01),
+         "kinetic_energy": (("time",), 1.1 * ref["kinetic_energy"].values)},
+        coords={"t_out": ref["t_out"].values, "y_line": ref["y_line"].values,
+                "x_line": ref["x_line"].values, "time": ref["time"].values},
+        attrs={"Re": 100.0})
+    err = reference_errors(run, ref)
+    assert err["fd_u_rms"] == pytest.approx(0.01) and err["fd_v_rms"] == pytest.approx(0.01)
+    assert err["fd_ke_error"] == pytest.approx(0.1)
+    assert reference_errors(run.assign_attrs(Re=1000.0), ref) == {}
+    assert reference_errors(run.assign_coords(t_out=[4.0]), ref) == {}

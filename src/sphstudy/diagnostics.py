@@ -92,9 +92,12 @@ def ghia_errors(ds, re):
 
 
 def reference_errors(ds, ref):
-    """rms error of the final centreline profiles against a transient reference (a
-    ``fdcavity.solve`` Dataset) at the same time and Re, over the interior points of the
-    129-point lines; {} where the reference has no profile at that time or another Re."""
+    """A run's final state against a transient reference (a ``fdcavity.solve`` Dataset) at
+    the same time and Re: the rms error of the centreline profiles over the interior points
+    of the 129-point lines (``fd_u_rms``, ``fd_v_rms``) and the relative error of the
+    kinetic energy, E / E_ref - 1 (``fd_ke_error``: the particles' sum against the
+    reference's trapezoidal integral); {} where the reference has no profile at that time or
+    another Re."""
     t = float(ds["t_out"].values[-1])
     if float(ref.attrs["Re"]) != float(ds.attrs["Re"]) or t not in ref["t_out"].values:
         return {}
@@ -103,6 +106,8 @@ def reference_errors(ds, ref):
         s = ds[coord].values[1:-1]
         r = np.interp(s, ref[coord].values, ref[var].sel(t_out=t).values)
         out[f"fd_{key}_rms"] = float(np.sqrt(np.mean((ds[var].values[-1][1:-1] - r) ** 2)))
+    e_ref = np.interp(t, ref["time"].values, ref["kinetic_energy"].values)
+    out["fd_ke_error"] = float(ds["kinetic_energy"].values[-1] / e_ref - 1.0)
     return out
 
 

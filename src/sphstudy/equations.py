@@ -281,6 +281,17 @@ def concentration_gradient(pos, m, rho, n, start, idx, h, out):
         out[i, 1] = gy
 
 
+@numba.njit(cache=True)
+def shift_particles(pos, n, d, grad_c):
+    """Particle shifting (Xu, Stansby & Laurence 2009; Skillen et al. 2013): move each
+    particle down the concentration gradient, x -= d grad C, d = shifting h U dt (so the
+    shift per unit time does not depend on dt). The velocity and density are not
+    re-interpolated to the new position (an O(dr) correction skipped)."""
+    for a in range(n):
+        pos[a, 0] -= d * grad_c[a, 0]
+        pos[a, 1] -= d * grad_c[a, 1]
+
+
 def acoustic_dt_limit(h_factor, reach=8, n_k=61):
     """Largest stable c dt / dx of the linearised WCSPH scheme on the square lattice.
 

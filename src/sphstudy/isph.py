@@ -34,7 +34,8 @@ import numpy as np
 
 from . import guard, timers
 from .timers import INTERACTIONS, NEIGHBOURS, OTHER, POISSON, lap
-from .equations import F_COMPUTE, F_LOAD, F_STORE, concentration_gradient, pair_buffer, pair_rates
+from .equations import (F_COMPUTE, F_LOAD, F_STORE, concentration_gradient, pair_buffer,
+                        pair_rates, shift_particles)
 from .neighbours import row_members
 from .poisson import (bilinear, face_gradient, face_divergence, grid_sums, node_divergence,
                       solve_sor, solve_spectral, sor_omega, spectral_setup)
@@ -169,9 +170,13 @@ def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_v, pos_ref, nb, cells, l
                        buf, F_COMPUTE, uniform_mass)
         if shift_coef > 0.0:
             concentration_gradient(nb[5], nb[10], nb[8], n, nb[3], nb[4], h, shift)
+        if has_force:
+            for a in range(n):
+                acc_v[a, 0] += force[0]
+                acc_v[a, 1] += force[1]
         for a in range(n):
-            ustar[a, 0] = vel[a, 0] + dt * (acc_v[a, 0] + force[0])
-            ustar[a, 1] = vel[a, 1] + dt * (acc_v[a, 1] + force[1])
+            ustar[a, 0] = vel[a, 0] + dt * acc_v[a, 0]
+            ustar[a, 1] = vel[a, 1] + dt * acc_v[a, 1]
         refresh(pos, ustar, rho, p, n, nb, lo, hi, wall_vel, corner_mode)
         iters, res, t0 = project(pos, ustar, n, nb, nodes, cells, 2.0 * h + skin, ngx, ngy,
                                  dgx, dgy, lo, hi, px, py, h, rho0, dt, solver, pg, qx, lx,
@@ -195,16 +200,13 @@ def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_v, pos_ref, nb, cells, l
         for a in range(n):
             vel[a, 0] = ustar[a, 0] + corr[a, 0]
             vel[a, 1] = ustar[a, 1] + corr[a, 1]
-        # move; with shifting (Xu, Stansby & Laurence 2009; Skillen et al. 2013) also down
-        # the concentration gradient by -D grad C, D = shifting h U dt (ghosts included, so
-        # walls push back); the velocity is not re-interpolated (O(dr) correction skipped)
-        dshift = shift_coef * h * dt
+        # move; with shifting also down the concentration gradient of x^n (ghosts included,
+        # so walls push back)
         for a in range(n):
             pos[a, 0] += dt * vel[a, 0]
             pos[a, 1] += dt * vel[a, 1]
-            if shift_coef > 0.0:
-                pos[a, 0] -= dshift * shift[a, 0]
-                pos[a, 1] -= dshift * shift[a, 1]
+        if shift_coef > 0.0:
+            shift_particles(pos, n, shift_coef * h * dt, shift)
         reflections += guard.reflect(pos, vel, n, lo, hi, wall_on)
         if (step + 1) % 16 == 0 or step == n_steps - 1:
             status = guard.check(pos, vel, rho, m, n, lo, hi, periodic, rho0, 1.0, ke_max)

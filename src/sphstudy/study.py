@@ -8,7 +8,7 @@ from . import diagnostics
 COLUMNS = ["scene", "method", "n_particles", "status", "dt", "n_steps", "t_reached",
            "cpu_time_s", "wall_time_s", "density_rms_final", "density_mean_final",
            "max_error", "ghia_u_rms", "ghia_u_max", "ghia_v_rms", "ghia_v_max",
-           "fd_u_rms", "fd_v_rms", "vortex_x", "vortex_y", "steady_indicator_final",
+           "fd_u_rms", "fd_v_rms", "fd_ke_error", "vortex_x", "vortex_y", "steady_indicator_final",
            "wall_reflections", "integrator"]
 
 
@@ -16,7 +16,7 @@ def summary_row(path, reference=None):
     """One summary row of a run file; NaN where a quantity does not apply or the run
     diverged (never a number from a diverged run's garbage). With a reference Dataset
     (``fdcavity.solve``), a cavity run's profiles are also compared with it at t_end
-    (``fd_u_rms``, ``fd_v_rms``)."""
+    (``fd_u_rms``, ``fd_v_rms``, ``fd_ke_error``)."""
     with xr.open_dataset(path) as ds:
         a = ds.attrs
         row = {k: a.get(k, np.nan) for k in COLUMNS}
