@@ -25,6 +25,7 @@ variants:                   # named option sets beyond paper mode ({} = paper mo
   paper: {}                 # improvement uses the consistent viscous operator (Couette bounds)
   wcsph_cfl: {dt_mode: cfl, viscous: morris, viscous_normalise: true}
   wcsph_delta: {dt_mode: cfl, delta: 0.1, viscous: morris, viscous_normalise: true}
+  wcsph_shift: {dt_mode: cfl, shifting: 2, density: summation, viscous: morris, viscous_normalise: true}
   isph_grid_div: {isph_divergence: grid}   # paper mode with the grid's face divergence
   isph_dc: {density_correction: 0.02}      # paper mode + the density source the paper's outlook names
   isph_grid: {isph_gradient: grid, isph_divergence: grid}   # a baseline: the exact grid projection
@@ -48,12 +49,12 @@ campaigns:                  # studies beyond the paper; list values are swept (o
       - {scene: couette, method: [wcsph, isph], n: [400, 900, 1600, 3600, 6400]}
   variants:                 # `snakemake --cores 2 variants`: cavity N = 3600 at t = 55, and
     grids:                  # each variant's Couette and Re = 100 checks
-      - {scene: cavity, n: 3600, method: wcsph, variant: [paper, wcsph_cfl, wcsph_delta]}
+      - {scene: cavity, n: 3600, method: wcsph, variant: [paper, wcsph_cfl, wcsph_delta, wcsph_shift]}
       - {scene: cavity, n: 3600, method: isph, variant: [paper, isph_grid_div, isph_dc, isph_grid, isph_bg, isph_shift, isph_shift_dc, isph_best]}
       - {scene: cavity, n: 1600, method: isph, variant: [isph_grid_div, isph_dc, isph_grid, isph_bg]}
-      - {scene: couette, n: [1600, 3600], method: wcsph, variant: [wcsph_cfl, wcsph_delta]}
+      - {scene: couette, n: [1600, 3600], method: wcsph, variant: [wcsph_cfl, wcsph_delta, wcsph_shift]}
       - {scene: couette, n: [1600, 3600], method: isph, variant: [isph_bg, isph_shift, isph_shift_dc, isph_best]}
-      - {scene: cavity, n: 1600, Re: [100], t_end: [10], method: wcsph, variant: [wcsph_cfl, wcsph_delta]}
+      - {scene: cavity, n: 1600, Re: [100], t_end: [10], method: wcsph, variant: [wcsph_cfl, wcsph_delta, wcsph_shift]}
       - {scene: cavity, n: 1600, Re: [100], t_end: [10], method: isph, variant: [isph_grid_div, isph_dc, isph_grid, isph_bg, isph_shift, isph_shift_dc, isph_best]}
   convergence:              # `snakemake --cores 2 convergence`
     base: {scene: cavity, method: isph, variant: isph_best}

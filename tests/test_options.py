@@ -42,9 +42,12 @@ def test_delta_sph_leaves_uniform_state_alone_and_conserves_mass():
             assert abs(np.sum(vol * drho)) < 1e-10 * np.sum(np.abs(vol * drho))
 
 
-def test_shifting_keeps_particles_inside_and_improves_density():
-    base = sphstudy.run("cavity", "isph", 400, t_end=2.0, n_samples=4)
-    shifted = sphstudy.run("cavity", "isph", 400, t_end=2.0, n_samples=4, shifting=2.0)
+@pytest.mark.parametrize("method, extra", [("isph", {}), ("wcsph", {"dt_mode": "cfl"}),
+                                           ("wcsph", {"dt_mode": "cfl", "integrator": "ab3"})])
+def test_shifting_keeps_particles_inside_and_improves_density(method, extra):
+    base = sphstudy.run("cavity", method, 400, t_end=2.0, n_samples=4, **extra)
+    shifted = sphstudy.run("cavity", method, 400, t_end=2.0, n_samples=4, shifting=2.0,
+                           **extra)
     for ds in (base, shifted):
         assert ds.attrs["status"] == "completed"
         assert ds.sizes["particle"] == 400                 # mass: every particle kept

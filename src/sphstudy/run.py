@@ -43,7 +43,7 @@ DEFAULTS = {
     "poisson_max_iter": 20000,
     "sor_omega": 0.0,       # SOR relaxation; 0 = the optimum for the grid
     "delta": 0.0,           # WCSPH: delta-SPH density diffusion coefficient (0.1 typical)
-    "shifting": 0.0,        # ISPH: particle shifting, D = shifting h U dt (2 typical)
+    "shifting": 0.0,        # particle shifting, D = shifting h U dt (2 typical)
     "density_correction": 0.0,  # ISPH: Pozorski-Wawrenczuk density source, relaxation/step
     "isph_divergence": "sph",  # ISPH source of (4.7): sph ((3.8) at the nodes, fluid and
                                # ghosts) | grid (face balance of Shepard node velocities)

@@ -37,7 +37,8 @@ import numpy as np
 from . import guard, timers
 from .timers import INTERACTIONS, NEIGHBOURS, OTHER, lap
 from .eos import tait
-from .equations import F_COMPUTE, acoustic_dt_limit, kernel_sums, pair_buffer, pair_rates
+from .equations import (F_COMPUTE, acoustic_dt_limit, concentration_gradient, kernel_sums,
+                        pair_buffer, pair_rates, shift_particles)
 from .kernel import w
 from .verlet import maybe_rebuild, refresh
 
@@ -59,12 +60,12 @@ def _summation(rho, n, nb, h):
 @numba.njit(cache=True)
 def _prime(pos, vel, rho, p, m, pid, acc_p, acc_v, drho, pos_ref, nb, lo, hi, periodic,
           wall_on, wall_vel, corner_mode, force, h, nu, eta2, viscous_form, rho0, c, gamma,
-          skin, summation, diffusion, buf, uniform_mass):
+          skin, full, diffusion, buf, uniform_mass):
     """Rates at the initial state (a_p^0, a_v^0) and a fresh neighbour list."""
     n = pos.shape[0]
     nb, _ = maybe_rebuild(True, pos, vel, rho, p, m, pid, (acc_p, acc_v), (drho,), pos_ref,
                           nb, n, lo, hi, periodic, wall_on, wall_vel, corner_mode, h, skin,
-                          summation)
+                          full)
     tait(rho, p, n, rho0, c, gamma)
     refresh(pos, vel, rho, p, n, nb, lo, hi, wall_vel, corner_mode)
     pair_rates(nb, n, h, nu, eta2, viscous_form, True, True, False, diffusion, drho, acc_v, buf,
@@ -80,9 +81,10 @@ def _prime(pos, vel, rho, p, m, pid, acc_p, acc_v, drho, pos_ref, nb, lo, hi, pe
 @numba.njit(cache=True)
 def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_p, acc_v, drho, pos_ref, nb, lo, hi,
             periodic, wall_on, wall_vel, corner_mode, force, has_force, h, nu, eta2,
-            viscous_form, rho0, c, gamma, skin, summation, rho_dev_max, ke_max, diffusion, buf,
-            uniform_mass, tacc):
-    """Take n_steps steps of size dt in place.
+            viscous_form, rho0, c, gamma, skin, summation, full, rho_dev_max, ke_max, diffusion,
+            shift_coef, shift, buf, uniform_mass, tacc):
+    """Take n_steps steps of size dt in place (with shifting, the particles then move down
+    the concentration gradient of x^n: ``equations.shift_particles``).
     Returns (nb, status, steps_taken, wall reflections)."""
     n = pos.shape[0]
     uh = np.empty((n, 2))
@@ -95,8 +97,10 @@ def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_p, acc_v, drho, pos_ref,
         t0 = timers.clock(on)
         nb, _ = maybe_rebuild(False, pos, vel, rho, p, m, pid, (acc_p, acc_v), (drho,),
                               pos_ref, nb, n, lo, hi, periodic, wall_on, wall_vel,
-                              corner_mode, h, skin, summation)
+                              corner_mode, h, skin, full)
         t0 = lap(on, tacc, NEIGHBOURS, t0)
+        if shift_coef > 0.0:    # the list values are those of x^n (the last step's refresh)
+            concentration_gradient(nb[5], nb[10], nb[8], n, nb[3], nb[4], h, shift)
         for i in range(n):
             for d in range(2):
                 uh[i, d] = vel[i, d] + half * (acc_p[i, d] + acc_v[i, d])
@@ -117,6 +121,8 @@ def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_p, acc_v, drho, pos_ref,
         for i in range(n):
             for d in range(2):
                 pos[i, d] += dt * uh[i, d]
+        if shift_coef > 0.0:
+            shift_particles(pos, n, shift_coef * h * dt, shift)
         reflections += guard.reflect(pos, vel, n, lo, hi, wall_on)
         if summation:
             refresh(pos, vel, rho, p, n, nb, lo, hi, wall_vel, corner_mode)
@@ -163,8 +169,8 @@ def ab_weights(levels, dt, h1, h2):
 @numba.njit(cache=True)
 def _advance_ab3(n_steps, dt, pos, vel, rho, p, m, pid, acc, drho, hist, ab_state, pos_ref,
                  nb, lo, hi, periodic, wall_on, wall_vel, corner_mode, force, has_force, h,
-                 nu, eta2, viscous_form, rho0, c, gamma, skin, rho_dev_max, ke_max,
-                 diffusion, buf, uniform_mass, tacc):
+                 nu, eta2, viscous_form, rho0, c, gamma, skin, full, rho_dev_max, ke_max,
+                 diffusion, shift_coef, shift, buf, uniform_mass, tacc):
     """``_advance`` with the one-pass AB3 scheme (module docstring). hist holds the rates
     of the last two steps, ab_state = (stored levels, their two step sizes)."""
     n = pos.shape[0]
@@ -176,10 +182,12 @@ def _advance_ab3(n_steps, dt, pos, vel, rho, p, m, pid, acc, drho, hist, ab_stat
         t0 = timers.clock(on)
         nb, _ = maybe_rebuild(False, pos, vel, rho, p, m, pid, (hist,), (), pos_ref,
                               nb, n, lo, hi, periodic, wall_on, wall_vel, corner_mode, h,
-                              skin, False)
+                              skin, full)
         t0 = lap(on, tacc, NEIGHBOURS, t0)
         tait(rho, p, n, rho0, c, gamma)
         refresh(pos, vel, rho, p, n, nb, lo, hi, wall_vel, corner_mode)
+        if shift_coef > 0.0:
+            concentration_gradient(nb[5], nb[10], nb[8], n, nb[3], nb[4], h, shift)
         pair_rates(nb, n, h, nu, eta2, viscous_form, True, True, True, diffusion, drho, acc, buf,
                    F_COMPUTE, uniform_mass)
         t0 = lap(on, tacc, INTERACTIONS, t0)
@@ -201,6 +209,8 @@ def _advance_ab3(n_steps, dt, pos, vel, rho, p, m, pid, acc, drho, hist, ab_stat
             rho[i] += c0 * drho[i] + c1 * hist[i, 4] + c2 * hist[i, 9]
             hist[i, 9] = hist[i, 4]
             hist[i, 4] = drho[i]
+        if shift_coef > 0.0:
+            shift_particles(pos, n, shift_coef * h * dt, shift)
         ab_state[0] = min(ab_state[0] + 1.0, 2.0)
         ab_state[2] = ab_state[1]
         ab_state[1] = dt
@@ -242,14 +252,16 @@ def sums_at_checked_positions(sim):
 
 
 def full_list(prm):
-    """Whether the run needs the full neighbour list (summation density (3.9))."""
-    return prm["density"] == "summation"
+    """Whether the run needs the full neighbour list (summation density (3.9), shifting)."""
+    return prm["density"] == "summation" or prm["shifting"] > 0.0
 
 
 def setup(sim):
-    """Density update (continuity or summation) and the delta-SPH coefficient."""
+    """Density update (continuity or summation), the delta-SPH coefficient and shifting."""
     sim.summation = sim.prm["density"] == "summation"
     sim.diffusion = 2.0 * sim.prm["delta"] * sim.h * sim.c if sim.prm["delta"] > 0 else None
+    sim.shift_coef = sim.prm["shifting"] * sim.scene.U
+    sim.shift = np.zeros((sim.n, 2))
     sim.buf = pair_buffer(sim.n)
 
 
@@ -268,10 +280,11 @@ def prime(sim):
         sim.nb, _ = maybe_rebuild(True, sim.pos, sim.vel, sim.rho, sim.p, sim.m, sim.pid,
                                   (sim.hist,), (), sim.pos_ref, sim.nb,
                                   sim.n, sim.lo, sim.hi, sim.periodic, sim.wall_on,
-                                  sim.wall_vel, sim.corner_mode, sim.h, sim.skin, False)
+                                  sim.wall_vel, sim.corner_mode, sim.h, sim.skin,
+                                  full_list(sim.prm))
         return
     sim.nb = _prime(*_state(sim), sim.h, sim.nu_visc, sim.eta2, sim.viscous_form, sim.rho0, sim.c,
-                    sim.prm["gamma"], sim.skin, sim.summation, sim.diffusion, sim.buf,
+                    sim.prm["gamma"], sim.skin, full_list(sim.prm), sim.diffusion, sim.buf,
                     sim.uniform_mass)
 
 
@@ -279,18 +292,19 @@ def advance(sim, n_steps, dt):
     """n_steps steps of dt; returns (guard status, steps taken)."""
     common = (sim.h, sim.nu_visc, sim.eta2, sim.viscous_form, sim.rho0, sim.c, sim.prm["gamma"],
               sim.skin)
+    full = full_list(sim.prm)
     if sim.integrator == "ab3":
         sim.nb, status, done, refl = _advance_ab3(
             n_steps, dt, sim.pos, sim.vel, sim.rho, sim.p, sim.m, sim.pid, sim.acc_v, sim.drho,
             sim.hist, sim.ab_state, sim.pos_ref, sim.nb, sim.lo, sim.hi, sim.periodic,
             sim.wall_on, sim.wall_vel, sim.corner_mode, sim.force, sim.has_force, *common,
-            sim.prm["rho_dev_max"], sim.ke_max, sim.diffusion, sim.buf, sim.uniform_mass,
-            sim.phase_time)
+            full, sim.prm["rho_dev_max"], sim.ke_max, sim.diffusion, sim.shift_coef, sim.shift,
+            sim.buf, sim.uniform_mass, sim.phase_time)
     else:
         sim.nb, status, done, refl = _advance(
-            n_steps, dt, *_state(sim), sim.has_force, *common, sim.summation,
-            sim.prm["rho_dev_max"], sim.ke_max, sim.diffusion, sim.buf, sim.uniform_mass,
-            sim.phase_time)
+            n_steps, dt, *_state(sim), sim.has_force, *common, sim.summation, full,
+            sim.prm["rho_dev_max"], sim.ke_max, sim.diffusion, sim.shift_coef, sim.shift,
+            sim.buf, sim.uniform_mass, sim.phase_time)
     sim.reflections += refl
     return status, done
 
