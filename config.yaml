@@ -60,6 +60,7 @@ campaigns:                  # studies beyond the paper; list values are swept (o
     base: {scene: cavity, method: isph, variant: isph_best}
     grids:
       - {n: [1600, 3600, 6400, 14400]}
+      - {method: wcsph, variant: wcsph_shift, n: [1600, 3600, 6400]}   # 14400: ~40 CPU min
 resources:                  # per run, for cluster executors (workflow/profiles/slurm)
   runtime_min: 240
   mem_mb: 2000
