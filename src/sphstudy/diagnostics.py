@@ -28,6 +28,7 @@ def density_stats(sim):
 
 
 def kinetic_energy(sim):
+    """The particles' kinetic energy, sum_a m_a |u_a|^2 / 2."""
     return float(0.5 * np.sum(sim.m * np.sum(sim.vel ** 2, axis=1)))
 
 

@@ -282,6 +282,15 @@ def concentration_gradient(pos, m, rho, n, start, idx, h, out):
 
 
 @numba.njit(cache=True)
+def add_body_force(acc, n, force):
+    """acc[:n] += f, the body force per unit mass of (3.1) (callers skip it where the scene
+    has none)."""
+    for a in range(n):
+        acc[a, 0] += force[0]
+        acc[a, 1] += force[1]
+
+
+@numba.njit(cache=True)
 def shift_particles(pos, n, d, grad_c):
     """Particle shifting (Xu, Stansby & Laurence 2009; Skillen et al. 2013): move each
     particle down the concentration gradient, x -= d grad C, d = shifting h U dt (so the

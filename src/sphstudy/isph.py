@@ -34,8 +34,8 @@ import numpy as np
 
 from . import guard, timers
 from .timers import INTERACTIONS, NEIGHBOURS, OTHER, POISSON, lap
-from .equations import (F_COMPUTE, F_LOAD, F_STORE, concentration_gradient, pair_buffer,
-                        pair_rates, shift_particles)
+from .equations import (F_COMPUTE, F_LOAD, F_STORE, add_body_force, concentration_gradient,
+                        pair_buffer, pair_rates, shift_particles)
 from .neighbours import row_members
 from .poisson import (bilinear, face_gradient, face_divergence, grid_sums, node_divergence,
                       solve_sor, solve_spectral, sor_omega, spectral_setup)
@@ -171,9 +171,7 @@ def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_v, pos_ref, nb, cells, l
         if shift_coef > 0.0:
             concentration_gradient(nb[5], nb[10], nb[8], n, nb[3], nb[4], h, shift)
         if has_force:
-            for a in range(n):
-                acc_v[a, 0] += force[0]
-                acc_v[a, 1] += force[1]
+            add_body_force(acc_v, n, force)
         for a in range(n):
             ustar[a, 0] = vel[a, 0] + dt * acc_v[a, 0]
             ustar[a, 1] = vel[a, 1] + dt * acc_v[a, 1]

@@ -37,8 +37,8 @@ import numpy as np
 from . import guard, timers
 from .timers import INTERACTIONS, NEIGHBOURS, OTHER, lap
 from .eos import tait
-from .equations import (F_COMPUTE, acoustic_dt_limit, concentration_gradient, kernel_sums,
-                        pair_buffer, pair_rates, shift_particles)
+from .equations import (F_COMPUTE, acoustic_dt_limit, add_body_force, concentration_gradient,
+                        kernel_sums, pair_buffer, pair_rates, shift_particles)
 from .kernel import w
 from .verlet import maybe_rebuild, refresh
 
@@ -70,9 +70,7 @@ def _prime(pos, vel, rho, p, m, pid, acc_p, acc_v, drho, pos_ref, nb, lo, hi, pe
     refresh(pos, vel, rho, p, n, nb, lo, hi, wall_vel, corner_mode)
     pair_rates(nb, n, h, nu, eta2, viscous_form, True, True, False, diffusion, drho, acc_v, buf,
                F_COMPUTE, uniform_mass)
-    for i in range(n):
-        acc_v[i, 0] += force[0]
-        acc_v[i, 1] += force[1]
+    add_body_force(acc_v, n, force)
     pair_rates(nb, n, h, nu, eta2, viscous_form, False, False, True, None, drho, acc_p, buf,
                F_COMPUTE, uniform_mass)
     return nb
@@ -115,9 +113,7 @@ def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_p, acc_v, drho, pos_ref,
                        acc_v, buf, F_COMPUTE, uniform_mass)
         t0 = lap(on, tacc, INTERACTIONS, t0)
         if has_force:
-            for i in range(n):
-                acc_v[i, 0] += force[0]
-                acc_v[i, 1] += force[1]
+            add_body_force(acc_v, n, force)
         for i in range(n):
             for d in range(2):
                 pos[i, d] += dt * uh[i, d]
@@ -192,9 +188,7 @@ def _advance_ab3(n_steps, dt, pos, vel, rho, p, m, pid, acc, drho, hist, ab_stat
                    F_COMPUTE, uniform_mass)
         t0 = lap(on, tacc, INTERACTIONS, t0)
         if has_force:
-            for i in range(n):
-                acc[i, 0] += force[0]
-                acc[i, 1] += force[1]
+            add_body_force(acc, n, force)
         c0, c1, c2 = ab_weights(int(ab_state[0]), dt, ab_state[1], ab_state[2])
         for i in range(n):
             for d in range(2):
