@@ -18,7 +18,7 @@ def parser():
     p = _Parser(prog="sphstudy", description="SPH incompressibility study (Szewc 2010)")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
     r = sub.add_parser("run", help="run one simulation and write its netCDF file")
-    r.add_argument("--scene", default="couette", help="couette | cavity")
+    r.add_argument("--scene", default="couette", help="couette | cavity | poiseuille")
     r.add_argument("--method", default="wcsph", help="wcsph | isph")
     r.add_argument("--n", default="1600", help="fluid particles, a perfect square >= 16")
     r.add_argument("--out", required=True, help="output netCDF file (written atomically)")

@@ -48,17 +48,17 @@ def binned_mean(values, coord, edges):
     return total / np.maximum(count, 1)
 
 
-def couette_profile(sim):
-    """u_x averaged over x in bins of width dx, and the exact series (6.5) at the bin centres."""
+def channel_profile(sim):
+    """u_x averaged over x in bins of width dx, and the scene's exact solution (Couette:
+    the series (6.5)) at the bin centres."""
     edges = np.arange(sim.n_side + 1) * sim.dx
     centres = 0.5 * (edges[1:] + edges[:-1])
     ux = binned_mean(sim.vel[:, 0], sim.pos[:, 1], edges)
-    sc = sim.scene
-    exact = sc.exact(centres, sim.t, w=sc.walls["top"][0], L=sc.L, nu=sim.nu)
+    exact = sim.scene.exact(centres, sim.t, sim.nu)
     return {"y_bin": centres}, {"ux": (("y_bin",), ux), "ux_exact": (("y_bin",), exact)}
 
 
-def couette_summary(ds, sim):
+def channel_summary(ds, sim):
     """Max deviation (6.7) over the channel at each output time."""
     err = np.abs(ds["ux"] - ds["ux_exact"]).max("y_bin")
     out = {f"max_error_t{t:g}": float(e) for t, e in zip(ds["t_out"].values, err.values)}

@@ -18,7 +18,7 @@ VARIABLES = {
     "t_out": ("output time", "L/U"),
     "y_bin": ("centre of the y bin (width dx)", "L"),
     "ux": ("x velocity averaged over x in the bin", "U"),
-    "ux_exact": ("exact start-up Couette solution (6.5)", "U"),
+    "ux_exact": ("exact solution: start-up Couette (6.5) or Poiseuille series", "U"),
     "y_line": ("y along the vertical centreline x = 0.5", "L"),
     "x_line": ("x along the horizontal centreline y = 0.5", "L"),
     "u_vertical": ("u along the vertical centreline x = 0.5", "U"),

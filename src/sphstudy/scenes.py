@@ -26,10 +26,10 @@ class Scene:
     t_end: float = 1.0
     t_out: tuple = ()
     paper_dt: dict = field(default_factory=dict)   # method -> the paper's time step
-    force: tuple = (0.0, 0.0)
+    force: object = None             # nu -> body force (fx, fy) per unit mass; None: none
     profile: object = None           # sim -> (coords, {name: (dims, values)}) at t_out
     summary: object = None           # (Dataset, sim) -> {attribute: value} at the end
-    exact: object = None             # (y, t, U, L, nu) -> exact solution, where known
+    exact: object = None             # (y, t, nu) -> exact u_x(y, t), where known
 
     @property
     def periodic(self):
@@ -71,14 +71,49 @@ def couette_exact(y, t, w=1.0, L=1.0, nu=1.0, tol=1e-12):
         k += 1
 
 
+def poiseuille_exact(y, t, f=8.0, L=1.0, nu=1.0, tol=1e-12):
+    """Start-up Poiseuille flow between resting walls y = 0 and y = L, driven from rest by
+    the body force f along x (Morris, Fox & Zhu 1997, eq. 21):
+
+        u = f/(2 nu) y (L - y)
+            - sum_{k odd} 4 f L^2 / (nu pi^3 k^3) sin(k pi y / L) exp(-nu k^2 pi^2 t / L^2),
+
+    the series summed until its terms fall below tol. Steady centreline speed f L^2/(8 nu).
+    """
+    y = np.asarray(y, float)
+    u = 0.5 * f / nu * y * (L - y)
+    k = 1
+    while True:
+        amp = 4.0 * f * L * L / (nu * math.pi ** 3 * k ** 3)
+        amp *= math.exp(-nu * k * k * math.pi ** 2 * max(t, 0.0) / L ** 2)
+        if amp < tol:
+            return u
+        u = u - amp * np.sin(k * math.pi * y / L)
+        k += 2
+
+
 COUETTE = Scene(
     name="couette",
     description="start-up Couette flow between a resting wall (y=0) and a wall moving at "
                 "w=1 (y=1), periodic in x, Re=1 (section 6.1)",
     walls={"bottom": (0.0, 0.0), "top": (1.0, 0.0)},
     Re=1.0, t_end=0.25, t_out=(0.01, 0.02, 0.05, 0.1, 0.25),
-    profile=diagnostics.couette_profile, summary=diagnostics.couette_summary,
-    exact=couette_exact,
+    profile=diagnostics.channel_profile, summary=diagnostics.channel_summary,
+    exact=lambda y, t, nu: couette_exact(y, t, w=1.0, L=1.0, nu=nu),
+)
+
+# Not in the paper: the one scene with a body force (U is the steady centreline speed, so
+# f = 8 nu U / L^2 at every Re), to check that term against an exact solution.
+POISEUILLE = Scene(
+    name="poiseuille",
+    description="start-up Poiseuille flow between resting walls y=0 and y=1, periodic in x, "
+                "driven by the body force f = 8 nu U / L^2 along x (steady centreline speed "
+                "U = 1), Re=1 (Morris, Fox & Zhu 1997)",
+    walls={"bottom": (0.0, 0.0), "top": (0.0, 0.0)},
+    Re=1.0, t_end=0.5, t_out=(0.02, 0.05, 0.1, 0.25, 0.5),
+    force=lambda nu: (8.0 * nu, 0.0),
+    profile=diagnostics.channel_profile, summary=diagnostics.channel_summary,
+    exact=lambda y, t, nu: poiseuille_exact(y, t, f=8.0 * nu, L=1.0, nu=nu),
 )
 
 CAVITY = Scene(
@@ -90,4 +125,4 @@ CAVITY = Scene(
     profile=diagnostics.cavity_profile, summary=diagnostics.cavity_summary,
 )
 
-SCENES = {s.name: s for s in (COUETTE, CAVITY)}
+SCENES = {s.name: s for s in (COUETTE, CAVITY, POISEUILLE)}

@@ -50,7 +50,7 @@ class Simulation:
         self.hi = np.array([scene.L, scene.L])
         self.periodic = scene.periodic
         self.wall_on, self.wall_vel = scene.wall_arrays()
-        self.force = np.array(scene.force, float)
+        self.force = np.array(scene.force(self.nu) if scene.force else (0.0, 0.0), float)
         self.has_force = bool(np.any(self.force != 0.0))
         self.pos = pos
         self.vel = np.zeros((n, 2))

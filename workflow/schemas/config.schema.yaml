@@ -5,7 +5,7 @@ additionalProperties: false
 required: [results, sweep, scenes, dt_mode, threads, poisson_solver, params, resources]
 $defs:
   scene_name:
-    enum: [couette, cavity]
+    enum: [couette, cavity, poiseuille]
   method_name:
     enum: [wcsph, isph]
   scene_times:
@@ -64,6 +64,7 @@ properties:
     properties:
       couette: {$ref: "#/$defs/scene_times"}
       cavity: {$ref: "#/$defs/scene_times"}
+      poiseuille: {$ref: "#/$defs/scene_times"}
   dt_mode:
     enum: [paper, cfl]
   dt:
