@@ -47,3 +47,15 @@ def test_good_run_writes_annotated_netcdf(tmp_path):
                  "u", "v", "rho", "p"):
         assert "units" in ds[name].attrs and "long_name" in ds[name].attrs, name
     assert not [f for f in tmp_path.iterdir() if f.name.startswith(".tmp-")]
+
+
+def test_outputs_fall_on_their_times_with_shorter_equal_steps():
+    """An interval between stopping times shorter than a whole number of dt is split into
+    equal shorter steps: the outputs land exactly on their times, ``dt`` stays the largest
+    step and ``dt_mean`` says what was taken (0.0015 = 2 x 7.5e-4, twice)."""
+    import sphstudy
+    ds = sphstudy.run("couette", "wcsph", 256, dt=1e-3, t_end=3e-3, t_out=[1.5e-3, 3e-3],
+                      n_samples=1)
+    assert list(ds["t_out"].values) == [1.5e-3, 3e-3]
+    assert ds.attrs["n_steps"] == 4 and ds.attrs["dt"] == 1e-3
+    assert ds.attrs["dt_mean"] == pytest.approx(7.5e-4, rel=1e-12)

@@ -194,6 +194,9 @@ def run(scene="couette", method="wcsph", n=1600, progress=False, checkpoint=None
         ds["time"].values, ds["kinetic_energy"].values, rec.steady_window))
     attrs = {
         "scene": sc.name, "method": method, "n_particles": sim.n, "dt": sim.dt,
+        # dt is the largest step: each interval between stopping times (samples, outputs) is
+        # split into equal steps no longer than dt, so the mean step can be shorter
+        "dt_mean": sim.t / max(sim.steps, 1),
         "n_steps": sim.steps, "t_end": prm["t_end"], "t_reached": sim.t, "h": sim.h,
         "dx": sim.dx, "nu": sim.nu, "Re": prm["Re"], "U": sc.U, "L": sc.L,
         "cpu_time_s": time.process_time() - cpu0, "wall_time_s": time.perf_counter() - wall0,
