@@ -1,6 +1,8 @@
 """sphstudy: WCSPH and ISPH on validated flows, after Szewc (2010)."""
 import hashlib
 import os
+import shutil
+import time
 from pathlib import Path
 
 # The spectral Poisson solver's np.dot runs on SciPy's OpenBLAS, whose idle threads spin
@@ -25,8 +27,23 @@ def _numba_cache_dir():
     return str(here / "__pycache__" / f"numba-{digest.hexdigest()[:12]}")
 
 
+def _prune_numba_caches(current, keep=2, age_s=86400.0):
+    """Remove the cache directories of older source versions (~11 MB each), except the
+    ``keep`` most recent and any used within ``age_s``: a job still running an older
+    version may yet write to its own."""
+    others = [d for d in Path(current).parent.glob("numba-*") if str(d) != current]
+    others.sort(key=lambda d: d.stat().st_mtime, reverse=True)
+    for d in others[keep:]:
+        if time.time() - d.stat().st_mtime > age_s:
+            shutil.rmtree(d, ignore_errors=True)
+
+
 if "NUMBA_CACHE_DIR" not in os.environ:
     numba.config.CACHE_DIR = _numba_cache_dir()
+    try:
+        _prune_numba_caches(numba.config.CACHE_DIR)
+    except OSError:     # a read-only or concurrently pruned install: leave it
+        pass
 
 from .run import run  # noqa: E402
 
