@@ -12,6 +12,9 @@ scenes:                     # per-scene end time and output times (the paper's)
   cavity:
     t_end: 55
     t_out: [5, 10, 15, 20, 25, 30, 35, 40, 45, 50, 55]
+  poiseuille:               # not in the paper (the campaign `poiseuille` runs it)
+    t_end: 0.5
+    t_out: [0.02, 0.05, 0.1, 0.25, 0.5]
 dt_mode: paper              # paper: the paper's dt where it gives one, else CFL | cfl
 dt: null                    # a fixed dt for every run (overrides dt_mode)
 threads: 1                  # numba threads per run; Snakemake runs jobs side by side
@@ -28,6 +31,7 @@ variants:                   # named option sets beyond paper mode ({} = paper mo
   wcsph_shift: {dt_mode: cfl, shifting: 2, density: summation, viscous: morris, viscous_normalise: true}
   isph_grid_div: {isph_divergence: grid}   # paper mode with the grid's face divergence
   isph_dc: {density_correction: 0.02}      # paper mode + the density source the paper's outlook names
+  viscous_consistent: {viscous: morris, viscous_normalise: true}   # paper mode + the consistent operator
   isph_grid: {isph_gradient: grid, isph_divergence: grid}   # a baseline: the exact grid projection
   isph_bg: {background_pressure: 1.0, viscous: morris, viscous_normalise: true}
   isph_shift: {isph_gradient: grid, shifting: 2, viscous: morris, viscous_normalise: true}
@@ -61,6 +65,10 @@ campaigns:                  # studies beyond the paper; list values are swept (o
     grids:
       - {n: [1600, 3600, 6400, 14400]}
       - {method: wcsph, variant: wcsph_shift, n: [1600, 3600, 6400]}   # 14400: ~40 CPU min
+  poiseuille:               # `snakemake --cores 2 poiseuille`: the body-force channel, whose
+    base: {scene: poiseuille}   # steady state depends on nu: the paper's viscous operator
+    grids:                  # against the consistent one, error against dx
+      - {method: [wcsph, isph], n: [400, 1600, 3600, 6400], variant: [paper, viscous_consistent]}
 resources:                  # per run, for cluster executors (workflow/profiles/slurm)
   runtime_min: 240
   mem_mb: 2000

@@ -4,8 +4,29 @@ import math
 import numpy as np
 import pytest
 
-from sphstudy.poisson import (face_divergence, face_gradient, laplacian, node_to_faces,
-                              solve_sor, solve_spectral, sor_omega, spectral_setup)
+from sphstudy.poisson import (_matmul, eigenbasis, face_divergence, face_gradient, laplacian,
+                              node_to_faces, second_difference, solve_sor, solve_spectral,
+                              sor_omega, spectral_setup)
+
+
+@pytest.mark.parametrize("n", [2, 3, 8, 31, 120])
+@pytest.mark.parametrize("periodic", [False, True])
+def test_closed_form_basis_diagonalises_the_second_difference(n, periodic):
+    """The DCT-II / real Fourier basis of the spectral solver is orthonormal and turns the
+    1-D operator into diag(lam), to round-off; the one zero eigenvalue is the constant."""
+    lam, q = eigenbasis(n, 0.05, periodic)
+    a = second_difference(n, 0.05, periodic)
+    assert np.abs(q.T @ q - np.eye(n)).max() < 1e-13
+    assert np.abs(q.T @ a @ q - np.diag(lam)).max() < 1e-13 * np.abs(lam).max()
+    assert np.sum(np.abs(lam) < 1e-9 * np.abs(lam).max()) == 1
+    assert np.allclose(q[:, np.argmin(np.abs(lam))] ** 2, 1.0 / n)
+
+
+def test_fixed_order_matmul_is_the_product():
+    rng = np.random.default_rng(3)
+    a, b = rng.normal(size=(7, 5)), rng.normal(size=(5, 9))
+    assert np.allclose(_matmul(a, b), a @ b, rtol=1e-14, atol=1e-14)
+    assert np.allclose(_matmul(a.T.copy().T, b), a @ b, rtol=1e-14, atol=1e-14)
 
 
 def manufactured(n, periodic_x):

@@ -11,12 +11,16 @@ scenes:
   cavity:
     t_end: 0.5
     t_out: [0.25, 0.5]
+  poiseuille:
+    t_end: 0.02
+    t_out: [0.01, 0.02]
 dt_mode: cfl
 reference: {cells: 32}
 threads: 1
 variants:
   paper: {}
   isph_shift: {shifting: 2}
+  viscous_consistent: {viscous: morris, viscous_normalise: true}
 campaigns:                  # tiny versions of the campaigns, same rules
   stability:
     base: {scene: cavity, n: 256, t_end: 0.3, n_samples: 4}
@@ -36,3 +40,7 @@ campaigns:                  # tiny versions of the campaigns, same rules
     base: {scene: cavity, method: isph, variant: isph_shift}
     grids:
       - {n: [256, 400]}
+  poiseuille:
+    base: {scene: poiseuille, method: wcsph}
+    grids:
+      - {n: [256, 400], variant: [paper, viscous_consistent]}

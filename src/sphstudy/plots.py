@@ -323,25 +323,28 @@ def variants_ghia(df, runs):
 
 
 def convergence(df, runs):
-    """rms error against dx (log-log) per method and variant, with the fitted order: against
-    Ghia's steady tables and, where the table has it, against the finite-difference
-    reference at t_end (``fd_*_rms``)."""
+    """Error against dx (log-log) per method and variant, with the fitted order: the cavity
+    against Ghia's steady tables and, where the table has it, against the finite-difference
+    reference at t_end (``fd_*_rms``); a channel (Couette, Poiseuille) against its exact
+    solution (``max_error`` at t_end)."""
     fig, ax = plt.subplots(figsize=(6.5, 5))
+    columns = (("ghia_u_rms", "o-", "u rms vs Ghia"), ("ghia_v_rms", "s--", "v rms vs Ghia"),
+               ("fd_u_rms", "^:", "u rms vs FD(t_end)"), ("fd_v_rms", "v:", "v rms vs FD(t_end)"),
+               ("max_error", "d-", "max error vs exact"))
     for (method, variant), g in df[~df["diverged"].to_numpy(bool)].groupby(["method", "variant"]):
+        g = g.sort_values("n_particles")
         dx = 1.0 / np.sqrt(g["n_particles"].to_numpy(float))
-        for col, mk in (("ghia_u_rms", "o-"), ("ghia_v_rms", "s--"), ("fd_u_rms", "^:"),
-                        ("fd_v_rms", "v:")):
+        for col, mk, what in columns:
             e = g[col].to_numpy(float) if col in g else np.full(len(g), np.nan)
             if np.isnan(e).all():
                 continue
             order = np.polyfit(np.log(dx), np.log(e), 1)[0] if len(g) > 1 else np.nan
-            ref = "Ghia" if col.startswith("ghia") else "FD(t_end)"
-            ax.loglog(dx, e, mk, label=f"{method.upper()} {variant} {col.split('_')[1]} "
-                                       f"vs {ref}: order {order:.2f}")
-    ax.set_xlabel("dx"), ax.set_ylabel("rms error at t_end"), ax.legend(fontsize=7)
+            ax.loglog(dx, e, mk, label=f"{method.upper()} {variant} {what}: order {order:.2f}")
+    ax.set_xlabel("dx"), ax.set_ylabel("error at t_end"), ax.legend(fontsize=7)
     fig.tight_layout()
     return fig
 
 
 CAMPAIGN_PLOTS = {"stability": stability_map, "time_vs_error": time_vs_error,
-                  "variants": variants_ghia, "convergence": convergence}
+                  "variants": variants_ghia, "convergence": convergence,
+                  "poiseuille": convergence}

@@ -45,24 +45,68 @@ def second_difference(n, d, periodic):
     return a / (d * d)
 
 
+def eigenbasis(n, d, periodic):
+    """(lam, Q): the eigenvalues and orthonormal eigenvectors (columns of Q) of
+    ``second_difference(n, d, periodic)``, in closed form: the DCT-II basis
+    cos(pi k (i + 1/2) / n) for Neumann ends, lam_k = -(4/d^2) sin^2(pi k / 2n); the real
+    Fourier basis cos / sin(2 pi k i / n) for periodic ones, lam_k = -(4/d^2) sin^2(pi k / n).
+    Taken from Python's math (the platform libm) rather than LAPACK, whose result depends on
+    the BLAS build and the CPU: every machine then solves with the same basis."""
+    lam = np.empty(n)
+    q = np.empty((n, n))
+    if not periodic:
+        for k in range(n):
+            lam[k] = -4.0 / (d * d) * math.sin(math.pi * k / (2 * n)) ** 2
+            scale = math.sqrt((1.0 if k == 0 else 2.0) / n)
+            for i in range(n):
+                q[i, k] = scale * math.cos(math.pi * k * (i + 0.5) / n)
+        return lam, q
+    col = 0
+    for k in range(n // 2 + 1):
+        lam_k = -4.0 / (d * d) * math.sin(math.pi * k / n) ** 2
+        single = k == 0 or 2 * k == n
+        scale = math.sqrt((1.0 if single else 2.0) / n)
+        for part in ((math.cos,) if single else (math.cos, math.sin)):
+            lam[col] = lam_k
+            for i in range(n):
+                q[i, col] = scale * part(2.0 * math.pi * k * i / n)
+            col += 1
+    return lam, q
+
+
 def spectral_setup(ngx, ngy, dgx, dgy, periodic):
     """Eigen-decomposition of the separable grid Laplacian: (Qx, lam_x, Qy, lam_y)."""
-    lx, qx = np.linalg.eigh(second_difference(ngx, dgx, bool(periodic[0])))
-    ly, qy = np.linalg.eigh(second_difference(ngy, dgy, bool(periodic[1])))
-    return np.ascontiguousarray(qx), lx, np.ascontiguousarray(qy), ly
+    lx, qx = eigenbasis(ngx, dgx, bool(periodic[0]))
+    ly, qy = eigenbasis(ngy, dgy, bool(periodic[1]))
+    return qx, lx, qy, ly
+
+
+@numba.njit(cache=True)
+def _matmul(a, b):
+    """a @ b in a fixed order of operations (each element summed over k in turn, no fused
+    multiply-add): BLAS, which np.dot calls, picks its kernel by CPU and version, and the
+    round-off it leaves grows into visible differences over a cavity run."""
+    m, l = a.shape
+    c = np.zeros((m, b.shape[1]))
+    for i in range(m):
+        for k in range(l):
+            aik = a[i, k]
+            for j in range(b.shape[1]):
+                c[i, j] += aik * b[k, j]
+    return c
 
 
 @numba.njit(cache=True)
 def solve_spectral(rhs, qx, lx, qy, ly):
     """Solve L p = rhs exactly; the null (constant) mode of the rhs is dropped, so p has
     zero mean."""
-    ph = np.dot(np.dot(qy.T, rhs), qx)
+    ph = _matmul(_matmul(qy.T, rhs), qx)
     tiny = 1e-10 * (np.abs(lx).max() + np.abs(ly).max())
     for j in range(ly.shape[0]):
         for i in range(lx.shape[0]):
             den = ly[j] + lx[i]
             ph[j, i] = 0.0 if abs(den) < tiny else ph[j, i] / den
-    return np.dot(np.dot(qy, ph), qx.T)
+    return _matmul(_matmul(qy, ph), np.ascontiguousarray(qx.T))
 
 
 @numba.njit(cache=True, inline="always")

@@ -96,6 +96,7 @@ properties:
       time_vs_error: {$ref: "#/$defs/campaign"}
       variants: {$ref: "#/$defs/campaign"}
       convergence: {$ref: "#/$defs/campaign"}
+      poiseuille: {$ref: "#/$defs/campaign"}
   reference:                # the finite-difference cavity reference (sphstudy reference)
     type: object
     additionalProperties: false
