@@ -31,6 +31,8 @@ PYSPH = "pysph==1.0b2"
 
 def ensure_pysph():
     py = VENV / "bin" / "python"
+    if VENV.is_symlink() and not VENV.exists():      # a link to a venv that is gone
+        VENV.unlink()
     if not py.exists():
         subprocess.run([sys.executable, "-m", "venv", str(VENV)], check=True)
     if subprocess.run([str(py), "-c", "import pysph"], capture_output=True).returncode:
@@ -108,7 +110,9 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--tf", type=float, default=55.0)
-    ap.add_argument("--skip-peer", action="store_true", help="only our runs")
+    ap.add_argument("--skip-peer", action="store_true",
+                    help="only our runs; the PySPH row of the last peer.csv is kept, marked "
+                         "as from an earlier run")
     ap.add_argument("--ours", action="append",
                     default=None, help='"method N key=value ..." (repeatable)')
     args = ap.parse_args()
@@ -118,6 +122,13 @@ def main():
     best = "isph_gradient=grid shifting=2 h_factor=1.5 viscous=morris viscous_normalise=true"
     ours = args.ours or [f"isph 1600 {best} dt_mode=cfl", f"isph 3600 {best}"]
     rows = []
+    csv = ROOT / "results" / "benchmarks" / "peer.csv"
+    if args.skip_peer and csv.exists():
+        old = pd.read_csv(csv)
+        for _, r in old[old["code"].str.startswith("PySPH")].iterrows():
+            rows.append({k: r[k] for k in ("code", "wall_s", "ghia_u_rms", "ghia_v_rms",
+                                           "status")})
+            rows[-1]["code"] += " [earlier run]"
     if not args.skip_peer:
         py = ensure_pysph()
         out = ROOT / "results" / "benchmarks" / "peer_pysph_output"
@@ -134,10 +145,10 @@ def main():
     df = pd.DataFrame(rows)
     df["threads"] = args.threads
     df["t_end"] = args.tf
-    if not args.skip_peer:
+    if df["code"].iloc[0].startswith("PySPH"):
         df["pysph_time_over_this"] = df["wall_s"].iloc[0] / df["wall_s"]
-    os.makedirs(ROOT / "results" / "benchmarks", exist_ok=True)
-    df.to_csv(ROOT / "results" / "benchmarks" / "peer.csv", index=False)
+    os.makedirs(csv.parent, exist_ok=True)
+    df.to_csv(csv, index=False)
     print(df.to_string(index=False))
 
 
