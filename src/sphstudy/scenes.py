@@ -102,8 +102,13 @@ COUETTE = Scene(
     exact=lambda y, t, nu: couette_exact(y, t, w=1.0, L=1.0, nu=nu),
 )
 
-# Not in the paper: the one scene with a body force (U is the steady centreline speed, so
-# f = 8 nu U / L^2 at every Re), to check that term against an exact solution.
+def poiseuille_force(nu, U=1.0, L=1.0):
+    """The body force f = 8 nu U / L^2 whose steady Poiseuille flow has centreline speed U."""
+    return 8.0 * nu * U / (L * L)
+
+
+# Not in the paper: the one scene with a body force (U is the steady centreline speed at
+# every Re), to check that term against an exact solution.
 POISEUILLE = Scene(
     name="poiseuille",
     description="start-up Poiseuille flow between resting walls y=0 and y=1, periodic in x, "
@@ -111,9 +116,9 @@ POISEUILLE = Scene(
                 "U = 1), Re=1 (Morris, Fox & Zhu 1997)",
     walls={"bottom": (0.0, 0.0), "top": (0.0, 0.0)},
     Re=1.0, t_end=0.5, t_out=(0.02, 0.05, 0.1, 0.25, 0.5),
-    force=lambda nu: (8.0 * nu, 0.0),
+    force=lambda nu: (poiseuille_force(nu), 0.0),
     profile=diagnostics.channel_profile, summary=diagnostics.channel_summary,
-    exact=lambda y, t, nu: poiseuille_exact(y, t, f=8.0 * nu, L=1.0, nu=nu),
+    exact=lambda y, t, nu: poiseuille_exact(y, t, f=poiseuille_force(nu), L=1.0, nu=nu),
 )
 
 CAVITY = Scene(
