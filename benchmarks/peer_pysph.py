@@ -24,6 +24,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from sphstudy.io import atomic
+
 ROOT = Path(__file__).resolve().parents[1]
 VENV = ROOT / "benchmarks" / ".peer-venv"
 PYSPH = "pysph==1.0b2"
@@ -147,8 +149,8 @@ def main():
     df["t_end"] = args.tf
     if df["code"].iloc[0].startswith("PySPH"):
         df["pysph_time_over_this"] = df["wall_s"].iloc[0] / df["wall_s"]
-    os.makedirs(csv.parent, exist_ok=True)
-    df.to_csv(csv, index=False)
+    with atomic(csv) as tmp:
+        df.to_csv(tmp, index=False)
     print(df.to_string(index=False))
 
 

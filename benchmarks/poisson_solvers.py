@@ -3,13 +3,13 @@ solver, the Poisson share of the ISPH step, and the speed-up over SOR at the def
 tolerance. Usage: python benchmarks/poisson_solvers.py [N] [steps] [threads]
 Writes results/benchmarks/poisson_solvers.csv.
 """
-import os
 import sys
 
 import numpy as np
 import pandas as pd
 
 import sphstudy
+from sphstudy.io import atomic
 
 N = int(sys.argv[1]) if len(sys.argv) > 1 else 3600
 STEPS = int(sys.argv[2]) if len(sys.argv) > 2 else 200
@@ -40,6 +40,6 @@ for name, ds in cases.items():
 df = pd.DataFrame(rows)
 base = df.set_index("solver")
 df["poisson_speedup_of_spectral"] = df["cpu_poisson_s"] / base.loc["spectral", "cpu_poisson_s"]
-os.makedirs("results/benchmarks", exist_ok=True)
-df.to_csv("results/benchmarks/poisson_solvers.csv", index=False)
+with atomic("results/benchmarks/poisson_solvers.csv") as tmp:
+    df.to_csv(tmp, index=False)
 print(df.to_string(index=False))

@@ -19,6 +19,7 @@ import numpy as np
 import pandas as pd
 
 import sphstudy
+from sphstudy.io import atomic
 from sphstudy.run import resolve
 from sphstudy.solver import Simulation
 
@@ -28,6 +29,7 @@ THREADS = [int(t) for t in sys.argv[1:]] or [1, 2]
 CAVITY_STEPS = """
 import sys, time
 import sphstudy
+from sphstudy.io import atomic
 from sphstudy.run import resolve
 from sphstudy.solver import Simulation
 sc, side, prm = resolve("cavity", "wcsph", 3600, {})
@@ -144,6 +146,6 @@ for _, g in df.groupby(["method", "integrator", "dt_mode", "threads"]):
         continue
     slope = np.polyfit(np.log(big.N), np.log(big.ms_per_step), 1)[0]
     df.loc[g.index, "cost_exponent_1600_57600"] = slope
-os.makedirs("results/benchmarks", exist_ok=True)
-df.to_csv("results/benchmarks/throughput.csv", index=False)
+with atomic("results/benchmarks/throughput.csv") as tmp:
+    df.to_csv(tmp, index=False)
 print(df.to_string(index=False))

@@ -61,3 +61,33 @@ def test_sigterm_writes_checkpoint_and_exits_cleanly(tmp_path):
     assert proc.returncode == 130
     assert "checkpoint" in err and "--resume" in err and "Traceback" not in err
     assert ckpt.exists() and not out.exists()
+
+
+def test_atomic_write_gives_plain_permissions_and_leaves_nothing_on_failure(tmp_path):
+    """io.atomic: the file appears whole with the mode a plain open() gives under the umask
+    (mkstemp's own is 0600: results unreadable to a group sharing them); a writer that
+    fails leaves neither the target nor its temporary file."""
+    import os
+
+    import pytest
+
+    from sphstudy.io import atomic
+
+    old = os.umask(0o022)
+    try:
+        target = tmp_path / "sub" / "table.csv"
+        with atomic(target) as tmp:
+            assert tmp.endswith(".csv") and not target.exists()
+            with open(tmp, "w") as fh:
+                fh.write("a,b\n1,2\n")
+        assert target.read_text() == "a,b\n1,2\n"
+        assert target.stat().st_mode & 0o777 == 0o644
+        failed = tmp_path / "failed.nc"
+        with pytest.raises(RuntimeError):
+            with atomic(failed) as tmp:
+                open(tmp, "w").write("half")
+                raise RuntimeError("writer died")
+        assert sorted(p.name for p in tmp_path.iterdir()) == ["sub"]
+        assert sorted(p.name for p in (tmp_path / "sub").iterdir()) == ["table.csv"]
+    finally:
+        os.umask(old)

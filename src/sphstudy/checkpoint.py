@@ -7,9 +7,9 @@ taken between output chunks; it is refused on resume if the run's parameters dif
 """
 import os
 import pickle
-import tempfile
 
 from . import __version__
+from .io import atomic
 
 STATE = ("pos", "vel", "rho", "p", "m", "uniform_mass", "pid", "acc_p", "acc_v", "drho", "pos_ref",
          "nb", "skin", "t", "steps", "reflections", "phase_time", "dt", "status")
@@ -28,16 +28,8 @@ def save(path, sim, recorder, key):
     state.update({k: getattr(sim, k) for k in METHOD_STATE if hasattr(sim, k)})
     blob = {"version": __version__, "key": key, "sim": state,
             "recorder": recorder.__getstate__()}
-    folder = os.path.dirname(path)
-    fd, tmp = tempfile.mkstemp(prefix=".tmp-ckpt-", dir=folder)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            pickle.dump(blob, fh, protocol=pickle.HIGHEST_PROTOCOL)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.remove(tmp)
-        raise
+    with atomic(path) as tmp, open(tmp, "wb") as fh:
+        pickle.dump(blob, fh, protocol=pickle.HIGHEST_PROTOCOL)
 
 
 def load(path, key):

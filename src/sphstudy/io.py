@@ -1,4 +1,5 @@
-"""Dataset assembly (every variable with units and long_name) and atomic netCDF writes."""
+"""Dataset assembly (every variable with units and long_name) and atomic file writes."""
+import contextlib
 import os
 import platform
 import tempfile
@@ -48,21 +49,34 @@ def annotate(ds):
     return ds
 
 
-def write_netcdf(ds, path):
-    """Write to a temporary file in the target folder, then rename: a reader never sees a
-    half-written file at ``path``."""
+@contextlib.contextmanager
+def atomic(path):
+    """A temporary path beside ``path`` to write to (same extension, so writers that go by
+    it still can); when the block ends without error it is renamed to ``path`` with the
+    permissions a plain open() would give (not mkstemp's 0600), else removed. A reader never
+    sees a half-written file at ``path``; its folder is created if need be."""
     path = os.fspath(path)
     folder = os.path.dirname(os.path.abspath(path))
     os.makedirs(folder, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".nc", dir=folder)
+    stem, ext = os.path.splitext(os.path.basename(path))
+    fd, tmp = tempfile.mkstemp(prefix=f".tmp-{stem}-", suffix=ext, dir=folder)
     os.close(fd)
     try:
-        ds.to_netcdf(tmp, engine="netcdf4")
+        yield tmp
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
             os.remove(tmp)
         raise
+
+
+def write_netcdf(ds, path):
+    """``ds`` to ``path`` as netCDF-4, atomically."""
+    with atomic(path) as tmp:
+        ds.to_netcdf(tmp, engine="netcdf4")
 
 
 def attr_value(v):

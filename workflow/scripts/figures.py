@@ -6,6 +6,7 @@ import sys
 import xarray as xr
 
 from sphstudy import plots
+from sphstudy.io import atomic
 
 sys.stderr = open(snakemake.log[0], "w")
 runs = [xr.load_dataset(p) for p in snakemake.input.runs]
@@ -30,6 +31,5 @@ made = {
 for path in snakemake.output:
     name = os.path.splitext(os.path.basename(path))[0]
     fig = made[name]()
-    tmp = path + ".tmp.png"
-    fig.savefig(tmp, dpi=110)
-    os.replace(tmp, path)
+    with atomic(path) as tmp:
+        fig.savefig(tmp, dpi=110)
