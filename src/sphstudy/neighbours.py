@@ -70,6 +70,18 @@ def bin_particles(pos, n, lo_x, lo_y, inv, ncx, ncy):
     return order, start
 
 
+@numba.njit(cache=True, inline="always")
+def _append_sorted(xi, yi, xs, ys, first, last, rc2, scratch, k):
+    """``_append_within`` for a bin in index order (order[s] = s) whose candidates are all
+    partners (HALF mode from i + 1 on): no index lookup, no partner test."""
+    for s in range(first, last):
+        dx = xi - xs[s]
+        dy = yi - ys[s]
+        scratch[k] = s
+        k += dx * dx + dy * dy < rc2
+    return k
+
+
 POINTS, FULL, HALF = 0, 1, 2
 BLOCK = 1024   # queries per scratch fill in neighbour_list
 
@@ -176,11 +188,13 @@ def neighbour_list(qpos, nq, pos, npart, lo_x, lo_y, hi_x, hi_y, rc, mode):
             k = k0
             for ny in range(max(cy - SUB, 0), min(cy + SUB + 1, ncy)):
                 first = start1[max(cx - SUB, 0) + ncx * ny]
+                last = start1[min(cx + SUB + 1, ncx) + ncx * ny]
                 if skip_lower:
-                    first = max(first, i + 1)
-                k = _append_within(xi, yi, i, x1, y1, order1, 0, first,
-                                   start1[min(cx + SUB + 1, ncx) + ncx * ny], rc2, mode,
-                                   scratch, k)
+                    k = _append_sorted(xi, yi, x1, y1, max(first, i + 1), last, rc2, scratch,
+                                       k)
+                else:
+                    k = _append_within(xi, yi, i, x1, y1, order1, 0, first, last, rc2, mode,
+                                       scratch, k)
             n_first[i] = k - k0
             for ny in range(max(cy - SUB, 0), min(cy + SUB + 1, ncy)):
                 k = _append_within(xi, yi, i, x2, y2, order2, n1,
