@@ -5,12 +5,7 @@ import shutil
 import time
 from pathlib import Path
 
-# The spectral Poisson solver's np.dot runs on SciPy's OpenBLAS, whose idle threads spin
-# and starve numba's: one BLAS thread (set before SciPy loads it) halves an ISPH step on
-# two threads at N = 57600. The matrices are at most a few hundred wide.
-os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
-
-import numba  # noqa: E402
+import numba
 
 __version__ = "0.1.0"
 

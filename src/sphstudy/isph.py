@@ -45,14 +45,15 @@ SPECTRAL, SOR = 0, 1
 
 
 @numba.njit(cache=True)
-def _maybe_rebuild(force_rebuild, pos, vel, rho, p, m, pid, acc_v, pos_ref, nb, cells, n,
-                   lo, hi, periodic, wall_on, wall_vel, corner_mode, h, skin, full):
+def _maybe_rebuild(force_rebuild, pos, vel, rho, p, m, pid, pos_ref, nb, cells, n, lo, hi,
+                   periodic, wall_on, wall_vel, corner_mode, h, skin, full):
     """The particle lists (verlet.maybe_rebuild) and, with them, the fluid and ghosts by
     row of cells (``neighbours.row_members``: ``poisson.grid_sums`` takes the node sums
-    from it)."""
-    nb, rebuilt = maybe_rebuild(force_rebuild, pos, vel, rho, p, m, pid, (acc_v,), (), pos_ref,
-                                nb, n, lo, hi, periodic, wall_on, wall_vel, corner_mode, h,
-                                skin, full)
+    from it). No per-particle array but the state is sorted with the fluid: a projection
+    step starts from u^n alone."""
+    nb, rebuilt = maybe_rebuild(force_rebuild, pos, vel, rho, p, m, pid, (), (), pos_ref, nb, n,
+                                lo, hi, periodic, wall_on, wall_vel, corner_mode, h, skin,
+                                full)
     if rebuilt:
         rc = 2.0 * h + skin
         pos_all = nb[5]
@@ -155,9 +156,9 @@ def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_v, pos_ref, nb, cells, l
     for step in range(n_steps):
         on = step % timers.EVERY == 0
         t0 = timers.clock(on)
-        nb, cells = _maybe_rebuild(False, pos, vel, rho, p, m, pid, acc_v, pos_ref, nb, cells,
-                                   n, lo, hi, periodic, wall_on, wall_vel, corner_mode, h,
-                                   skin, shift_coef > 0.0)
+        nb, cells = _maybe_rebuild(False, pos, vel, rho, p, m, pid, pos_ref, nb, cells, n, lo,
+                                   hi, periodic, wall_on, wall_vel, corner_mode, h, skin,
+                                   shift_coef > 0.0)
         t0 = lap(on, tacc, NEIGHBOURS, t0)
         refresh(pos, vel, rho, p, n, nb, lo, hi, wall_vel, corner_mode)
         # the kernel gradients are kept for the pressure pass (3.12) only where it follows
@@ -248,7 +249,7 @@ def prime(sim):
     """Fresh particle lists and rows of cells; each projection step starts from u^n
     alone."""
     sim.nb, sim.node_cells = _maybe_rebuild(
-        True, sim.pos, sim.vel, sim.rho, sim.p, sim.m, sim.pid, sim.acc_v, sim.pos_ref,
+        True, sim.pos, sim.vel, sim.rho, sim.p, sim.m, sim.pid, sim.pos_ref,
         sim.nb, (np.zeros(1, np.int64), np.zeros(0, np.int64)), sim.n, sim.lo, sim.hi,
         sim.periodic, sim.wall_on, sim.wall_vel, sim.corner_mode, sim.h, sim.skin,
         full_list(sim.prm))
