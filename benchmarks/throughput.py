@@ -5,10 +5,15 @@ number, so the same list-rebuild frequency, at every N). The cost exponent is fi
 N = 1600-57600 for each. Then, where the study's run files exist, the same in a developed
 flow: the final (t = 55) state of results/runs/cavity/{method}_N3600.nc loaded and stepped
 at the paper's dt (a disordered state: lists less regular, rebuilt more often, than from
-rest). Usage: python benchmarks/throughput.py [threads ...] (default: 1 2).
-Writes results/benchmarks/throughput.csv. Run on a quiet machine; ratios within one run
-are what to compare.
+rest). Usage: python benchmarks/throughput.py [--repeats R] [threads ...] (default: 3; 1 2).
+
+Every case is measured R times, the whole sweep over again each time (so a burst of load
+from another tenant of the machine hits one repeat of many cases, not every repeat of one),
+and the fastest repeat is kept: load only ever adds time. ``updates_per_s_median`` and
+``spread`` (fastest over slowest) say how noisy the machine was. Writes
+results/benchmarks/throughput.csv; ratios within one run are what to compare.
 """
+import argparse
 import os
 import subprocess
 import sys
@@ -23,7 +28,11 @@ from sphstudy.io import atomic
 from sphstudy.run import resolve
 from sphstudy.solver import Simulation
 
-THREADS = [int(t) for t in sys.argv[1:]] or [1, 2]
+_cli = argparse.ArgumentParser(description="Throughput of the cavity step loops.")
+_cli.add_argument("threads", nargs="*", type=int, default=[1, 2])
+_cli.add_argument("--repeats", type=int, default=3)
+ARGS = _cli.parse_args()
+THREADS, REPEATS = ARGS.threads, ARGS.repeats
 # A new process: the N = 3600 WCSPH cavity at the paper's dt, argv[1] untimed steps, then
 # argv[2] steps whose loop wall seconds it prints, with the integrator taken.
 CAVITY_STEPS = """
@@ -64,7 +73,6 @@ def first_step_seconds():
 
 SIZES = [400, 1600, 3600, 14400, 57600]
 STEPS = {"wcsph": 400, "isph": 100}
-rows = []
 # compile (or load from the disk cache) every loop the cases below take, so that no timed
 # loop includes it: with a cold cache the first KDK case had taken 31 ms per step
 t0 = time.perf_counter()
@@ -83,22 +91,21 @@ def cfl_dt(method, n):
 # WCSPH with the default integrator (auto: AB3, one pair pass per step, at both dt modes
 # here) and with KDK (two passes), ISPH
 CASES = [("wcsph", {}), ("wcsph", {"integrator": "kdk"}), ("isph", {})]
-for threads in THREADS:
-    for mode, (method, opts) in [(m, c) for m in ("paper", "cfl") for c in CASES]:
-        for n in SIZES:
-            dt = sphstudy.scenes.CAVITY.paper_dt[method] if mode == "paper" else cfl_dt(method, n)
-            ds = sphstudy.run("cavity", method, n, dt=dt, t_end=STEPS[method] * dt,
-                              n_samples=1, threads=threads, **opts)
-            a = ds.attrs
-            row = {"method": method, "integrator": a.get("integrator", ""), "dt_mode": mode,
-                   "dt": dt, "N": n, "threads": threads, "steps": a["n_steps"],
-                   "loop_wall_s": a["loop_wall_time_s"],
-                   "ms_per_step": 1e3 * a["loop_wall_time_s"] / a["n_steps"],
-                   "updates_per_s": n * a["n_steps"] / a["loop_wall_time_s"]}
-            row.update({k: a.get(k, 0.0) for k in ("cpu_neighbours_s", "cpu_interactions_s",
-                                                    "cpu_poisson_s", "cpu_other_s")})
-            rows.append(row)
-            print(row, flush=True)
+
+
+def from_rest(method, opts, mode, n, threads):
+    """One timed loop of STEPS[method] steps from rest: its row."""
+    dt = sphstudy.scenes.CAVITY.paper_dt[method] if mode == "paper" else cfl_dt(method, n)
+    a = sphstudy.run("cavity", method, n, dt=dt, t_end=STEPS[method] * dt, n_samples=1,
+                     threads=threads, **opts).attrs
+    row = {"method": method, "integrator": a.get("integrator", ""), "dt_mode": mode, "dt": dt,
+           "N": n, "threads": threads, "steps": a["n_steps"],
+           "loop_wall_s": a["loop_wall_time_s"],
+           "ms_per_step": 1e3 * a["loop_wall_time_s"] / a["n_steps"],
+           "updates_per_s": n * a["n_steps"] / a["loop_wall_time_s"]}
+    row.update({k: a.get(k, 0.0) for k in ("cpu_neighbours_s", "cpu_interactions_s",
+                                            "cpu_poisson_s", "cpu_other_s")})
+    return row
 
 
 def developed(method, threads, steps):
@@ -121,25 +128,42 @@ def developed(method, threads, steps):
     return 1e3 * wall / steps, sim.n * steps / wall, getattr(sim, "integrator", "")
 
 
-for threads in THREADS:
-    for method in ("wcsph", "isph"):
-        if os.path.exists(f"results/runs/cavity/{method}_N3600.nc"):
-            ms, ups, integrator = developed(method, threads, STEPS[method])
-            rows.append({"method": method, "integrator": integrator,
-                         "dt_mode": "paper, developed (t = 55)",
-                         "dt": sphstudy.scenes.CAVITY.paper_dt[method], "N": 3600,
-                         "threads": threads, "steps": STEPS[method], "ms_per_step": ms,
-                         "updates_per_s": ups})
-            print(rows[-1], flush=True)
-for jobs in THREADS:
-    ups, integrator = side_by_side(jobs)
-    rows.append({"method": "wcsph", "integrator": integrator,
-                 "dt_mode": f"paper, {jobs} single-thread jobs at once",
-                 "N": 3600, "threads": 1, "updates_per_s": ups})
-    print(rows[-1], flush=True)
-df = pd.DataFrame(rows)
+def sweep():
+    """Every case once: from rest, developed, side by side."""
+    out = []
+    for threads in THREADS:
+        for mode, (method, opts) in [(m, c) for m in ("paper", "cfl") for c in CASES]:
+            for n in SIZES:
+                out.append(from_rest(method, opts, mode, n, threads))
+    for threads in THREADS:
+        for method in ("wcsph", "isph"):
+            if os.path.exists(f"results/runs/cavity/{method}_N3600.nc"):
+                ms, ups, integrator = developed(method, threads, STEPS[method])
+                out.append({"method": method, "integrator": integrator,
+                            "dt_mode": "paper, developed (t = 55)",
+                            "dt": sphstudy.scenes.CAVITY.paper_dt[method], "N": 3600,
+                            "threads": threads, "steps": STEPS[method], "ms_per_step": ms,
+                            "updates_per_s": ups})
+    for jobs in THREADS:
+        ups, integrator = side_by_side(jobs)
+        out.append({"method": "wcsph", "integrator": integrator,
+                    "dt_mode": f"paper, {jobs} single-thread jobs at once",
+                    "N": 3600, "threads": 1, "updates_per_s": ups})
+    return out
+
+
+rows = []
+for repeat in range(REPEATS):
+    rows += [{**row, "case": k, "repeat": repeat} for k, row in enumerate(sweep())]
+    print(f"repeat {repeat + 1} of {REPEATS} done", flush=True)
+every = pd.DataFrame(rows)
+fastest = every.loc[every.groupby("case").updates_per_s.idxmax()].set_index("case")
+stats = every.groupby("case").updates_per_s
+df = fastest.assign(repeats=stats.size(), updates_per_s_median=stats.median(),
+                    spread=stats.max() / stats.min()).reset_index(drop=True)
+df = df.drop(columns="repeat")
 df["compile_s"] = compile_s
-df["second_process_first_step_s"] = first_step_seconds()
+df["second_process_first_step_s"] = min(first_step_seconds() for _ in range(REPEATS))
 for _, g in df.groupby(["method", "integrator", "dt_mode", "threads"]):
     big = g[g.N >= 1600]
     if len(big) < 2:
