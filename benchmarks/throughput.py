@@ -38,7 +38,6 @@ THREADS, REPEATS = ARGS.threads, ARGS.repeats
 CAVITY_STEPS = """
 import sys, time
 import sphstudy
-from sphstudy.io import atomic
 from sphstudy.run import resolve
 from sphstudy.solver import Simulation
 sc, side, prm = resolve("cavity", "wcsph", 3600, {})
