@@ -49,8 +49,8 @@ def _maybe_rebuild(force_rebuild, pos, vel, rho, p, m, pid, pos_ref, nb, cells, 
                    periodic, wall_on, wall_vel, corner_mode, h, skin, full):
     """The particle lists (verlet.maybe_rebuild) and, with them, the fluid and ghosts by
     row of cells (``neighbours.row_members``: ``poisson.grid_sums`` takes the node sums
-    from it). No per-particle array but the state is sorted with the fluid: a projection
-    step starts from u^n alone."""
+    from it). Only the state itself is sorted with the fluid: a projection step starts
+    from u^n alone and recomputes every rate."""
     nb, rebuilt = maybe_rebuild(force_rebuild, pos, vel, rho, p, m, pid, (), (), pos_ref, nb, n,
                                 lo, hi, periodic, wall_on, wall_vel, corner_mode, h, skin,
                                 full)

@@ -48,7 +48,7 @@ def maybe_rebuild(force_rebuild, pos, vel, rho, p, m, pid, more2, more1, pos_ref
     # Positions are wrapped into the box only here: between rebuilds a particle may sit
     # just past a periodic edge, where its copies (built with fixed shifts) still match.
     guard.wrap(pos, n, lo, hi, periodic)
-    sort_by_cell((pos, vel) + more2, (rho, p, m) + more1, pid, n, lo, hi, rc)
+    sort_by_cell((pos, vel) + more2, (rho, p, m) + more1, pid, n, lo, hi, rc)  # pos_ref: reset
     nb = rebuild(pos, vel, rho, p, m, n, lo, hi, periodic, wall_on, wall_vel, corner_mode, rc,
                  full)
     pos_ref[:n] = pos[:n]
