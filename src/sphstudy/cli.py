@@ -21,10 +21,11 @@ def parser():
     r.add_argument("--scene", default="couette", help="couette | cavity | poiseuille")
     r.add_argument("--method", default="wcsph", help="wcsph | isph")
     r.add_argument("--n", default="1600", help="fluid particles, a perfect square >= 16")
-    r.add_argument("--out", required=True, help="output netCDF file (written atomically)")
+    r.add_argument("--out", required=True,
+                   help="output netCDF file (written atomically; its folder is created)")
     r.add_argument("--t-end", dest="t_end", help="end time (scene default)")
     r.add_argument("--dt", help="fixed time step (default: dt_mode)")
-    r.add_argument("--threads", help="numba threads (default: all cores)")
+    r.add_argument("--threads", help="numba threads (default or 0: all cores)")
     r.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help=f"any parameter: {', '.join(DEFAULTS)}")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -36,7 +37,8 @@ def parser():
     f.add_argument("--cells", type=int, default=256, help="grid cells per side (default 256)")
     f.add_argument("--re", type=float, default=1000.0, help="Reynolds number (default 1000)")
     f.add_argument("--t-end", dest="t_end", type=float, default=55.0, help="end time (55)")
-    f.add_argument("--out", required=True, help="output netCDF file (written atomically)")
+    f.add_argument("--out", required=True,
+                   help="output netCDF file (written atomically; its folder is created)")
     return p
 
 
