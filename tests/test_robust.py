@@ -1,4 +1,5 @@
 """Robust runs: kill and resume bitwise, signals, no half-written results."""
+import os
 import random
 import signal
 import subprocess
@@ -6,7 +7,10 @@ import sys
 import time
 
 import numpy as np
+import pytest
 import xarray as xr
+
+from sphstudy.io import atomic
 
 # t = 30: ~2 s of stepping after the first checkpoint, so a kill up to 0.8 s after it comes
 # mid-run (at t = 12 the run took 0.75 s in all and a late kill failed the test by chance)
@@ -67,12 +71,6 @@ def test_atomic_write_gives_plain_permissions_and_leaves_nothing_on_failure(tmp_
     """io.atomic: the file appears whole with the mode a plain open() gives under the umask
     (mkstemp's own is 0600: results unreadable to a group sharing them); a writer that
     fails leaves neither the target nor its temporary file."""
-    import os
-
-    import pytest
-
-    from sphstudy.io import atomic
-
     old = os.umask(0o022)
     try:
         target = tmp_path / "sub" / "table.csv"
