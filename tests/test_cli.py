@@ -32,6 +32,22 @@ def test_bad_input(tmp_path, args, name):
     assert not out.exists()
 
 
+@pytest.mark.parametrize("command", ["run", "reference"])
+def test_unwritable_out_is_refused_before_any_work(tmp_path, command):
+    """--out a folder, or under a file (its folder cannot be made): one line naming --out,
+    exit status 2, before the run (not a traceback after it), and nothing left behind."""
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    for out in (tmp_path, blocker / "run.nc"):
+        r = subprocess.run([sys.executable, "-m", "sphstudy.cli", command, "--out", str(out),
+                            "--t-end", "1e-3", *(["--quiet"] if command == "run" else [])],
+                           capture_output=True, text=True)
+        lines = r.stderr.strip().splitlines()
+        assert r.returncode == 2 and len(lines) == 1, r.stderr
+        assert "--out" in lines[0] and "Traceback" not in r.stderr
+        assert sorted(f.name for f in tmp_path.iterdir()) == ["file"]
+
+
 def test_good_run_writes_annotated_netcdf(tmp_path):
     import xarray as xr
     out = tmp_path / "c.nc"

@@ -42,16 +42,42 @@ def parser():
     return p
 
 
+def _fail(message, status=2):
+    print(f"sphstudy: error: {message}", file=sys.stderr)
+    return status
+
+
+def _out_error(path):
+    """The reason --out cannot be written, or None (checked before any work is done)."""
+    from .io import check_writable
+    try:
+        check_writable(path)
+    except OSError as err:
+        return f"--out: {err}"
+    return None
+
+
+def _write(ds, path):
+    """write_netcdf, with a failure (disk full, folder gone) as one line: exit status 1."""
+    from .io import write_netcdf
+    try:
+        write_netcdf(ds, path)
+    except OSError as err:
+        return _fail(f"--out: cannot write {path}: {err.strerror or err}", 1)
+    return 0
+
+
 def reference(args):
     """``sphstudy reference``: the transient finite-difference cavity to one file."""
     from .fdcavity import solve
-    from .io import write_netcdf
+    if (msg := _out_error(args.out)) is not None:
+        return _fail(msg)
     try:
         ds = solve(args.cells, args.re, args.t_end)
     except ValueError as err:
-        print(f"sphstudy: error: {err}", file=sys.stderr)
-        return 2
-    write_netcdf(ds, args.out)
+        return _fail(err)
+    if status := _write(ds, args.out):
+        return status
     print(f"{args.out}: {args.cells}^2 cells, Re = {args.re:g}, t = {args.t_end:g}, "
           f"steady indicator {ds.attrs['steady_indicator_final']:.2e}")
     return 0
@@ -65,17 +91,14 @@ def main(argv=None):
     for item in args.set:
         key, sep, value = item.partition("=")
         if not sep or not key:
-            print(f"sphstudy: error: --set expects KEY=VALUE, got {item!r}", file=sys.stderr)
-            return 2
+            return _fail(f"--set expects KEY=VALUE, got {item!r}")
         params[key.strip()] = value.strip()
     for key in ("t_end", "dt", "threads"):
         if getattr(args, key) is not None:
             params[key] = getattr(args, key)
     if args.checkpoint_every is not None and not args.checkpoint_every > 0:
-        print("sphstudy: error: --checkpoint-every must be > 0", file=sys.stderr)
-        return 2
+        return _fail("--checkpoint-every must be > 0")
     from . import checkpoint
-    from .io import write_netcdf
     from .run import Interrupted, resolve, run
     ckpt = checkpoint.path_for(args.out)
     use_ckpt = args.resume or args.checkpoint_every is not None
@@ -83,19 +106,21 @@ def main(argv=None):
         os.remove(ckpt)                                   # a fresh start was asked for
     try:
         resolve(args.scene, args.method, args.n, params)   # fail fast, before any work
+        if (msg := _out_error(args.out)) is not None:
+            return _fail(msg)
         ds = run(args.scene, args.method, args.n, progress=not args.quiet,
                  checkpoint=ckpt if use_ckpt else None,
                  checkpoint_every=args.checkpoint_every, **params)
     except (ParameterError, ValueError) as err:
-        print(f"sphstudy: error: {err}", file=sys.stderr)
-        return 2
+        return _fail(err)
     except Interrupted as err:
         print(f"sphstudy: {err}; rerun with --resume to continue", file=sys.stderr)
         return 130
     except KeyboardInterrupt:
         print("sphstudy: interrupted; no output written", file=sys.stderr)
         return 130
-    write_netcdf(ds, args.out)
+    if status := _write(ds, args.out):
+        return status                                 # the checkpoint, if any, is kept
     if use_ckpt and os.path.exists(ckpt):
         os.remove(ckpt)
     print(f"{args.out}: {ds.attrs['status']}, {ds.attrs['n_steps']} steps, "

@@ -73,6 +73,22 @@ def atomic(path):
         raise
 
 
+def check_writable(path):
+    """Raise OSError with a one-line reason unless a file can be written at ``path`` (its
+    folder created if need be): run before a long simulation, not after it."""
+    path = os.fspath(path)
+    if os.path.isdir(path):
+        raise OSError(f"{path} is a folder, not a file name")
+    folder = os.path.dirname(os.path.abspath(path))
+    try:
+        os.makedirs(folder, exist_ok=True)
+        fd, probe = tempfile.mkstemp(prefix=".tmp-probe-", dir=folder)
+    except OSError as err:
+        raise OSError(f"cannot write in {folder}: {err.strerror or err}") from None
+    os.close(fd)
+    os.remove(probe)
+
+
 def write_netcdf(ds, path):
     """``ds`` to ``path`` as netCDF-4, atomically."""
     with atomic(path) as tmp:

@@ -161,7 +161,8 @@ def run(scene="couette", method="wcsph", n=1600, progress=False, checkpoint=None
 
     With ``checkpoint`` (a file path) the run resumes from that checkpoint if it exists,
     writes it every ``checkpoint_every`` wall seconds, on SIGINT/SIGTERM (then raises
-    Interrupted), and removes it once the run is complete.
+    Interrupted). The checkpoint outlives the run: the caller removes it once the output is
+    safely written (``sphstudy run`` does), so a failed write loses no work.
     """
     sc, side, prm = resolve(scene, method, n, params)
     if prm["threads"]:
