@@ -18,6 +18,8 @@ BAD = [
     (["--set", "c_factor=abc"], "c_factor"),
     (["--set", "viscous=laplace"], "viscous"),
     (["--threads", "x"], "threads"),
+    (["--set", "h_factor=0.5"], "h_factor must be >= 1"),
+    (["--set", "n_samples=1e9"], "n_samples must be <= 1e+06"),
 ]
 
 

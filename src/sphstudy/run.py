@@ -66,6 +66,9 @@ POSITIVE = {"h_factor", "c_factor", "gamma", "rho0", "Re", "t_end", "dt", "dt_fa
             "visc_cfl", "skin_factor", "poisson_tol", "grid_factor", "rho_dev_max",
             "ke_factor", "n_samples", "poisson_max_iter"}
 INTEGER = {"n_samples", "poisson_max_iter", "threads"}
+# (low, high, why): ranges beyond sign, each for a reason a user can act on
+LIMITS = {"h_factor": (1.0, math.inf, "below h = dx the support 2h holds almost no neighbours"),
+          "n_samples": (1, 10 ** 6, "each sample ends a step and stores a row")}
 
 
 class ParameterError(ValueError):
@@ -116,6 +119,10 @@ def convert(key, value):
         raise ParameterError(f"{key} must be > 0, got {value!r}")
     if key in NONNEGATIVE and number < 0:
         raise ParameterError(f"{key} must be >= 0, got {value!r}")
+    low, high, why = LIMITS.get(key, (-math.inf, math.inf, ""))
+    if not low <= number <= high:
+        bound = f">= {low:g}" if number < low else f"<= {high:g}"
+        raise ParameterError(f"{key} must be {bound} ({why}), got {value!r}")
     return number
 
 
