@@ -77,3 +77,23 @@ def test_periodic_copies_and_no_images_without_walls():
                                              np.zeros((4, 2)), periodic=(True, False))
     assert list(src) == [0]
     assert np.allclose(pa[2], [1.02, 0.5]) and np.allclose(vv[2], vel[0])
+
+
+def test_reflection_safety_net_mirrors_and_records_how_hard_it_acted():
+    """guard.reflect: a particle past a wall comes back mirrored with its normal velocity
+    reversed; the stats count it and keep the normal speeds and the depth past the wall;
+    a particle inside, or past an open (periodic) side, is left alone."""
+    from sphstudy.guard import reflect, reflection_attributes
+    lo, hi = np.zeros(2), np.ones(2)
+    pos = np.array([[-0.01, 0.5], [0.5, 1.03], [0.5, 0.5], [1.2, 0.5]])
+    vel = np.array([[-0.4, 0.1], [0.2, 0.8], [0.3, 0.3], [0.5, 0.0]])
+    walls = np.array([True, False, True, True])     # left, right (open), bottom, top
+    stats = np.zeros(4)
+    reflect(pos, vel, 4, lo, hi, walls, stats)
+    np.testing.assert_allclose(pos, [[0.01, 0.5], [0.5, 0.97], [0.5, 0.5], [1.2, 0.5]])
+    np.testing.assert_allclose(vel, [[0.4, 0.1], [0.2, -0.8], [0.3, 0.3], [0.5, 0.0]])
+    a = reflection_attributes(stats, dx=0.02, U=2.0)
+    assert a["wall_reflections"] == 2
+    np.testing.assert_allclose([a["wall_reflection_speed_mean"], a["wall_reflection_speed_max"],
+                                a["wall_reflection_depth_max"]], [0.3, 0.4, 1.5])
+    assert reflection_attributes(np.zeros(4), 0.02, 1.0)["wall_reflection_speed_mean"] == 0.0

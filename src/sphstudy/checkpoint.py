@@ -12,7 +12,7 @@ from . import __version__
 from .io import atomic
 
 STATE = ("pos", "vel", "rho", "p", "m", "uniform_mass", "pid", "acc_p", "acc_v", "drho", "pos_ref",
-         "nb", "skin", "t", "steps", "reflections", "phase_time", "dt", "status")
+         "nb", "skin", "t", "steps", "reflection_stats", "phase_time", "dt", "status")
 METHOD_STATE = ("pg", "last_iters", "last_res", "cap_hits", "node_cells", "integrator", "hist",
                 "ab_state")
 

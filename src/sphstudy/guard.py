@@ -40,26 +40,44 @@ def wrap(pos, n, lo, hi, periodic):
                 pos[i, ax] = lo[ax] + (pos[i, ax] - lo[ax]) % length
 
 
+COUNT, SPEED_SUM, SPEED_MAX, DEPTH_MAX = 0, 1, 2, 3   # the entries of reflection stats
+
+
 @numba.njit(cache=True)
-def reflect(pos, vel, n, lo, hi, wall_on):
-    """Mirror back any particle that stepped through a wall (normal velocity reversed);
-    returns how many did.
+def reflect(pos, vel, n, lo, hi, wall_on, stats):
+    """Mirror back any particle that stepped through a wall (normal velocity reversed),
+    adding to ``stats`` (float array of 4, see ``reflection_attributes``) how many did, the
+    normal speeds reversed and how far past the wall they were.
 
     Ghost images hold particles off walls by pressure, but the kernel gradient vanishes at
     r = 0, so a particle driven into a wall (the lid corners of the cavity) meets a
     vanishing repulsion from its own image in the last fraction of dx. This is the safety
-    net; the count is recorded in the output (``wall_reflections``).
+    net; how often and how hard it acts is recorded in the output.
     """
-    count = 0
     for i in range(n):
         for ax in range(2):
             w_lo = 2 * ax
             if wall_on[w_lo] and pos[i, ax] < lo[ax]:
-                pos[i, ax] = 2.0 * lo[ax] - pos[i, ax]
-                vel[i, ax] = -vel[i, ax]
-                count += 1
+                wall = lo[ax]
             elif wall_on[w_lo + 1] and pos[i, ax] > hi[ax]:
-                pos[i, ax] = 2.0 * hi[ax] - pos[i, ax]
-                vel[i, ax] = -vel[i, ax]
-                count += 1
-    return count
+                wall = hi[ax]
+            else:
+                continue
+            depth = abs(pos[i, ax] - wall)
+            pos[i, ax] = 2.0 * wall - pos[i, ax]
+            speed = abs(vel[i, ax])
+            vel[i, ax] = -vel[i, ax]
+            stats[COUNT] += 1.0
+            stats[SPEED_SUM] += speed
+            stats[SPEED_MAX] = max(stats[SPEED_MAX], speed)
+            stats[DEPTH_MAX] = max(stats[DEPTH_MAX], depth)
+
+
+def reflection_attributes(stats, dx, U):
+    """The output attributes of ``reflect``'s stats: how often the safety net acted and how
+    hard (normal speed reversed, in units of the scene's U; depth past the wall, in dx)."""
+    count = int(stats[COUNT])
+    return {"wall_reflections": count,
+            "wall_reflection_speed_mean": stats[SPEED_SUM] / count / U if count else 0.0,
+            "wall_reflection_speed_max": stats[SPEED_MAX] / U,
+            "wall_reflection_depth_max": stats[DEPTH_MAX] / dx}

@@ -142,16 +142,15 @@ def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_v, pos_ref, nb, cells, l
              periodic, wall_on, wall_vel, corner_mode, force, has_force, h, nu, eta2,
              viscous_form, rho0, skin, ke_max, nodes, ngx, ngy, dgx, dgy, solver, pg, qx, lx,
              qy, ly, omega, tol, max_iter, density_relax, sph_divergence, shift_coef,
-             sph_gradient, p_back, buf, uniform_mass, tacc):
-    """n_steps projection steps in place. Returns (nb, cells, status, steps, reflections,
-    last iterations, last residual, cap hits)."""
+             sph_gradient, p_back, buf, uniform_mass, refl, tacc):
+    """n_steps projection steps in place; wall reflections add to refl. Returns (nb, cells,
+    status, steps, last iterations, last residual, cap hits)."""
     n = pos.shape[0]
     ustar = np.empty((n, 2))
     shift = np.zeros((n, 2))
     corr = np.zeros((n, 2))
     drho = np.empty(0)
     px, py = periodic[0], periodic[1]
-    reflections = 0
     iters, res, caps = 0, 0.0, 0
     for step in range(n_steps):
         on = step % timers.EVERY == 0
@@ -206,14 +205,14 @@ def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_v, pos_ref, nb, cells, l
             pos[a, 1] += dt * vel[a, 1]
         if shift_coef > 0.0:
             shift_particles(pos, n, shift_coef * h * dt, shift)
-        reflections += guard.reflect(pos, vel, n, lo, hi, wall_on)
+        guard.reflect(pos, vel, n, lo, hi, wall_on, refl)
         if (step + 1) % 16 == 0 or step == n_steps - 1:
             status = guard.check(pos, vel, rho, m, n, lo, hi, periodic, rho0, 1.0, ke_max)
             if status != guard.OK:
-                return nb, cells, status, step + 1, reflections, iters, res, caps
+                return nb, cells, status, step + 1, iters, res, caps
         lap(on, tacc, OTHER, t0)
     _particle_pressure(pg, lo, dgx, dgy, ngx, ngy, px, py, pos, n, p)
-    return nb, cells, guard.OK, n_steps, reflections, iters, res, caps
+    return nb, cells, guard.OK, n_steps, iters, res, caps
 
 
 def sums_at_checked_positions(sim):
@@ -257,7 +256,7 @@ def prime(sim):
 
 def advance(sim, n_steps, dt):
     prm = sim.prm
-    (sim.nb, sim.node_cells, status, done, refl, sim.last_iters, sim.last_res, caps) = _advance(
+    (sim.nb, sim.node_cells, status, done, sim.last_iters, sim.last_res, caps) = _advance(
         n_steps, dt, sim.pos, sim.vel, sim.rho, sim.p, sim.m, sim.pid, sim.acc_v,
         sim.pos_ref, sim.nb, sim.node_cells, sim.lo, sim.hi, sim.periodic, sim.wall_on,
         sim.wall_vel, sim.corner_mode, sim.force, sim.has_force, sim.h, sim.nu_visc, sim.eta2,
@@ -267,8 +266,7 @@ def advance(sim, n_steps, dt):
         prm["isph_divergence"] == "sph", prm["shifting"] * sim.scene.U,
         prm["isph_gradient"] == "sph",
         prm["background_pressure"] * sim.rho0 * sim.scene.U ** 2, sim.buf, sim.uniform_mass,
-        sim.phase_time)
-    sim.reflections += refl
+        sim.reflection_stats, sim.phase_time)
     sim.cap_hits += caps
     return status, done
 
@@ -280,7 +278,7 @@ def sample(sim):
 def attributes(sim):
     return {"poisson_solver": sim.prm["poisson_solver"],
             "poisson_grid": f"{sim.ngx}x{sim.ngy}", "poisson_cap_hits": sim.cap_hits,
-            "wall_reflections": sim.reflections}
+            **guard.reflection_attributes(sim.reflection_stats, sim.dx, sim.scene.U)}
 
 
 PHASES = (timers.NEIGHBOURS, timers.INTERACTIONS, timers.POISSON, timers.OTHER)

@@ -69,7 +69,7 @@ class Simulation:
         self.t = 0.0
         self.steps = 0
         self.status = "completed"
-        self.reflections = 0
+        self.reflection_stats = np.zeros(4)   # guard.reflect: the wall safety net's record
         self.phase_time = np.zeros(4)      # sampled seconds per phase (timers.py)
         self.method.setup(self)
 

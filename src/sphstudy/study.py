@@ -9,7 +9,8 @@ COLUMNS = ["scene", "method", "n_particles", "status", "dt", "n_steps", "t_reach
            "cpu_time_s", "wall_time_s", "density_rms_final", "density_mean_final",
            "max_error", "ghia_u_rms", "ghia_u_max", "ghia_v_rms", "ghia_v_max",
            "fd_u_rms", "fd_v_rms", "fd_ke_error", "vortex_x", "vortex_y", "steady_indicator_final",
-           "wall_reflections", "integrator"]
+           "wall_reflections", "wall_reflection_speed_max", "wall_reflection_depth_max",
+           "integrator"]
 
 
 def summary_row(path, reference=None):

@@ -80,16 +80,15 @@ def _prime(pos, vel, rho, p, m, pid, acc_p, acc_v, drho, pos_ref, nb, lo, hi, pe
 def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_p, acc_v, drho, pos_ref, nb, lo, hi,
             periodic, wall_on, wall_vel, corner_mode, force, has_force, h, nu, eta2,
             viscous_form, rho0, c, gamma, skin, summation, full, rho_dev_max, ke_max, diffusion,
-            shift_coef, shift, buf, uniform_mass, tacc):
+            shift_coef, shift, buf, uniform_mass, refl, tacc):
     """Take n_steps steps of size dt in place (with shifting, the particles then move down
     the concentration gradient of x^n: ``equations.shift_particles``).
-    Returns (nb, status, steps_taken, wall reflections)."""
+    Returns (nb, status, steps_taken); wall reflections add to refl."""
     n = pos.shape[0]
     uh = np.empty((n, 2))
     xh = np.empty((n, 2))
     acc_new = np.empty((n, 2))
     half = 0.5 * dt
-    reflections = 0
     for step in range(n_steps):
         on = step % timers.EVERY == 0
         t0 = timers.clock(on)
@@ -119,7 +118,7 @@ def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_p, acc_v, drho, pos_ref,
                 pos[i, d] += dt * uh[i, d]
         if shift_coef > 0.0:
             shift_particles(pos, n, shift_coef * h * dt, shift)
-        reflections += guard.reflect(pos, vel, n, lo, hi, wall_on)
+        guard.reflect(pos, vel, n, lo, hi, wall_on, refl)
         if summation:
             refresh(pos, vel, rho, p, n, nb, lo, hi, wall_vel, corner_mode)
             _summation(rho, n, nb, h)
@@ -140,9 +139,9 @@ def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_p, acc_v, drho, pos_ref,
             status = guard.check(pos, vel, rho, m, n, lo, hi, periodic, rho0, rho_dev_max,
                                  ke_max)
             if status != guard.OK:
-                return nb, status, step + 1, reflections
+                return nb, status, step + 1
         lap(on, tacc, OTHER, t0)
-    return nb, guard.OK, n_steps, reflections
+    return nb, guard.OK, n_steps
 
 
 @numba.njit(cache=True)
@@ -166,11 +165,10 @@ def ab_weights(levels, dt, h1, h2):
 def _advance_ab3(n_steps, dt, pos, vel, rho, p, m, pid, acc, drho, hist, ab_state, pos_ref,
                  nb, lo, hi, periodic, wall_on, wall_vel, corner_mode, force, has_force, h,
                  nu, eta2, viscous_form, rho0, c, gamma, skin, full, rho_dev_max, ke_max,
-                 diffusion, shift_coef, shift, buf, uniform_mass, tacc):
+                 diffusion, shift_coef, shift, buf, uniform_mass, refl, tacc):
     """``_advance`` with the one-pass AB3 scheme (module docstring). hist holds the rates
     of the last two steps, ab_state = (stored levels, their two step sizes)."""
     n = pos.shape[0]
-    reflections = 0
     status = guard.OK
     done = n_steps
     for step in range(n_steps):
@@ -208,7 +206,7 @@ def _advance_ab3(n_steps, dt, pos, vel, rho, p, m, pid, acc, drho, hist, ab_stat
         ab_state[0] = min(ab_state[0] + 1.0, 2.0)
         ab_state[2] = ab_state[1]
         ab_state[1] = dt
-        reflections += guard.reflect(pos, vel, n, lo, hi, wall_on)
+        guard.reflect(pos, vel, n, lo, hi, wall_on, refl)
         if (step + 1) % GUARD_EVERY == 0 or step == n_steps - 1:
             status = guard.check(pos, vel, rho, m, n, lo, hi, periodic, rho0, rho_dev_max,
                                  ke_max)
@@ -217,7 +215,7 @@ def _advance_ab3(n_steps, dt, pos, vel, rho, p, m, pid, acc, drho, hist, ab_stat
                 break
         lap(on, tacc, OTHER, t0)
     tait(rho, p, n, rho0, c, gamma)       # the written p belongs to the written rho
-    return nb, status, done, reflections
+    return nb, status, done
 
 
 def choose_integrator(sim):
@@ -288,18 +286,17 @@ def advance(sim, n_steps, dt):
               sim.skin)
     full = full_list(sim.prm)
     if sim.integrator == "ab3":
-        sim.nb, status, done, refl = _advance_ab3(
+        sim.nb, status, done = _advance_ab3(
             n_steps, dt, sim.pos, sim.vel, sim.rho, sim.p, sim.m, sim.pid, sim.acc_v, sim.drho,
             sim.hist, sim.ab_state, sim.pos_ref, sim.nb, sim.lo, sim.hi, sim.periodic,
             sim.wall_on, sim.wall_vel, sim.corner_mode, sim.force, sim.has_force, *common,
             full, sim.prm["rho_dev_max"], sim.ke_max, sim.diffusion, sim.shift_coef, sim.shift,
-            sim.buf, sim.uniform_mass, sim.phase_time)
+            sim.buf, sim.uniform_mass, sim.reflection_stats, sim.phase_time)
     else:
-        sim.nb, status, done, refl = _advance(
+        sim.nb, status, done = _advance(
             n_steps, dt, *_state(sim), sim.has_force, *common, sim.summation, full,
             sim.prm["rho_dev_max"], sim.ke_max, sim.diffusion, sim.shift_coef, sim.shift,
-            sim.buf, sim.uniform_mass, sim.phase_time)
-    sim.reflections += refl
+            sim.buf, sim.uniform_mass, sim.reflection_stats, sim.phase_time)
     return status, done
 
 
@@ -309,7 +306,8 @@ def sample(sim):
 
 
 def attributes(sim):
-    return {"wall_reflections": sim.reflections, "integrator": sim.integrator}
+    return {**guard.reflection_attributes(sim.reflection_stats, sim.dx, sim.scene.U),
+            "integrator": sim.integrator}
 
 
 PHASES = (timers.NEIGHBOURS, timers.INTERACTIONS, timers.OTHER)
