@@ -47,14 +47,14 @@ def _fail(message, status=2):
     return status
 
 
-def _out_error(path):
-    """The reason --out cannot be written, or None (checked before any work is done)."""
+def _check_out(path):
+    """0, or --out's reason as one line and exit status 2: checked before any work."""
     from .io import check_writable
     try:
         check_writable(path)
     except OSError as err:
-        return f"--out: {err}"
-    return None
+        return _fail(f"--out: {err}")
+    return 0
 
 
 def _write(ds, path):
@@ -70,8 +70,8 @@ def _write(ds, path):
 def reference(args):
     """``sphstudy reference``: the transient finite-difference cavity to one file."""
     from .fdcavity import solve
-    if (msg := _out_error(args.out)) is not None:
-        return _fail(msg)
+    if status := _check_out(args.out):
+        return status
     try:
         ds = solve(args.cells, args.re, args.t_end)
     except ValueError as err:
@@ -106,8 +106,8 @@ def main(argv=None):
         os.remove(ckpt)                                   # a fresh start was asked for
     try:
         resolve(args.scene, args.method, args.n, params)   # fail fast, before any work
-        if (msg := _out_error(args.out)) is not None:
-            return _fail(msg)
+        if status := _check_out(args.out):
+            return status
         ds = run(args.scene, args.method, args.n, progress=not args.quiet,
                  checkpoint=ckpt if use_ckpt else None,
                  checkpoint_every=args.checkpoint_every, **params)

@@ -49,18 +49,25 @@ def annotate(ds):
     return ds
 
 
-@contextlib.contextmanager
-def atomic(path):
-    """A temporary path beside ``path`` to write to (same extension, so writers that go by
-    it still can); when the block ends without error it is renamed to ``path`` with the
-    permissions a plain open() would give (not mkstemp's 0600), else removed. A reader never
-    sees a half-written file at ``path``; its folder is created if need be."""
-    path = os.fspath(path)
+def _temporary_beside(path):
+    """A new empty file beside ``path`` (its folder created if need be), named
+    .tmp-<stem>-*<ext>: the same extension, so writers that go by it still can."""
     folder = os.path.dirname(os.path.abspath(path))
     os.makedirs(folder, exist_ok=True)
     stem, ext = os.path.splitext(os.path.basename(path))
     fd, tmp = tempfile.mkstemp(prefix=f".tmp-{stem}-", suffix=ext, dir=folder)
     os.close(fd)
+    return tmp
+
+
+@contextlib.contextmanager
+def atomic(path):
+    """A temporary path beside ``path`` to write to; when the block ends without error it
+    is renamed to ``path`` with the permissions a plain open() would give (not mkstemp's
+    0600), else removed. A reader never sees a half-written file at ``path``; its folder is
+    created if need be."""
+    path = os.fspath(path)
+    tmp = _temporary_beside(path)
     try:
         yield tmp
         umask = os.umask(0)
@@ -74,19 +81,17 @@ def atomic(path):
 
 
 def check_writable(path):
-    """Raise OSError with a one-line reason unless a file can be written at ``path`` (its
-    folder created if need be): run before a long simulation, not after it."""
+    """Raise OSError with a one-line reason unless ``atomic(path)`` can write there (a
+    temporary file beside it, its folder created if need be; not a folder itself): run
+    before a long simulation, not after it."""
     path = os.fspath(path)
     if os.path.isdir(path):
         raise OSError(f"{path} is a folder, not a file name")
-    folder = os.path.dirname(os.path.abspath(path))
     try:
-        os.makedirs(folder, exist_ok=True)
-        fd, probe = tempfile.mkstemp(prefix=".tmp-probe-", dir=folder)
+        os.remove(_temporary_beside(path))
     except OSError as err:
+        folder = os.path.dirname(os.path.abspath(path))
         raise OSError(f"cannot write in {folder}: {err.strerror or err}") from None
-    os.close(fd)
-    os.remove(probe)
 
 
 def write_netcdf(ds, path):
