@@ -1,5 +1,6 @@
 """Robust runs: kill and resume bitwise, signals, no half-written results."""
 import os
+import pickle
 import random
 import signal
 import subprocess
@@ -10,6 +11,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
+from sphstudy import __version__, checkpoint
 from sphstudy.io import atomic
 
 # t = 30: ~2 s of stepping after the first checkpoint, so a kill up to 0.8 s after it comes
@@ -89,3 +91,20 @@ def test_atomic_write_gives_plain_permissions_and_leaves_nothing_on_failure(tmp_
         assert sorted(p.name for p in (tmp_path / "sub").iterdir()) == ["table.csv"]
     finally:
         os.umask(old)
+
+
+def test_checkpoint_of_other_state_is_refused(tmp_path):
+    """A checkpoint that lacks an entry of checkpoint.STATE (written by code that kept
+    other state, e.g. a reflection count instead of reflection_stats) is refused, not
+    restored with that entry silently started afresh."""
+    path = tmp_path / "old.checkpoint"
+    state = {k: None for k in checkpoint.STATE if k != "reflection_stats"}
+    state["reflections"] = 3
+    with open(path, "wb") as fh:
+        pickle.dump({"version": __version__, "key": "k", "sim": state, "recorder": {}}, fh)
+    with pytest.raises(ValueError, match="another run or version"):
+        checkpoint.load(path, "k")
+    state["reflection_stats"] = None
+    with open(path, "wb") as fh:
+        pickle.dump({"version": __version__, "key": "k", "sim": state, "recorder": {}}, fh)
+    assert checkpoint.load(path, "k")["sim"]["reflections"] == 3

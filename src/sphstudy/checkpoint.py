@@ -38,7 +38,10 @@ def load(path, key):
         return None
     with open(path, "rb") as fh:
         blob = pickle.load(fh)
-    if blob.get("version") != __version__ or blob.get("key") != key:
+    # a blob without every STATE entry was written by code whose state differed (the same
+    # version string): restored, its missing entries would silently start afresh
+    if (blob.get("version") != __version__ or blob.get("key") != key
+            or not set(STATE) <= set(blob.get("sim", ()))):
         raise ValueError(f"checkpoint {path} belongs to another run or version; delete it")
     return blob
 
