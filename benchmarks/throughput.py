@@ -32,6 +32,8 @@ _cli = argparse.ArgumentParser(description="Throughput of the cavity step loops.
 _cli.add_argument("threads", nargs="*", type=int, default=[1, 2])
 _cli.add_argument("--repeats", type=int, default=3)
 ARGS = _cli.parse_args()
+if ARGS.repeats < 1 or min(ARGS.threads, default=1) < 1:
+    _cli.error("--repeats and the thread counts must be >= 1")
 THREADS, REPEATS = ARGS.threads, ARGS.repeats
 # A new process: the N = 3600 WCSPH cavity at the paper's dt, argv[1] untimed steps, then
 # argv[2] steps whose loop wall seconds it prints, with the integrator taken.

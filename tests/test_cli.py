@@ -34,20 +34,38 @@ def test_bad_input(tmp_path, args, name):
     assert not out.exists()
 
 
+def test_every_numeric_parameter_has_its_range():
+    """No number goes unchecked: RANGES covers every numeric parameter, and its edges hold
+    (eta2 = 0 divides by zero at a wall, SOR diverges for omega >= 2)."""
+    from sphstudy.run import BOOLEAN, CHOICES, DEFAULTS, RANGES, ParameterError, convert
+    numeric = set(DEFAULTS) - set(CHOICES) - BOOLEAN - {"t_out", "variant"}
+    assert numeric == set(RANGES)
+    for key, value in [("eta2_factor", 0), ("sor_omega", 2), ("sor_omega", -0.1),
+                       ("n_samples", 0), ("threads", -1), ("rho0", 0)]:
+        with pytest.raises(ParameterError, match=f"^{key} must be"):
+            convert(key, value)
+    assert convert("sor_omega", 1.9) == 1.9 and convert("eta2_factor", "0.01") == 0.01
+    assert convert("threads", "0") == 0 and convert("n_samples", 10 ** 6) == 10 ** 6
+
+
 @pytest.mark.parametrize("command", ["run", "reference"])
 def test_unwritable_out_is_refused_before_any_work(tmp_path, command):
-    """--out a folder, or under a file (its folder cannot be made): one line naming --out,
-    exit status 2, before the run (not a traceback after it), and nothing left behind."""
+    """--out a folder, under a file (its folder cannot be made) or not a .nc file: one line
+    naming --out, exit status 2, before the run (not a traceback after it), and nothing
+    left behind."""
     blocker = tmp_path / "file"
     blocker.write_text("")
-    for out in (tmp_path, blocker / "run.nc"):
+    folder = tmp_path / "folder.nc"
+    folder.mkdir()
+    for out in (folder, blocker / "run.nc", tmp_path / "run.txt"):
         r = subprocess.run([sys.executable, "-m", "sphstudy.cli", command, "--out", str(out),
                             "--t-end", "1e-3", *(["--quiet"] if command == "run" else [])],
                            capture_output=True, text=True)
         lines = r.stderr.strip().splitlines()
         assert r.returncode == 2 and len(lines) == 1, r.stderr
         assert "--out" in lines[0] and "Traceback" not in r.stderr
-        assert sorted(f.name for f in tmp_path.iterdir()) == ["file"]
+        assert sorted(f.name for f in tmp_path.iterdir()) == ["file", "folder.nc"]
+        assert not any(folder.iterdir())
 
 
 def test_good_run_writes_annotated_netcdf(tmp_path):

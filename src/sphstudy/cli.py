@@ -50,6 +50,8 @@ def _fail(message, status=2):
 def _check_out(path):
     """0, or --out's reason as one line and exit status 2: checked before any work."""
     from .io import check_writable
+    if not str(path).endswith(".nc"):
+        return _fail(f"--out must name a netCDF file, FILE.nc; got {path!r}")
     try:
         check_writable(path)
     except OSError as err:

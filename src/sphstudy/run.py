@@ -2,6 +2,7 @@
 its Dataset."""
 import difflib
 import math
+import operator
 import time
 
 import numba
@@ -61,14 +62,23 @@ CHOICES = {"viscous": tuple(VISCOUS), "density": ("continuity", "summation"),
            "corner": tuple(CORNERS), "dt_mode": ("paper", "cfl"),
            "poisson_solver": ("spectral", "sor"), "isph_divergence": ("grid", "sph"),
            "isph_gradient": ("grid", "sph"), "integrator": ("auto", "kdk", "ab3")}
-NONNEGATIVE = {"background_pressure", "stop_at_steady", "delta", "shifting", "density_correction", "threads"}
-POSITIVE = {"h_factor", "c_factor", "gamma", "rho0", "Re", "t_end", "dt", "dt_factor", "cfl",
-            "visc_cfl", "skin_factor", "poisson_tol", "grid_factor", "rho_dev_max",
-            "ke_factor", "n_samples", "poisson_max_iter"}
 INTEGER = {"n_samples", "poisson_max_iter", "threads"}
-# (low, high, why): ranges beyond sign, each for a reason a user can act on
-LIMITS = {"h_factor": (1.0, math.inf, "below h = dx the support 2h holds almost no neighbours"),
-          "n_samples": (1, 10 ** 6, "each sample ends a step and stores a row")}
+_POSITIVE = ((">", 0, ""),)
+_NONNEGATIVE = ((">=", 0, ""),)
+# The bounds of every numeric parameter: (comparison, value, why), the reason given where
+# the bound is more than a sign
+RANGES = {
+    **dict.fromkeys(("c_factor", "gamma", "rho0", "Re", "t_end", "dt", "dt_factor", "cfl",
+                     "visc_cfl", "skin_factor", "poisson_tol", "grid_factor", "rho_dev_max",
+                     "ke_factor", "poisson_max_iter"), _POSITIVE),
+    **dict.fromkeys(("background_pressure", "stop_at_steady", "delta", "shifting",
+                     "density_correction", "threads"), _NONNEGATIVE),
+    "eta2_factor": ((">", 0, "(3.13) divides by r^2 + eta^2, and r = 0 at a wall"),),
+    "h_factor": ((">=", 1, "below h = dx the support 2h holds almost no neighbours"),),
+    "n_samples": ((">=", 1, ""), ("<=", 10 ** 6, "each sample ends a step and stores a row")),
+    "sor_omega": ((">=", 0, ""), ("<", 2, "0 takes the optimum; SOR diverges for 2 and above")),
+}
+_COMPARE = {">": operator.gt, ">=": operator.ge, "<": operator.lt, "<=": operator.le}
 
 
 class ParameterError(ValueError):
@@ -115,14 +125,10 @@ def convert(key, value):
         if number != int(number):
             raise ParameterError(f"{key} must be an integer, got {value!r}")
         number = int(number)
-    if key in POSITIVE and number <= 0:
-        raise ParameterError(f"{key} must be > 0, got {value!r}")
-    if key in NONNEGATIVE and number < 0:
-        raise ParameterError(f"{key} must be >= 0, got {value!r}")
-    low, high, why = LIMITS.get(key, (-math.inf, math.inf, ""))
-    if not low <= number <= high:
-        bound = f">= {low:g}" if number < low else f"<= {high:g}"
-        raise ParameterError(f"{key} must be {bound} ({why}), got {value!r}")
+    for op, bound, why in RANGES[key]:
+        if not _COMPARE[op](number, bound):
+            reason = f" ({why})" if why else ""
+            raise ParameterError(f"{key} must be {op} {bound:g}{reason}, got {value!r}")
     return number
 
 
