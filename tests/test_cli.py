@@ -48,6 +48,22 @@ def test_every_numeric_parameter_has_its_range():
     assert convert("threads", "0") == 0 and convert("n_samples", 10 ** 6) == 10 ** 6
 
 
+def test_params_lists_every_parameter_as_set_takes_it():
+    """`sphstudy params` names every parameter once, with a meaning, and its default in the
+    form --set takes back unchanged."""
+    from sphstudy.run import DEFAULTS, convert
+    r = subprocess.run([sys.executable, "-m", "sphstudy.cli", "params"], capture_output=True,
+                       text=True)
+    assert r.returncode == 0 and r.stderr == ""
+    lines = r.stdout.splitlines()
+    heads = [k for k, line in enumerate(lines) if not line.startswith(" ")]
+    assert [lines[k].partition("=")[0] for k in heads] == list(DEFAULTS)
+    assert all(lines[k + 1].startswith("    ") for k in heads)      # its meaning
+    for line in (lines[k] for k in heads):
+        key, _, rest = line.partition("=")
+        assert convert(key, rest.split("  (")[0]) == DEFAULTS[key], line
+
+
 @pytest.mark.parametrize("command", ["run", "reference"])
 def test_unwritable_out_is_refused_before_any_work(tmp_path, command):
     """--out a folder, under a file (its folder cannot be made) or not a .nc file: one line

@@ -1,10 +1,11 @@
 """Command line: ``sphstudy run --scene couette --method wcsph --n 1600 --out FILE.nc``, and
-``sphstudy reference --cells 256 --re 1000 --out FILE.nc`` (the finite-difference cavity)."""
+``sphstudy reference --cells 256 --re 1000 --out FILE.nc`` (the finite-difference cavity), and
+``sphstudy params`` (every parameter of ``--set``)."""
 import argparse
 import os
 import sys
 
-from .run import DEFAULTS, ParameterError
+from .run import ParameterError
 
 
 class _Parser(argparse.ArgumentParser):
@@ -27,7 +28,7 @@ def parser():
     r.add_argument("--dt", help="fixed time step (default: dt_mode)")
     r.add_argument("--threads", help="numba threads (default or 0: all cores)")
     r.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                   help=f"any parameter: {', '.join(DEFAULTS)}")
+                   help="any parameter (sphstudy params lists them)")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
     r.add_argument("--checkpoint-every", dest="checkpoint_every", type=float, metavar="SECONDS",
                    help="write a checkpoint (next to --out) every SECONDS of wall time")
@@ -39,7 +40,29 @@ def parser():
     f.add_argument("--t-end", dest="t_end", type=float, default=55.0, help="end time (55)")
     f.add_argument("--out", required=True,
                    help="output netCDF file (written atomically; its folder is created)")
+    sub.add_parser("params", help="list every parameter: default, allowed values, meaning")
     return p
+
+
+def _shown(value):
+    """A default as --set takes it."""
+    return "none" if value is None else str(value).lower() if isinstance(value, bool) else str(value)
+
+
+def list_params():
+    """``sphstudy params``: the parameter table of run.PARAMETERS."""
+    import textwrap
+    from .run import PARAMETERS, allowed
+    text = "".join(f"{key}={_shown(default)}  ({allowed(key)})\n"
+                   + textwrap.fill(meaning, 88, initial_indent="    ",
+                                   subsequent_indent="    ") + "\n"
+                   for key, (default, meaning) in PARAMETERS.items())
+    try:
+        sys.stdout.write(text)
+        sys.stdout.flush()
+    except BrokenPipeError:        # `sphstudy params | head`: the reader has seen enough
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+    return 0
 
 
 def _fail(message, status=2):
@@ -89,6 +112,8 @@ def main(argv=None):
     args = parser().parse_args(argv)
     if args.command == "reference":
         return reference(args)
+    if args.command == "params":
+        return list_params()
     params = {}
     for item in args.set:
         key, sep, value = item.partition("=")

@@ -15,48 +15,61 @@ from .io import annotate, attr_value, versions
 from .scenes import SCENES
 from .solver import CORNERS, METHODS, VISCOUS, Simulation, integrate
 
-# The paper's scheme. h/dx is not stated in the paper; 2.0 reproduces its Couette density
-# RMS (~0.7 permil, Fig. 5) -- see docs/architecture.md for the measurements behind it.
-DEFAULTS = {
-    "h_factor": 2.0,        # h / dx
-    "c_factor": 10.0,       # sound speed c / U (paper: c >= 10 max|u|)
-    "gamma": 7.0,           # Tait exponent (4.1)
-    "rho0": 1.0,            # reference density
-    "eta2_factor": 0.01,    # eta^2 / h^2 in (3.13)
-    "viscous": "cleary",    # (3.13) Cleary-Monaghan | morris
-    "viscous_normalise": False,  # scale the operator to be exact for quadratics on the lattice
-    "density": "continuity",  # (3.8) | summation (3.9)
-    "integrator": "auto",   # WCSPH: kdk (two pair passes/step) | ab3 (one) | auto (ab3 where
-                            # stable with margin 2, e.g. the paper's cavity dt; else kdk)
-    "corner": "paper",      # corner image velocity: (5.2) as printed | lid
-    "Re": None,             # Reynolds number; scene default
-    "t_end": None,          # scene default
-    "t_out": None,          # output times; scene default
-    "dt": None,             # fixed time step; overrides dt_mode
-    "dt_mode": "paper",     # paper (the paper's dt where it gives one, else cfl) | cfl
-    "dt_factor": 1.0,       # dt / dt_CFL in cfl mode
-    "cfl": 0.25,            # dt <= cfl h / (c + U) (WCSPH) or cfl h / U (ISPH)
-    "visc_cfl": None,       # dt <= visc_cfl h^2 / nu; None = the operator's (0.03 | 0.125)
-    "skin_factor": 0.05,    # Verlet skin / h (speed only: results do not depend on it)
-    "n_samples": 100,       # time-series samples between 0 and t_end
-    "poisson_solver": "spectral",  # spectral (exact, fast) | sor (the paper's iterative)
-    "poisson_tol": 1e-6,    # SOR relative-residual tolerance
-    "poisson_max_iter": 20000,
-    "sor_omega": 0.0,       # SOR relaxation; 0 = the optimum for the grid
-    "delta": 0.0,           # WCSPH: delta-SPH density diffusion coefficient (0.1 typical)
-    "shifting": 0.0,        # particle shifting, D = shifting h U dt (2 typical)
-    "density_correction": 0.0,  # ISPH: Pozorski-Wawrenczuk density source, relaxation/step
-    "isph_divergence": "sph",  # ISPH source of (4.7): sph ((3.8) at the nodes, fluid and
-                               # ghosts) | grid (face balance of Shepard node velocities)
-    "isph_gradient": "sph",  # ISPH correction (4.5): sph ((3.12) of p) | grid (face gradients)
-    "background_pressure": 0.0,  # ISPH, sph gradient: p_b / (rho0 U^2) added above min p
-    "grid_factor": 0.5,     # Poisson grid nodes per side / particles per side (N/4 nodes)
-    "rho_dev_max": 0.2,     # guard: |rho/rho0 - 1| bound (WCSPH)
-    "ke_factor": 4.0,       # guard: kinetic energy bound / (M U^2 / 2)
-    "stop_at_steady": 0.0,  # end once |dE/dt|/E < this over 3 samples (0 = run to t_end)
-    "threads": 0,           # numba threads; 0 = all cores
-    "variant": "paper",     # name of the option set (a label in the output, no physics)
+# Every parameter: (default, meaning). The defaults are the paper's scheme. h/dx is not
+# stated in the paper; 2.0 reproduces its Couette density RMS (~0.7 permil, Fig. 5) -- see
+# docs/architecture.md for the measurements behind it. `sphstudy params` prints this table.
+PARAMETERS = {
+    "h_factor": (2.0, "smoothing length h / particle spacing dx"),
+    "c_factor": (10.0, "WCSPH sound speed c / U (paper: c >= 10 max|u|)"),
+    "gamma": (7.0, "Tait exponent of (4.1)"),
+    "rho0": (1.0, "reference density"),
+    "eta2_factor": (0.01, "eta^2 / h^2 in the viscous term (3.13)"),
+    "viscous": ("cleary", "viscous term: cleary, (3.13) of the paper; morris, Morris et al. "
+                          "(1997)"),
+    "viscous_normalise": (False, "scale the viscous operator to be exact for quadratics on "
+                                 "the lattice"),
+    "density": ("continuity", "WCSPH density: continuity (3.8) or summation (3.9)"),
+    "integrator": ("auto", "WCSPH: kdk (two pair passes per step), ab3 (one), auto (ab3 "
+                           "where stable with margin 2, e.g. the paper's cavity dt; else kdk)"),
+    "corner": ("paper", "velocity of the corner images: paper, (5.2) as printed; lid, exact "
+                        "on the moving lid"),
+    "Re": (None, "Reynolds number (None: the scene's)"),
+    "t_end": (None, "end time (None: the scene's)"),
+    "t_out": (None, "profile output times, comma-separated (None: the scene's); t_end is "
+                    "always one"),
+    "dt": (None, "fixed time step; overrides dt_mode"),
+    "dt_mode": ("paper", "paper (the paper's dt where it gives one, else cfl) or cfl"),
+    "dt_factor": (1.0, "dt / the CFL dt, in cfl mode"),
+    "cfl": (0.25, "dt <= cfl h / (c + U) (WCSPH) or cfl h / U (ISPH)"),
+    "visc_cfl": (None, "dt <= visc_cfl h^2 / nu (None: the viscous operator's, 0.03 or "
+                       "0.125)"),
+    "skin_factor": (0.05, "Verlet skin / h (speed only: results do not depend on it)"),
+    "n_samples": (100, "time-series samples between 0 and t_end"),
+    "poisson_solver": ("spectral", "ISPH grid solver: spectral (exact, fast) or sor (the "
+                                   "paper's iterative one)"),
+    "poisson_tol": (1e-6, "SOR relative-residual tolerance"),
+    "poisson_max_iter": (20000, "SOR iteration cap (hits are counted in poisson_cap_hits)"),
+    "sor_omega": (0.0, "SOR over-relaxation (0: the optimum for the grid)"),
+    "delta": (0.0, "WCSPH delta-SPH density diffusion coefficient (0.1 typical; 0: off)"),
+    "shifting": (0.0, "particle shifting, D = shifting h U dt (2 typical; 0: off)"),
+    "density_correction": (0.0, "ISPH Pozorski-Wawrenczuk density source, relaxation per "
+                                "step (0: off)"),
+    "isph_divergence": ("sph", "ISPH source of (4.7): sph, (3.8) at the nodes over fluid and "
+                               "ghosts; grid, face balance of Shepard node velocities"),
+    "isph_gradient": ("sph", "ISPH correction (4.5): sph, (3.12) of p; grid, the grid's face "
+                             "gradients"),
+    "background_pressure": (0.0, "ISPH with the sph gradient: p_b / (rho0 U^2) added above "
+                                 "min p"),
+    "grid_factor": (0.5, "Poisson grid nodes per side / particles per side (0.5: N/4 nodes)"),
+    "rho_dev_max": (0.2, "guard: the run stops once |rho/rho0 - 1| exceeds this (WCSPH)"),
+    "ke_factor": (4.0, "guard: the run stops once E exceeds this times M U^2 / 2"),
+    "stop_at_steady": (0.0, "end at the first sample where the steady-state indicator (the "
+                            "slope of E over the last 10 % of t_end, over E) is below this "
+                            "(0: run to t_end)"),
+    "threads": (0, "numba threads (0: all cores)"),
+    "variant": ("paper", "name of the option set (a label in the output, no physics)"),
 }
+DEFAULTS = {key: default for key, (default, _) in PARAMETERS.items()}
 BOOLEAN = {"viscous_normalise"}
 CHOICES = {"viscous": tuple(VISCOUS), "density": ("continuity", "summation"),
            "corner": tuple(CORNERS), "dt_mode": ("paper", "cfl"),
@@ -90,7 +103,7 @@ def convert(key, value):
     if key not in DEFAULTS:
         close = difflib.get_close_matches(str(key), DEFAULTS, n=3)
         hint = f"did you mean {' or '.join(close)}? " if close else ""
-        raise ParameterError(f"unknown parameter '{key}' ({hint}sphstudy run --help lists "
+        raise ParameterError(f"unknown parameter '{key}' ({hint}sphstudy params lists "
                              "them all)")
     if key == "variant":
         if not (isinstance(value, str) and value.replace("_", "").isalnum()):
@@ -105,16 +118,16 @@ def convert(key, value):
         if text not in ("true", "false", "1", "0", "yes", "no"):
             raise ParameterError(f"{key} must be true or false, got {value!r}")
         return text in ("true", "1", "yes")
+    if value is None or (isinstance(value, str) and value.lower() == "none"):
+        if DEFAULTS[key] is None:
+            return None
+        raise ParameterError(f"{key} needs a value")
     if key == "t_out":
         items = value.split(",") if isinstance(value, str) else list(value)
         try:
             return tuple(float(v) for v in items)
         except (TypeError, ValueError):
             raise ParameterError(f"t_out must be numbers separated by commas, got {value!r}")
-    if value is None or (isinstance(value, str) and value.lower() == "none"):
-        if DEFAULTS[key] is None:
-            return None
-        raise ParameterError(f"{key} needs a value")
     try:
         number = float(value)
     except (TypeError, ValueError):
@@ -130,6 +143,21 @@ def convert(key, value):
             reason = f" ({why})" if why else ""
             raise ParameterError(f"{key} must be {op} {bound:g}{reason}, got {value!r}")
     return number
+
+
+def allowed(key):
+    """What parameter ``key`` accepts, in words (``sphstudy params``)."""
+    if key in CHOICES:
+        return " | ".join(CHOICES[key])
+    if key in BOOLEAN:
+        return "true | false"
+    if key == "t_out":
+        return "numbers, comma-separated"
+    if key == "variant":
+        return "letters, digits and _"
+    bounds = ", ".join(f"{op} {bound:g}" for op, bound, _ in RANGES[key])
+    kind = "integer" if key in INTEGER else "number"
+    return f"{kind} {bounds}" + (" or none" if DEFAULTS[key] is None else "")
 
 
 def resolve(scene, method, n, params):
