@@ -95,6 +95,8 @@ def test_good_run_writes_annotated_netcdf(tmp_path):
                 "c", "cpu_time_s", "wall_time_s", "status", "sphstudy_version"):
         assert key in ds.attrs, key
     assert ds.attrs["status"] == "completed" and ds.attrs["n_particles"] == 256
+    # the one line it prints ends with the scene's headline result, as written
+    assert r.stdout.strip().endswith(f"max_error {ds.attrs['max_error']:.3g}"), r.stdout
     for name in ("density_mean", "density_rms", "kinetic_energy", "ux", "ux_exact", "x", "y",
                  "u", "v", "rho", "p"):
         assert "units" in ds[name].attrs and "long_name" in ds[name].attrs, name

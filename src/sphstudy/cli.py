@@ -65,6 +65,10 @@ def list_params():
     return 0
 
 
+# The scene's headline results, printed after a run when its summary has them
+HEADLINE = ("max_error", "ghia_u_rms", "ghia_v_rms", "steady_indicator_final")
+
+
 def _fail(message, status=2):
     print(f"sphstudy: error: {message}", file=sys.stderr)
     return status
@@ -150,8 +154,9 @@ def main(argv=None):
         return status                                 # the checkpoint, if any, is kept
     if use_ckpt and os.path.exists(ckpt):
         os.remove(ckpt)
+    found = [f"{key} {ds.attrs[key]:.3g}" for key in HEADLINE if key in ds.attrs]
     print(f"{args.out}: {ds.attrs['status']}, {ds.attrs['n_steps']} steps, "
-          f"{ds.attrs['wall_time_s']:.1f} s")
+          f"{ds.attrs['wall_time_s']:.1f} s" + "".join(f"; {item}" for item in found))
     return 0
 
 
