@@ -7,6 +7,9 @@ import sys
 
 from .run import ParameterError
 
+# The scene's headline results, printed after a run when its summary has them
+HEADLINE = ("max_error", "ghia_u_rms", "ghia_v_rms", "steady_indicator_final")
+
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message):
@@ -45,8 +48,10 @@ def parser():
 
 
 def _shown(value):
-    """A default as --set takes it."""
-    return "none" if value is None else str(value).lower() if isinstance(value, bool) else str(value)
+    """A default as --set takes it: none, true / false, or the value."""
+    if value is None:
+        return "none"
+    return str(value).lower() if isinstance(value, bool) else str(value)
 
 
 def list_params():
@@ -63,10 +68,6 @@ def list_params():
     except BrokenPipeError:        # `sphstudy params | head`: the reader has seen enough
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
     return 0
-
-
-# The scene's headline results, printed after a run when its summary has them
-HEADLINE = ("max_error", "ghia_u_rms", "ghia_v_rms", "steady_indicator_final")
 
 
 def _fail(message, status=2):
