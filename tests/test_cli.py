@@ -97,10 +97,31 @@ def test_good_run_writes_annotated_netcdf(tmp_path):
     assert ds.attrs["status"] == "completed" and ds.attrs["n_particles"] == 256
     # the one line it prints ends with the scene's headline result, as written
     assert r.stdout.strip().endswith(f"max_error {ds.attrs['max_error']:.3g}"), r.stdout
+    # --dry-run foretells the step count and dt, writes nothing, and needs no --out
+    args = [sys.executable, "-m", "sphstudy.cli", "run", "--n", "256", "--t-end", "0.02"]
+    plan = subprocess.run([*args, "--dry-run"], capture_output=True, text=True, cwd=tmp_path)
+    assert plan.returncode == 0, plan.stderr
+    assert f"dt {ds.attrs['dt']:.4g}, {ds.attrs['n_steps']} steps to t = 0.02" in plan.stdout
+    assert sorted(f.name for f in tmp_path.iterdir()) == ["c.nc"]
+    missing = subprocess.run([*args, "--quiet"], capture_output=True, text=True)
+    assert missing.returncode == 2 and "--out" in missing.stderr.strip()
+    assert len(missing.stderr.strip().splitlines()) == 1
     for name in ("density_mean", "density_rms", "kinetic_energy", "ux", "ux_exact", "x", "y",
                  "u", "v", "rho", "p"):
         assert "units" in ds[name].attrs and "long_name" in ds[name].attrs, name
     assert not [f for f in tmp_path.iterdir() if f.name.startswith(".tmp-")]
+
+
+@pytest.mark.parametrize("method", ["wcsph", "isph"])
+def test_plan_counts_the_steps_the_run_takes(method):
+    """run.plan (sphstudy run --dry-run) takes the run's dt and splits uneven intervals
+    between stopping times (samples every 0.02/7, an output at 0.0137) as the run does."""
+    from sphstudy.run import plan, run
+    kw = dict(t_end=0.02, t_out=(0.0137,), n_samples=7)
+    p = plan("couette", method, 256, **kw)
+    ds = run("couette", method, 256, **kw)
+    assert (p["n_steps"], p["dt"]) == (ds.attrs["n_steps"], ds.attrs["dt"])
+    assert p["n_steps"] > 7                        # steps are shorter than the intervals
 
 
 def test_outputs_fall_on_their_times_with_shorter_equal_steps():

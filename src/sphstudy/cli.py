@@ -1,6 +1,7 @@
 """Command line: ``sphstudy run --scene couette --method wcsph --n 1600 --out FILE.nc``, and
 ``sphstudy reference --cells 256 --re 1000 --out FILE.nc`` (the finite-difference cavity), and
-``sphstudy params`` (every parameter of ``--set``)."""
+``sphstudy params`` (every parameter of ``--set``); ``sphstudy run ... --dry-run`` prints the
+run's plan instead."""
 import argparse
 import os
 import sys
@@ -25,8 +26,10 @@ def parser():
     r.add_argument("--scene", default="couette", help="couette | cavity | poiseuille")
     r.add_argument("--method", default="wcsph", help="wcsph | isph")
     r.add_argument("--n", default="1600", help="fluid particles, a perfect square >= 16")
-    r.add_argument("--out", required=True,
-                   help="output netCDF file (written atomically; its folder is created)")
+    r.add_argument("--out", help="output netCDF file (written atomically; its folder is "
+                                 "created); required unless --dry-run")
+    r.add_argument("--dry-run", dest="dry_run", action="store_true",
+                   help="print the time step and step count the run would take, and stop")
     r.add_argument("--t-end", dest="t_end", help="end time (scene default)")
     r.add_argument("--dt", help="fixed time step (default: dt_mode)")
     r.add_argument("--threads", help="numba threads (default or 0: all cores)")
@@ -113,6 +116,21 @@ def reference(args):
     return 0
 
 
+def dry_run(args, params):
+    """``sphstudy run --dry-run``: the run's plan (``run.plan``) in one line; nothing run or
+    written."""
+    from .run import plan
+    try:
+        p = plan(args.scene, args.method, args.n, **params)
+    except (ParameterError, ValueError) as err:
+        return _fail(err)
+    extra = f", {p['integrator']}, c = {p['c']:g}" if p["method"] == "wcsph" else ""
+    print(f"{p['scene']} {p['method']} N = {p['n_particles']}: dt {p['dt']:.4g}, "
+          f"{p['n_steps']} steps to t = {p['t_end']:g}{extra}, h = {p['h']:.4g}, "
+          f"nu = {p['nu']:g}; nothing run or written")
+    return 0
+
+
 def main(argv=None):
     args = parser().parse_args(argv)
     if args.command == "reference":
@@ -130,6 +148,10 @@ def main(argv=None):
             params[key] = getattr(args, key)
     if args.checkpoint_every is not None and not args.checkpoint_every > 0:
         return _fail("--checkpoint-every must be > 0")
+    if args.dry_run:
+        return dry_run(args, params)
+    if args.out is None:
+        return _fail("--out is required (or --dry-run)")
     from . import checkpoint
     from .run import Interrupted, resolve, run
     ckpt = checkpoint.path_for(args.out)

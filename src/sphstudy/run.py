@@ -13,7 +13,7 @@ from . import diagnostics, timers
 from . import checkpoint as ckpt
 from .io import annotate, attr_value, versions
 from .scenes import SCENES
-from .solver import CORNERS, METHODS, VISCOUS, Simulation, integrate
+from .solver import CORNERS, METHODS, VISCOUS, Simulation, integrate, schedule, steps_between
 
 # Every parameter: (default, meaning). The defaults are the paper's scheme. h/dx is not
 # stated in the paper; 2.0 reproduces its Couette density RMS (~0.7 permil, Fig. 5) -- see
@@ -190,6 +190,23 @@ def resolve(scene, method, n, params):
         raise ParameterError("integrator=ab3 needs density=continuity (summation density "
                              "is a function of the positions, not a rate to integrate)")
     return sc, side, prm
+
+
+def plan(scene="couette", method="wcsph", n=1600, **params):
+    """What ``run`` would do with these arguments, without running it: the time step, the
+    number of steps to t_end (each interval between stopping times in equal steps no longer
+    than dt, as ``solver.integrate`` takes them) and the run's scales."""
+    sc, side, prm = resolve(scene, method, n, params)
+    sim = Simulation(sc, method, side, prm)
+    sim.dt = sim.time_step()
+    stops = schedule(prm["t_end"], prm["t_out"], prm["n_samples"])
+    steps = sum(steps_between(t0, t1, sim.dt) for t0, t1 in zip((0.0, *stops[:-1]), stops))
+    out = {"scene": sc.name, "method": method, "n_particles": sim.n, "dt": sim.dt,
+           "n_steps": steps, "t_end": prm["t_end"], "h": sim.h, "nu": sim.nu,
+           "stopping_times": len(stops)}
+    if method == "wcsph":
+        out.update(c=sim.c, integrator=sim.method.choose_integrator(sim))
+    return out
 
 
 class Interrupted(Exception):

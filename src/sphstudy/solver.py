@@ -147,6 +147,11 @@ def schedule(t_end, t_out, n_samples):
     return np.array(sorted(t for t in ts if 0.0 < t <= t_end))
 
 
+def steps_between(t0, t1, dt_max):
+    """The number of equal steps, none longer than dt_max, from t0 to t1 (at least one)."""
+    return max(1, math.ceil((t1 - t0) / dt_max - 1e-9))
+
+
 def integrate(sim, t_end, t_out, n_samples, on_sample, progress=None, resumed=False,
               on_chunk=None, is_steady=None):
     """Advance sim to t_end, calling on_sample(sim, is_output) at each stopping time and
@@ -171,7 +176,7 @@ def integrate(sim, t_end, t_out, n_samples, on_sample, progress=None, resumed=Fa
     for t_next in schedule(t_end, t_out, n_samples):
         if t_next <= sim.t:
             continue
-        k = max(1, math.ceil((t_next - sim.t) / dt_max - 1e-9))
+        k = steps_between(sim.t, t_next, dt_max)
         dt = (t_next - sim.t) / k
         t0, c0 = time.perf_counter(), time.process_time()
         status, done = sim.method.advance(sim, k, dt)
