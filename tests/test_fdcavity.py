@@ -52,8 +52,16 @@ def test_reference_cli(tmp_path):
     with xr.open_dataset(out) as ds:
         assert ds["kinetic_energy"].attrs["units"] == "rho0 U^2 L^2"
         assert ds.attrs["grid"] == 17 and "sphstudy_version" in ds.attrs
-    bad = subprocess.run(cmd[:5] + ["4"] + cmd[6:], capture_output=True, text=True)
-    assert bad.returncode == 2 and bad.stderr.count("\n") == 1 and "cells" in bad.stderr
+    # bad values: one line naming the value, exit status 2, before any work or allocation
+    # (100000 cells asked for 75 GiB and ended in a traceback; an infinite t_end too)
+    for flag, value, name in (("--cells", "4", "cells"), ("--cells", "100000", "cells"),
+                              ("--re", "inf", "Re"), ("--t-end", "inf", "t_end")):
+        args = list(cmd)
+        args[args.index(flag) + 1] = value
+        bad = subprocess.run(args, capture_output=True, text=True)
+        assert bad.returncode == 2 and bad.stderr.count("\n") == 1 and name in bad.stderr, \
+            (flag, value, bad.stderr)
+    assert sorted(f.name for f in tmp_path.iterdir()) == ["fd.nc"]
 
 
 def test_reference_errors_measure_profiles_and_energy_at_the_same_time_and_re():

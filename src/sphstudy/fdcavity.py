@@ -13,6 +13,7 @@ second-order central differences, Thom's wall vorticity (psi = 0 on the walls, t
 moving at U), SSP Runge-Kutta 3 in time, and the Poisson equation for psi solved exactly
 (type-I discrete sine transform). Non-dimensional: L = U = 1, nu = 1/Re.
 """
+import math
 import time
 
 import numpy as np
@@ -23,15 +24,18 @@ from .diagnostics import N_LINE, STEADY_WINDOW, ghia_errors, steady_indicator
 from .io import annotate, versions
 from .reference import tabulated
 
+MAX_CELLS = 2048
+
 
 class CavityFD:
     """The square cavity, lid y = 1 moving at +1, on an (M + 1)^2 node grid of spacing 1/M."""
 
     def __init__(self, m, re):
-        if m < 8:
-            raise ValueError(f"cells (grid cells per side) must be >= 8, got {m}")
-        if not re > 0:
-            raise ValueError(f"Re must be > 0, got {re}")
+        if not 8 <= m <= MAX_CELLS:
+            raise ValueError(f"cells (grid cells per side) must be 8 to {MAX_CELLS} (each "
+                             f"doubling costs 8x the time: 512 took 51 min), got {m}")
+        if not 0 < re < math.inf:
+            raise ValueError(f"Re must be a finite number > 0, got {re}")
         self.m, self.re, self.nu, self.d = m, float(re), 1.0 / re, 1.0 / m
         k = np.arange(1, m)
         lam = (2.0 * np.cos(np.pi * k / m) - 2.0) / self.d ** 2   # the 3-point stencil's
@@ -113,8 +117,8 @@ def solve(m=256, re=1000.0, t_end=55.0, sample_dt=0.5, out_every=5.0):
     SPH runs) and the centreline profiles ``u_vertical`` / ``v_horizontal`` (129 points, as
     the SPH runs) every out_every and at t_end."""
     import xarray as xr
-    if not t_end > 0 or not sample_dt > 0 or not out_every > 0:
-        raise ValueError("t_end, sample_dt and out_every must be > 0")
+    if not all(0 < v < math.inf for v in (t_end, sample_dt, out_every)):
+        raise ValueError("t_end, sample_dt and out_every must be finite numbers > 0")
     start = time.perf_counter()
     fd = CavityFD(m, re)
     n_samples = int(round(t_end / sample_dt))
