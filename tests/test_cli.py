@@ -10,6 +10,7 @@ BAD = [
     (["--n", "401"], "n must be a perfect square"),
     (["--n", "9"], "n must be a perfect square"),
     (["--n", "abc"], "n must be an integer"),
+    (["--n", "400000000"], "n must be <= 1e+07"),     # took 22 GB and 74 s to a traceback
     (["--dt", "0"], "dt"),
     (["--dt", "-1e-3"], "dt"),
     (["--t-end", "0"], "t_end"),

@@ -167,6 +167,8 @@ def main(argv=None):
                  checkpoint_every=args.checkpoint_every, **params)
     except (ParameterError, ValueError) as err:
         return _fail(err)
+    except MemoryError:
+        return _fail(f"not enough memory for this run (--n {args.n})", 1)
     except Interrupted as err:
         print(f"sphstudy: {err}; rerun with --resume to continue", file=sys.stderr)
         return 130

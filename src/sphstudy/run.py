@@ -94,6 +94,9 @@ RANGES = {
 _COMPARE = {">": operator.gt, ">=": operator.ge, "<": operator.lt, "<=": operator.le}
 
 
+MAX_PARTICLES = 10 ** 7
+
+
 class ParameterError(ValueError):
     """Bad input; the message names the parameter."""
 
@@ -173,6 +176,9 @@ def resolve(scene, method, n, params):
     side = math.isqrt(n) if n >= 0 else 0
     if n < 16 or side * side != n:
         raise ParameterError(f"n must be a perfect square >= 16, got {n}")
+    if n > MAX_PARTICLES:
+        raise ParameterError(f"n must be <= {MAX_PARTICLES:.0e} (each particle takes ~1 kB "
+                             f"and ~0.2-0.7 us of one core per step), got {n}")
     sc = SCENES[scene]
     prm = dict(DEFAULTS)
     for key, value in params.items():
