@@ -78,11 +78,28 @@ BAD = {
         {"scene": "cavity", "method": "wcsph", "n": 256, "dt_factor": [1, -2]}]}}},
         "campaigns.stability.grids[0].dt_factor"),
     "variant: unknown parameter": ({"variants": {"x": {"shiftng": 2}}}, "variants.x.shiftng"),
+    "too many particles": ({"sweep": {"n": [400000000]}}, "sweep.n: n must be <= 1e+07"),
+    "campaign: n not a square": ({"campaigns": {"stability": {"grids": [
+        {"scene": "cavity", "method": "isph", "n": [401]}]}}},
+        "campaigns.stability.grids[0].n: n must be a perfect square"),
     "campaign: two runs, one name": ({"campaigns": {"time_vs_error": {"grids": [
         {"scene": "cavity", "method": "isph", "n": [256], "dt_mode": "cfl"},
         {"scene": "cavity", "method": "isph", "n": [256], "dt_mode": "paper"}]}}},
         "a second, different run named cavity_isph_N256"),
 }
+
+
+def test_campaign_n_is_checked_like_the_command_line_and_named_as_an_int():
+    """The config and the campaigns check n with run.particle_side, as `sphstudy run` does;
+    a campaign's 400.0 or "1600" names the same run file as 400 or 1600."""
+    from sphstudy.campaigns import campaign_runs
+    cfg = _merge(yaml.safe_load((ROOT / "config.yaml").read_text()),
+                 yaml.safe_load((ROOT / "workflow" / "quick.yaml").read_text()))
+    cfg["campaigns"] = {"stability": {"grids": [
+        {"scene": "cavity", "method": "isph", "n": [400.0, "1600"], "t_end": 0.01}]}}
+    runs = campaign_runs(cfg, "stability")
+    assert sorted(runs) == ["cavity_isph_N1600", "cavity_isph_N400"]
+    assert sorted(run[2] for run in runs.values()) == [400, 1600]
 
 
 def _merge(base, change):

@@ -14,9 +14,8 @@ run without sweeping it). A point whose parameters are exactly those of a run of
 study (or of an earlier campaign) reuses that run's file.
 """
 import itertools
-import math
 
-from .run import DEFAULTS, ParameterError, convert
+from .run import DEFAULTS, ParameterError, convert, particle_side
 from .scenes import SCENES
 from .solver import METHODS
 
@@ -71,9 +70,11 @@ def campaign_runs(cfg, campaign):
                 raise ParameterError(f"{where}.scene: unknown scene {point['scene']!r}")
             if point["method"] not in METHODS:
                 raise ParameterError(f"{where}.method: unknown method {point['method']!r}")
-            n = point["n"]
-            if not isinstance(n, int) or n < 16 or math.isqrt(n) ** 2 != n:
-                raise ParameterError(f"{where}.n: {n!r} is not a perfect square >= 16")
+            try:
+                side = particle_side(point["n"])
+            except ParameterError as err:
+                raise ParameterError(f"{where}.n: {err}") from None
+            n = point["n"] = side * side        # an int, however the config wrote it
             params = study_params(cfg, point["scene"], point["method"])
             variant = point.get("variant")
             if variant is not None:

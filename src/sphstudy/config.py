@@ -1,12 +1,11 @@
 """Validation of the study configuration (config.yaml) for the Snakefile: the JSON schema
 (workflow/schemas/config.schema.yaml, through snakemake.utils.validate) and what a schema
 cannot say. Every failure is one line naming the key."""
-import math
 
 import jsonschema
 import yaml
 
-from .run import ParameterError, convert
+from .run import ParameterError, convert, particle_side
 
 TOP_LEVEL_ONLY = ("t_end", "t_out", "dt", "dt_mode", "threads", "poisson_solver")
 
@@ -26,8 +25,10 @@ def schema_error(cfg, schema_path):
 def semantic_error(cfg):
     """Checks beyond the schema (cfg already schema-valid), as one line, or None."""
     for n in cfg["sweep"]["n"]:
-        if math.isqrt(n) ** 2 != n:
-            return f"sweep.n: {n} is not a perfect square"
+        try:
+            particle_side(n)
+        except ParameterError as err:
+            return f"sweep.n: {err}"
     for scene in cfg["sweep"]["scenes"]:
         if scene not in cfg["scenes"]:
             return f"scenes.{scene}: missing (t_end, t_out)"

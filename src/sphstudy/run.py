@@ -163,12 +163,12 @@ def allowed(key):
     return f"{kind} {bounds}" + (" or none" if DEFAULTS[key] is None else "")
 
 
-def resolve(scene, method, n, params):
-    """Validated (scene object, particles per side, full parameter dict)."""
-    if scene not in SCENES:
-        raise ParameterError(f"unknown scene '{scene}' (known: {', '.join(SCENES)})")
-    if method not in METHODS:
-        raise ParameterError(f"unknown method '{method}' (known: {', '.join(METHODS)})")
+def particle_side(n):
+    """Particles per side of the n-particle lattice; ParameterError unless n is a perfect
+    square from 16 to MAX_PARTICLES (the command line, the config and the campaigns all
+    check n here)."""
+    if isinstance(n, bool) or (isinstance(n, float) and not n.is_integer()):
+        raise ParameterError(f"n must be an integer, got {n!r}")
     try:
         n = int(n)
     except (TypeError, ValueError):
@@ -179,6 +179,16 @@ def resolve(scene, method, n, params):
     if n > MAX_PARTICLES:
         raise ParameterError(f"n must be <= {MAX_PARTICLES:.0e} (each particle takes ~1 kB "
                              f"and ~0.2-0.7 us of one core per step), got {n}")
+    return side
+
+
+def resolve(scene, method, n, params):
+    """Validated (scene object, particles per side, full parameter dict)."""
+    if scene not in SCENES:
+        raise ParameterError(f"unknown scene '{scene}' (known: {', '.join(SCENES)})")
+    if method not in METHODS:
+        raise ParameterError(f"unknown method '{method}' (known: {', '.join(METHODS)})")
+    side = particle_side(n)
     sc = SCENES[scene]
     prm = dict(DEFAULTS)
     for key, value in params.items():
