@@ -78,6 +78,9 @@ BAD = {
         {"scene": "cavity", "method": "wcsph", "n": 256, "dt_factor": [1, -2]}]}}},
         "campaigns.stability.grids[0].dt_factor"),
     "variant: unknown parameter": ({"variants": {"x": {"shiftng": 2}}}, "variants.x.shiftng"),
+    "reference grid too fine": ({"reference": {"cells": 4096}},
+                                "reference.cells: cells (grid cells per side) must be 8 to 2048"),
+    "reference grid too coarse": ({"reference": {"cells": 4}}, "reference.cells"),
     "too many particles": ({"sweep": {"n": [400000000]}}, "sweep.n: n must be <= 1e+07"),
     "campaign: n not a square": ({"campaigns": {"stability": {"grids": [
         {"scene": "cavity", "method": "isph", "n": [401]}]}}},

@@ -29,6 +29,12 @@ def semantic_error(cfg):
             particle_side(n)
         except ParameterError as err:
             return f"sweep.n: {err}"
+    if "reference" in cfg:
+        from .fdcavity import check_cells
+        try:
+            check_cells(cfg["reference"]["cells"])
+        except ValueError as err:
+            return f"reference.cells: {err}"
     for scene in cfg["sweep"]["scenes"]:
         if scene not in cfg["scenes"]:
             return f"scenes.{scene}: missing (t_end, t_out)"

@@ -27,13 +27,19 @@ from .reference import tabulated
 MAX_CELLS = 2048
 
 
+def check_cells(m):
+    """The grid size the reference accepts (``sphstudy reference --cells`` and the config's
+    ``reference.cells``): ValueError with the reason otherwise."""
+    if not 8 <= m <= MAX_CELLS:
+        raise ValueError(f"cells (grid cells per side) must be 8 to {MAX_CELLS} (each "
+                         f"doubling costs 8x the time: 512 took 51 min), got {m}")
+
+
 class CavityFD:
     """The square cavity, lid y = 1 moving at +1, on an (M + 1)^2 node grid of spacing 1/M."""
 
     def __init__(self, m, re):
-        if not 8 <= m <= MAX_CELLS:
-            raise ValueError(f"cells (grid cells per side) must be 8 to {MAX_CELLS} (each "
-                             f"doubling costs 8x the time: 512 took 51 min), got {m}")
+        check_cells(m)
         if not 0 < re < math.inf:
             raise ValueError(f"Re must be a finite number > 0, got {re}")
         self.m, self.re, self.nu, self.d = m, float(re), 1.0 / re, 1.0 / m

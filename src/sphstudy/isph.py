@@ -195,6 +195,7 @@ def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_v, pos_ref, nb, cells, l
             corr *= dt
         else:
             grid_correction(pg, pos, n, ngx, ngy, dgx, dgy, lo, px, py, rho0, dt, corr)
+        t0 = lap(on, tacc, INTERACTIONS, t0)
         for a in range(n):
             vel[a, 0] = ustar[a, 0] + corr[a, 0]
             vel[a, 1] = ustar[a, 1] + corr[a, 1]

@@ -218,8 +218,7 @@ def plan(scene="couette", method="wcsph", n=1600, **params):
     stops = schedule(prm["t_end"], prm["t_out"], prm["n_samples"])
     steps = sum(steps_between(t0, t1, sim.dt) for t0, t1 in zip((0.0, *stops[:-1]), stops))
     out = {"scene": sc.name, "method": method, "n_particles": sim.n, "dt": sim.dt,
-           "n_steps": steps, "t_end": prm["t_end"], "h": sim.h, "nu": sim.nu,
-           "stopping_times": len(stops)}
+           "n_steps": steps, "t_end": prm["t_end"], "h": sim.h, "nu": sim.nu}
     if method == "wcsph":
         out.update(c=sim.c, integrator=sim.method.choose_integrator(sim))
     return out

@@ -102,7 +102,7 @@ properties:
     additionalProperties: false
     required: [cells]
     properties:
-      cells: {type: integer, minimum: 8, maximum: 2048}   # fdcavity.MAX_CELLS
+      cells: {type: integer}   # its range: fdcavity.check_cells
   resources:
     type: object
     additionalProperties: false
