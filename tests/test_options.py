@@ -3,6 +3,7 @@ import numpy as np
 import pytest
 
 import sphstudy
+from sphstudy.boundary import Domain
 from sphstudy.equations import concentration_gradient
 from sphstudy.scenes import CAVITY
 from sphstudy.verlet import rebuild
@@ -19,8 +20,8 @@ def cavity_lists(pos, rho, h, vel=None, periodic=False):
     wall_on, wall_vel = CAVITY.wall_arrays()
     if periodic:
         wall_on[:] = False
-    return rebuild(pos, vel, rho, np.zeros(n), np.full(n, 1.0 / n), n, LO, HI,
-                   np.array([periodic, periodic]), wall_on, wall_vel, 0, 2.2 * h, True)
+    domain = Domain(LO, HI, np.array([periodic, periodic]), wall_on, wall_vel, 0)
+    return rebuild(pos, vel, rho, np.zeros(n), np.full(n, 1.0 / n), n, domain, 2.2 * h, True)
 
 
 def test_delta_sph_leaves_uniform_state_alone_and_conserves_mass():

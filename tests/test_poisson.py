@@ -96,13 +96,12 @@ def _grid_pressure(sim, ustar, sph_divergence):
     """The grid pressure of (4.7) that ``isph.project`` finds for velocities ustar."""
     from sphstudy import isph
     from sphstudy.verlet import refresh
-    refresh(sim.pos, ustar, sim.rho, sim.p, sim.n, sim.nb, sim.lo, sim.hi, sim.wall_vel,
-            sim.corner_mode)
-    isph.project(sim.pos, ustar, sim.n, sim.nb, sim.grid_nodes, sim.node_cells,
-                 2 * sim.h + sim.skin, sim.ngx, sim.ngy, sim.dgx, sim.dgy, sim.lo, sim.hi,
-                 bool(sim.periodic[0]), bool(sim.periodic[1]), sim.h, sim.rho0, sim.dt,
-                 isph.SPECTRAL, sim.pg, *sim.spectral, 1.0, 1e-8, 1, 0.0, sph_divergence,
-                 False, sim.phase_time, 0.0)
+    refresh(sim.pos, ustar, sim.rho, sim.p, sim.n, sim.nb, sim.domain)
+    grid = isph.Grid(sim.grid_nodes, sim.ngx, sim.ngy, sim.dgx, sim.dgy, isph.SPECTRAL, sim.pg,
+                     *sim.spectral, 1.0, 1e-8, 1)
+    isph.project(sim.pos, ustar, sim.n, sim.nb, sim.node_cells, 2 * sim.h + sim.skin, grid,
+                 sim.lo, bool(sim.periodic[0]), bool(sim.periodic[1]), sim.h, sim.rho0, sim.dt,
+                 0.0, sph_divergence, False, sim.phase_time, 0.0)
     return sim.pg
 
 

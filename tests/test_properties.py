@@ -11,6 +11,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from sphstudy import cli
+from sphstudy.boundary import Domain
 from sphstudy.config import error as config_error
 from sphstudy.kernel import w
 from sphstudy.verlet import rebuild
@@ -34,8 +35,9 @@ def test_pair_forces_conserve_linear_momentum_in_periodic_box(n, seed, h):
     p = rng.normal(size=n)
     m = np.full(n, 1.0 / n)
     lo, hi = np.zeros(2), np.ones(2)
-    nb = rebuild(pos, vel, rho, p, m, n, lo, hi, np.array([True, True]), np.zeros(4, bool),
-                 np.zeros((4, 2)), 0, 2.1 * h, True)
+    nb = rebuild(pos, vel, rho, p, m, n, Domain(lo, hi, np.array([True, True]),
+                                                np.zeros(4, bool), np.zeros((4, 2)), 0),
+                 2.1 * h, True)
     for form in (0, 1):
         _, pres, visc = fast_rates(nb, n, h, 0.1, 0.01 * h * h, form, None, 1.0 / n)
         acc = pres + visc
@@ -59,9 +61,9 @@ def test_pair_loop_equals_plain_formulas(n, seed, form, walls, unit):
     m = np.full(n, 1.0 / n) if unit else rng.uniform(0.5, 1.5, n) / n
     h = 0.1
     wall_on = np.array([walls] * 4)
-    nb = rebuild(pos, vel, rho, p, m, n, np.zeros(2), np.ones(2),
-                 np.array([not walls, not walls]), wall_on, np.array([[0, 0], [0, 0], [0, 0],
-                                                                      [1.0, 0]]), 0, 2.1 * h, True)
+    domain = Domain(np.zeros(2), np.ones(2), np.array([not walls, not walls]), wall_on,
+                    np.array([[0, 0], [0, 0], [0, 0], [1.0, 0]]), 0)
+    nb = rebuild(pos, vel, rho, p, m, n, domain, 2.1 * h, True)
     fast = fast_rates(nb, n, h, 0.1, 0.01 * h * h, form, 0.3, m[0] if unit else None)
     ref = rates(nb, n, h, 0.1, 0.01 * h * h, form == 0, 0.3)
     for name, a, b in zip(("continuity", "pressure", "viscous"), fast, ref):
@@ -133,9 +135,10 @@ def test_half_list_built_directly_is_the_full_list_halved(n, seed, walls):
     order, that halving the full list gives: the pair sums are bitwise the same."""
     rng = np.random.default_rng(seed)
     pos = rng.random((n, 2))
-    args = (pos, np.zeros((n, 2)), np.ones(n), np.zeros(n), np.full(n, 1.0 / n), n,
-            np.zeros(2), np.ones(2), np.array([not walls, not walls]), np.array([walls] * 4),
-            np.zeros((4, 2)), 0, 0.21)
+    domain = Domain(np.zeros(2), np.ones(2), np.array([not walls, not walls]),
+                    np.array([walls] * 4), np.zeros((4, 2)), 0)
+    args = (pos, np.zeros((n, 2)), np.ones(n), np.zeros(n), np.full(n, 1.0 / n), n, domain,
+            0.21)
     full, half = rebuild(*args, True), rebuild(*args, False)
     assert np.array_equal(full[11], half[11]) and np.array_equal(full[12], half[12])
     assert np.array_equal(full[15], half[15])

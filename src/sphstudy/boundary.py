@@ -29,11 +29,18 @@ Each ghost carries two velocities:
 
 Density and pressure are copied (5.1), and so is the mass.
 """
+from collections import namedtuple
+
 import numba
 import numpy as np
 
 LEFT, RIGHT, BOTTOM, TOP = 0, 1, 2, 3
 CORNER_PAPER, CORNER_LID = 0, 1
+
+Domain = namedtuple("Domain", "lo hi periodic wall_on wall_vel corner_mode")
+Domain.__doc__ = """A scene's box [lo, hi], its periodic axes (two bools), its walls (wall_on (4,),
+wall_vel (4, 2), numbered as above: ``scenes.wall_arrays``) and the corner rule (CORNER_PAPER
+or CORNER_LID), as the compiled loops take them."""
 
 
 @numba.njit(cache=True)

@@ -29,11 +29,18 @@ Options beyond the paper (off in paper mode):
 * the concentration gradient grad C_a = sum_b V_b grad_a W_ab used by particle shifting.
 """
 import math
+from collections import namedtuple
 
 import numba
 import numpy as np
 
 from .kernel import f, w
+
+Physics = namedtuple("Physics", "h nu eta2 viscous_form rho0 force has_force uniform_mass")
+Physics.__doc__ = """The constants of a run's pair passes and body force, as the compiled loops take
+them: h, the viscosity nu of (3.13) (normalised if asked), eta^2, the operator (CLEARY or
+MORRIS), rho0, the body force (2,) and whether it is non-zero, and the particles' one mass
+(or None: the masses of the list)."""
 
 CLEARY, MORRIS = 0, 1
 F_COMPUTE, F_STORE, F_LOAD = 0, 1, 2   # pair_rates: kernel gradients computed / also kept / reused

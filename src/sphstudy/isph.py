@@ -29,6 +29,8 @@ The particles keep rho = rho0; the density deviations the method allows show in 
 density (5.3). The pressure written out is the grid pressure interpolated to particles
 (ungauged).
 """
+from collections import namedtuple
+
 import numba
 import numpy as np
 
@@ -43,19 +45,25 @@ from .verlet import maybe_rebuild, refresh
 
 SPECTRAL, SOR = 0, 1
 
+Grid = namedtuple("Grid", "nodes ngx ngy dgx dgy solver pg qx lx qy ly omega tol max_iter")
+Grid.__doc__ = """The Poisson grid as the compiled loop takes it: node centres (ngx ngy, 2), node
+counts and spacings, the solver (SPECTRAL or SOR), the grid pressure pg (ngy, ngx), updated
+in place, the spectral eigenbases (``poisson.spectral_setup``) and SOR's omega, tolerance
+and iteration cap."""
+
 
 @numba.njit(cache=True)
-def _maybe_rebuild(force_rebuild, pos, vel, rho, p, m, pid, pos_ref, nb, cells, n, lo, hi,
-                   periodic, wall_on, wall_vel, corner_mode, h, skin, full):
+def _maybe_rebuild(force_rebuild, pos, vel, rho, p, m, pid, pos_ref, nb, cells, n, domain, h,
+                   skin, full):
     """The particle lists (verlet.maybe_rebuild) and, with them, the fluid and ghosts by
     row of cells (``neighbours.row_members``: ``poisson.grid_sums`` takes the node sums
     from it). Only the state itself is sorted with the fluid: a projection step starts
     from u^n alone and recomputes every rate."""
     nb, rebuilt = maybe_rebuild(force_rebuild, pos, vel, rho, p, m, pid, (), (), pos_ref, nb, n,
-                                lo, hi, periodic, wall_on, wall_vel, corner_mode, h, skin,
-                                full)
+                                domain, h, skin, full)
     if rebuilt:
         rc = 2.0 * h + skin
+        lo, hi = domain.lo, domain.hi
         pos_all = nb[5]
         cells = row_members(pos_all, pos_all.shape[0], lo[0] - rc, lo[1] - rc, hi[0] + rc,
                            hi[1] + rc, rc)
@@ -63,12 +71,12 @@ def _maybe_rebuild(force_rebuild, pos, vel, rho, p, m, pid, pos_ref, nb, cells, 
 
 
 @numba.njit(cache=True)
-def project(pos, ustar, n, nb, nodes, cells, rc, ngx, ngy, dgx, dgy, lo, hi, px, py, h,
-            rho0, dt, solver, pg, qx, lx, qy, ly, omega, tol, max_iter, density_relax,
+def project(pos, ustar, n, nb, cells, rc, grid, lo, px, py, h, rho0, dt, density_relax,
             sph_divergence, on, tacc, t0):
     """Steps 2-3 for velocities ustar at pos (ghost arrays in nb already refreshed; the
-    particles by row of cells rc in ``cells`` = (rows, members)): the grid pressure pg of
-    (4.7); returns (iterations, residual, timer start)."""
+    particles by row of cells rc in ``cells`` = (rows, members)): the grid pressure
+    grid.pg of (4.7); returns (iterations, residual, timer start)."""
+    nodes, ngx, ngy, dgx, dgy, solver, pg, qx, lx, qy, ly, omega, tol, max_iter = grid
     pos_all = nb[5]
     ntot = pos_all.shape[0]
     rows, members = cells
@@ -113,13 +121,14 @@ def project(pos, ustar, n, nb, nodes, cells, rc, ngx, ngy, dgx, dgy, lo, hi, px,
 
 
 @numba.njit(cache=True)
-def grid_correction(pg, pos, n, ngx, ngy, dgx, dgy, lo, px, py, rho0, dt, corr):
+def grid_correction(grid, pos, n, lo, px, py, rho0, dt, corr):
     """The correction -dt/rho0 grad p of (4.5) as the grid's own face gradients (zero on
     wall faces: Neumann), interpolated bilinearly to the particles: exactly the discrete
     projection at the grid scale. (Cancelling the wall-adjacent node velocity on wall faces
     instead was tried: it feeds back on itself and grows step by step.)"""
+    ngx, ngy, dgx, dgy = grid.ngx, grid.ngy, grid.dgx, grid.dgy
     c = dt / rho0
-    gx, gy = face_gradient(pg, dgx, dgy, px, py)
+    gx, gy = face_gradient(grid.pg, dgx, dgy, px, py)
     gx *= -c
     gy *= -c
     bilinear(gx, lo[0], lo[1] + 0.5 * dgy, dgx, dgy, ngx if px else ngx + 1, ngy, px, py,
@@ -129,23 +138,25 @@ def grid_correction(pg, pos, n, ngx, ngy, dgx, dgy, lo, px, py, rho0, dt, corr):
 
 
 @numba.njit(cache=True)
-def _particle_pressure(pg, lo, dgx, dgy, ngx, ngy, px, py, pos, n, p):
+def _particle_pressure(grid, lo, px, py, pos, n, p):
     """Grid pressure interpolated bilinearly to the particles."""
     out = np.empty((n, 1))
-    bilinear(pg, lo[0] + 0.5 * dgx, lo[1] + 0.5 * dgy, dgx, dgy, ngx, ngy, px, py, pos, n,
-             out, 0)
+    dgx, dgy = grid.dgx, grid.dgy
+    bilinear(grid.pg, lo[0] + 0.5 * dgx, lo[1] + 0.5 * dgy, dgx, dgy, grid.ngx, grid.ngy, px,
+             py, pos, n, out, 0)
     p[:n] = out[:, 0]
 
 
 @numba.njit(cache=True)
-def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_v, pos_ref, nb, cells, lo, hi,
-             periodic, wall_on, wall_vel, corner_mode, force, has_force, h, nu, eta2,
-             viscous_form, rho0, skin, ke_max, nodes, ngx, ngy, dgx, dgy, solver, pg, qx, lx,
-             qy, ly, omega, tol, max_iter, density_relax, sph_divergence, shift_coef,
-             sph_gradient, p_back, buf, uniform_mass, refl, tacc):
-    """n_steps projection steps in place; wall reflections add to refl. Returns (nb, cells,
+def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_v, pos_ref, nb, cells, domain, phys,
+             skin, ke_max, grid, density_relax, sph_divergence, shift_coef, sph_gradient,
+             p_back, buf, refl, tacc):
+    """n_steps projection steps in place (domain, phys, grid: ``boundary.Domain``,
+    ``equations.Physics``, ``Grid``); wall reflections add to refl. Returns (nb, cells,
     status, steps, last iterations, last residual, cap hits)."""
     n = pos.shape[0]
+    lo, hi, periodic, wall_on, _, _ = domain
+    h, nu, eta2, viscous_form, rho0, force, has_force, uniform_mass = phys
     ustar = np.empty((n, 2))
     shift = np.zeros((n, 2))
     corr = np.zeros((n, 2))
@@ -155,11 +166,10 @@ def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_v, pos_ref, nb, cells, l
     for step in range(n_steps):
         on = step % timers.EVERY == 0
         t0 = timers.clock(on)
-        nb, cells = _maybe_rebuild(False, pos, vel, rho, p, m, pid, pos_ref, nb, cells, n, lo,
-                                   hi, periodic, wall_on, wall_vel, corner_mode, h, skin,
-                                   shift_coef > 0.0)
+        nb, cells = _maybe_rebuild(False, pos, vel, rho, p, m, pid, pos_ref, nb, cells, n,
+                                   domain, h, skin, shift_coef > 0.0)
         t0 = lap(on, tacc, NEIGHBOURS, t0)
-        refresh(pos, vel, rho, p, n, nb, lo, hi, wall_vel, corner_mode)
+        refresh(pos, vel, rho, p, n, nb, domain)
         # the kernel gradients are kept for the pressure pass (3.12) only where it follows
         # (f_mode is a compile-time constant: one call per mode)
         if sph_gradient:
@@ -175,26 +185,24 @@ def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_v, pos_ref, nb, cells, l
         for a in range(n):
             ustar[a, 0] = vel[a, 0] + dt * acc_v[a, 0]
             ustar[a, 1] = vel[a, 1] + dt * acc_v[a, 1]
-        refresh(pos, ustar, rho, p, n, nb, lo, hi, wall_vel, corner_mode)
-        iters, res, t0 = project(pos, ustar, n, nb, nodes, cells, 2.0 * h + skin, ngx, ngy,
-                                 dgx, dgy, lo, hi, px, py, h, rho0, dt, solver, pg, qx, lx,
-                                 qy, ly, omega, tol, max_iter, density_relax, sph_divergence,
-                                 on, tacc, t0)
-        if iters >= max_iter:
+        refresh(pos, ustar, rho, p, n, nb, domain)
+        iters, res, t0 = project(pos, ustar, n, nb, cells, 2.0 * h + skin, grid, lo, px, py, h,
+                                 rho0, dt, density_relax, sph_divergence, on, tacc, t0)
+        if iters >= grid.max_iter:
             caps += 1
         if sph_gradient:
             # (3.12) of the grid pressure at the particles, copied to the ghosts by (5.1),
             # gauged to p >= 0 (+ p_back): the symmetric form is free of the tensile
             # instability only for non-negative pressure, and its p_a + p_b sum then pushes
             # clustered particles apart (the projection itself fixes p up to a constant)
-            _particle_pressure(pg, lo, dgx, dgy, ngx, ngy, px, py, pos, n, p)
+            _particle_pressure(grid, lo, px, py, pos, n, p)
             p[:n] += p_back - p[:n].min()
-            refresh(pos, ustar, rho, p, n, nb, lo, hi, wall_vel, corner_mode)
+            refresh(pos, ustar, rho, p, n, nb, domain)
             pair_rates(nb, n, h, nu, eta2, viscous_form, False, False, True, None, drho, corr,
                        buf, F_LOAD, uniform_mass)
             corr *= dt
         else:
-            grid_correction(pg, pos, n, ngx, ngy, dgx, dgy, lo, px, py, rho0, dt, corr)
+            grid_correction(grid, pos, n, lo, px, py, rho0, dt, corr)
         t0 = lap(on, tacc, INTERACTIONS, t0)
         for a in range(n):
             vel[a, 0] = ustar[a, 0] + corr[a, 0]
@@ -212,7 +220,7 @@ def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_v, pos_ref, nb, cells, l
             if status != guard.OK:
                 return nb, cells, status, step + 1, iters, res, caps
         lap(on, tacc, OTHER, t0)
-    _particle_pressure(pg, lo, dgx, dgy, ngx, ngy, px, py, pos, n, p)
+    _particle_pressure(grid, lo, px, py, pos, n, p)
     return nb, cells, guard.OK, n_steps, iters, res, caps
 
 
@@ -250,23 +258,25 @@ def prime(sim):
     alone."""
     sim.nb, sim.node_cells = _maybe_rebuild(
         True, sim.pos, sim.vel, sim.rho, sim.p, sim.m, sim.pid, sim.pos_ref,
-        sim.nb, (np.zeros(1, np.int64), np.zeros(0, np.int64)), sim.n, sim.lo, sim.hi,
-        sim.periodic, sim.wall_on, sim.wall_vel, sim.corner_mode, sim.h, sim.skin,
-        full_list(sim.prm))
+        sim.nb, (np.zeros(1, np.int64), np.zeros(0, np.int64)), sim.n, sim.domain, sim.h,
+        sim.skin, full_list(sim.prm))
+
+
+def poisson_grid(sim):
+    """The run's ``Grid``, made afresh at each call: a checkpoint restores pg."""
+    return Grid(sim.grid_nodes, sim.ngx, sim.ngy, sim.dgx, sim.dgy, sim.solver, sim.pg,
+                *sim.spectral, sim.omega, sim.prm["poisson_tol"],
+                int(sim.prm["poisson_max_iter"]))
 
 
 def advance(sim, n_steps, dt):
     prm = sim.prm
     (sim.nb, sim.node_cells, status, done, sim.last_iters, sim.last_res, caps) = _advance(
         n_steps, dt, sim.pos, sim.vel, sim.rho, sim.p, sim.m, sim.pid, sim.acc_v,
-        sim.pos_ref, sim.nb, sim.node_cells, sim.lo, sim.hi, sim.periodic, sim.wall_on,
-        sim.wall_vel, sim.corner_mode, sim.force, sim.has_force, sim.h, sim.nu_visc, sim.eta2,
-        sim.viscous_form, sim.rho0, sim.skin, sim.ke_max, sim.grid_nodes, sim.ngx, sim.ngy,
-        sim.dgx, sim.dgy, sim.solver, sim.pg, *sim.spectral, sim.omega, prm["poisson_tol"],
-        int(prm["poisson_max_iter"]), prm["density_correction"],
-        prm["isph_divergence"] == "sph", prm["shifting"] * sim.scene.U,
-        prm["isph_gradient"] == "sph",
-        prm["background_pressure"] * sim.rho0 * sim.scene.U ** 2, sim.buf, sim.uniform_mass,
+        sim.pos_ref, sim.nb, sim.node_cells, sim.domain, sim.physics, sim.skin, sim.ke_max,
+        poisson_grid(sim), prm["density_correction"], prm["isph_divergence"] == "sph",
+        prm["shifting"] * sim.scene.U, prm["isph_gradient"] == "sph",
+        prm["background_pressure"] * sim.rho0 * sim.scene.U ** 2, sim.buf,
         sim.reflection_stats, sim.phase_time)
     sim.cap_hits += caps
     return status, done

@@ -9,8 +9,8 @@ import time
 import numpy as np
 
 from . import guard, isph, wcsph
-from .boundary import CORNER_LID, CORNER_PAPER
-from .equations import CLEARY, MORRIS, lattice_laplacian
+from .boundary import CORNER_LID, CORNER_PAPER, Domain
+from .equations import CLEARY, MORRIS, Physics, lattice_laplacian
 from .verlet import rebuild, refresh
 
 METHODS = {"wcsph": wcsph, "isph": isph}
@@ -50,6 +50,8 @@ class Simulation:
         self.hi = np.array([scene.L, scene.L])
         self.periodic = scene.periodic
         self.wall_on, self.wall_vel = scene.wall_arrays()
+        self.domain = Domain(self.lo, self.hi, self.periodic, self.wall_on, self.wall_vel,
+                             self.corner_mode)
         self.force = np.array(scene.force(self.nu) if scene.force else (0.0, 0.0), float)
         self.has_force = bool(np.any(self.force != 0.0))
         self.pos = pos
@@ -72,6 +74,13 @@ class Simulation:
         self.reflection_stats = np.zeros(4)   # guard.reflect: the wall safety net's record
         self.phase_time = np.zeros(4)      # sampled seconds per phase (timers.py)
         self.method.setup(self)
+
+    @property
+    def physics(self):
+        """The pair passes' constants (``equations.Physics``), made afresh at each call: a
+        checkpoint or ``load_state`` may change the mass."""
+        return Physics(self.h, self.nu_visc, self.eta2, self.viscous_form, self.rho0,
+                       self.force, self.has_force, self.uniform_mass)
 
     def time_step(self):
         """The paper's dt (dt_mode = paper, where the scene has one), else the CFL limits."""
@@ -109,8 +118,7 @@ class Simulation:
         """Bring the value arrays of the neighbour list (fluid rows and ghost images) up to
         the current fluid state. The step loops refresh them at the start of each step, so
         after a step they hold the state before it; diagnostics read them."""
-        refresh(self.pos, self.vel, self.rho, self.p, self.n, self.nb, self.lo, self.hi,
-                self.wall_vel, self.corner_mode)
+        refresh(self.pos, self.vel, self.rho, self.p, self.n, self.nb, self.domain)
 
     def load_state(self, pos, vel, rho, m=None):
         """Replace the fluid state by given particles (as many as this run has), e.g. a run
@@ -128,10 +136,8 @@ class Simulation:
 
     def build_lists(self):
         """Ghosts and neighbour lists of the current fluid state (``verlet.rebuild``)."""
-        self.nb = rebuild(self.pos, self.vel, self.rho, self.p, self.m, self.n, self.lo,
-                          self.hi, self.periodic, self.wall_on, self.wall_vel,
-                          self.corner_mode, 2.0 * self.h + self.skin,
-                          self.method.full_list(self.prm))
+        self.nb = rebuild(self.pos, self.vel, self.rho, self.p, self.m, self.n, self.domain,
+                          2.0 * self.h + self.skin, self.method.full_list(self.prm))
 
     def fluid_state(self):
         """Fluid arrays in the original particle order."""

@@ -17,11 +17,11 @@ from .neighbours import FULL, HALF, cell_order, neighbour_list
 
 
 @numba.njit(cache=True)
-def refresh(pos, vel, rho, p, n, nb, lo, hi, wall_vel, corner_mode):
+def refresh(pos, vel, rho, p, n, nb, domain):
     """Refresh the value arrays of the list nb (fluid rows and ghost images) from the fluid
-    state (pos, vel, rho, p), keeping its ghosts and pairs."""
-    update_ghosts(pos, vel, rho, p, n, nb[0], nb[1], nb[2], lo, hi, wall_vel, corner_mode,
-                  nb[5], nb[6], nb[7], nb[8], nb[9])
+    state (pos, vel, rho, p), keeping its ghosts and pairs (domain: ``boundary.Domain``)."""
+    update_ghosts(pos, vel, rho, p, n, nb[0], nb[1], nb[2], domain.lo, domain.hi,
+                  domain.wall_vel, domain.corner_mode, nb[5], nb[6], nb[7], nb[8], nb[9])
 
 
 @numba.njit(cache=True)
@@ -37,8 +37,8 @@ def moved_too_far(pos, pos_ref, n, half_skin):
 
 
 @numba.njit(cache=True)
-def maybe_rebuild(force_rebuild, pos, vel, rho, p, m, pid, more2, more1, pos_ref, nb, n, lo,
-                  hi, periodic, wall_on, wall_vel, corner_mode, h, skin, full):
+def maybe_rebuild(force_rebuild, pos, vel, rho, p, m, pid, more2, more1, pos_ref, nb, n,
+                  domain, h, skin, full):
     """(nb, rebuilt): a fresh ``rebuild`` when forced or due, with the fluid sorted by cell
     first (pos, vel, rho, p, m, pid and the method's per-particle arrays more2 (n, 2) and
     more1 (n,) permuted alike); else nb as it was."""
@@ -47,10 +47,10 @@ def maybe_rebuild(force_rebuild, pos, vel, rho, p, m, pid, more2, more1, pos_ref
         return nb, False
     # Positions are wrapped into the box only here: between rebuilds a particle may sit
     # just past a periodic edge, where its copies (built with fixed shifts) still match.
-    guard.wrap(pos, n, lo, hi, periodic)
-    sort_by_cell((pos, vel) + more2, (rho, p, m) + more1, pid, n, lo, hi, rc)  # pos_ref: reset
-    nb = rebuild(pos, vel, rho, p, m, n, lo, hi, periodic, wall_on, wall_vel, corner_mode, rc,
-                 full)
+    guard.wrap(pos, n, domain.lo, domain.hi, domain.periodic)
+    sort_by_cell((pos, vel) + more2, (rho, p, m) + more1, pid, n, domain.lo, domain.hi,
+                 rc)  # pos_ref: reset below
+    nb = rebuild(pos, vel, rho, p, m, n, domain, rc, full)
     pos_ref[:n] = pos[:n]
     return nb, True
 
@@ -71,14 +71,15 @@ def sort_by_cell(arrays2, arrays1, iarr, n, lo, hi, rc):
 
 
 @numba.njit(cache=True)
-def rebuild(pos, vel, rho, p, m, n, lo, hi, periodic, wall_on, wall_vel, corner_mode, rc,
-            full):
-    """Ghost list, value arrays for fluid + ghosts, and the fluid neighbour lists:
+def rebuild(pos, vel, rho, p, m, n, domain, rc, full):
+    """Ghost list, value arrays for fluid + ghosts (domain: ``boundary.Domain``), and the
+    fluid neighbour lists:
     (src, shift, mirror, start, idx, pos_all, vk_all, vv_all, rho_all, p_all, m_all,
     hstart, hidx, pr, fk, hmid); the full list (start, idx) is empty unless ``full``; the
     half list's rows hold the fluid partners first, its ghosts from hmid[i]; pr (fluid +
     ghosts) and fk (one per listed pair) are scratch of ``equations.pair_rates``."""
-    src, shift, mirror = make_ghosts(pos, n, lo, hi, periodic, wall_on, rc)
+    lo, hi = domain.lo, domain.hi
+    src, shift, mirror = make_ghosts(pos, n, lo, hi, domain.periodic, domain.wall_on, rc)
     ntot = n + src.shape[0]
     pos_all = np.empty((ntot, 2))
     vk_all = np.empty((ntot, 2))
@@ -89,8 +90,8 @@ def rebuild(pos, vel, rho, p, m, n, lo, hi, periodic, wall_on, wall_vel, corner_
     m_all[:n] = m[:n]
     for g in range(src.shape[0]):
         m_all[n + g] = m[src[g]]
-    update_ghosts(pos, vel, rho, p, n, src, shift, mirror, lo, hi, wall_vel, corner_mode,
-                  pos_all, vk_all, vv_all, rho_all, p_all)
+    update_ghosts(pos, vel, rho, p, n, src, shift, mirror, lo, hi, domain.wall_vel,
+                  domain.corner_mode, pos_all, vk_all, vv_all, rho_all, p_all)
     box = (lo[0] - rc, lo[1] - rc, hi[0] + rc, hi[1] + rc)
     if full:
         start, idx, mid = neighbour_list(pos_all, n, pos_all, ntot, *box, rc, FULL)

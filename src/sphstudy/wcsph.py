@@ -58,16 +58,15 @@ def _summation(rho, n, nb, h):
 
 
 @numba.njit(cache=True)
-def _prime(pos, vel, rho, p, m, pid, acc_p, acc_v, drho, pos_ref, nb, lo, hi, periodic,
-          wall_on, wall_vel, corner_mode, force, h, nu, eta2, viscous_form, rho0, c, gamma,
-          skin, full, diffusion, buf, uniform_mass):
+def _prime(pos, vel, rho, p, m, pid, acc_p, acc_v, drho, pos_ref, nb, domain, phys, c, gamma,
+           skin, full, diffusion, buf):
     """Rates at the initial state (a_p^0, a_v^0) and a fresh neighbour list."""
     n = pos.shape[0]
+    h, nu, eta2, viscous_form, rho0, force, _, uniform_mass = phys
     nb, _ = maybe_rebuild(True, pos, vel, rho, p, m, pid, (acc_p, acc_v), (drho,), pos_ref,
-                          nb, n, lo, hi, periodic, wall_on, wall_vel, corner_mode, h, skin,
-                          full)
+                          nb, n, domain, h, skin, full)
     tait(rho, p, n, rho0, c, gamma)
-    refresh(pos, vel, rho, p, n, nb, lo, hi, wall_vel, corner_mode)
+    refresh(pos, vel, rho, p, n, nb, domain)
     pair_rates(nb, n, h, nu, eta2, viscous_form, True, True, False, diffusion, drho, acc_v, buf,
                F_COMPUTE, uniform_mass)
     add_body_force(acc_v, n, force)
@@ -77,14 +76,16 @@ def _prime(pos, vel, rho, p, m, pid, acc_p, acc_v, drho, pos_ref, nb, lo, hi, pe
 
 
 @numba.njit(cache=True)
-def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_p, acc_v, drho, pos_ref, nb, lo, hi,
-            periodic, wall_on, wall_vel, corner_mode, force, has_force, h, nu, eta2,
-            viscous_form, rho0, c, gamma, skin, summation, full, rho_dev_max, ke_max, diffusion,
-            shift_coef, shift, buf, uniform_mass, refl, tacc):
+def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_p, acc_v, drho, pos_ref, nb, domain,
+             phys, c, gamma, skin, summation, full, rho_dev_max, ke_max, diffusion, shift_coef,
+             shift, buf, refl, tacc):
     """Take n_steps steps of size dt in place (with shifting, the particles then move down
-    the concentration gradient of x^n: ``equations.shift_particles``).
+    the concentration gradient of x^n: ``equations.shift_particles``); domain and phys:
+    ``boundary.Domain``, ``equations.Physics``.
     Returns (nb, status, steps_taken); wall reflections add to refl."""
     n = pos.shape[0]
+    lo, hi, periodic, wall_on, _, _ = domain
+    h, nu, eta2, viscous_form, rho0, force, has_force, uniform_mass = phys
     uh = np.empty((n, 2))
     xh = np.empty((n, 2))
     acc_new = np.empty((n, 2))
@@ -93,8 +94,7 @@ def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_p, acc_v, drho, pos_ref,
         on = step % timers.EVERY == 0
         t0 = timers.clock(on)
         nb, _ = maybe_rebuild(False, pos, vel, rho, p, m, pid, (acc_p, acc_v), (drho,),
-                              pos_ref, nb, n, lo, hi, periodic, wall_on, wall_vel,
-                              corner_mode, h, skin, full)
+                              pos_ref, nb, n, domain, h, skin, full)
         t0 = lap(on, tacc, NEIGHBOURS, t0)
         if shift_coef > 0.0:    # the list values are those of x^n (the last step's refresh)
             concentration_gradient(nb[5], nb[10], nb[8], n, nb[3], nb[4], h, shift)
@@ -103,7 +103,7 @@ def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_p, acc_v, drho, pos_ref,
                 uh[i, d] = vel[i, d] + half * (acc_p[i, d] + acc_v[i, d])
                 xh[i, d] = pos[i, d] + half * uh[i, d]
         t0 = lap(on, tacc, OTHER, t0)
-        refresh(xh, uh, rho, p, n, nb, lo, hi, wall_vel, corner_mode)
+        refresh(xh, uh, rho, p, n, nb, domain)
         if summation:
             pair_rates(nb, n, h, nu, eta2, viscous_form, False, True, False, None, drho, acc_v,
                        buf, F_COMPUTE, uniform_mass)
@@ -120,14 +120,14 @@ def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_p, acc_v, drho, pos_ref,
             shift_particles(pos, n, shift_coef * h * dt, shift)
         guard.reflect(pos, vel, n, lo, hi, wall_on, refl)
         if summation:
-            refresh(pos, vel, rho, p, n, nb, lo, hi, wall_vel, corner_mode)
+            refresh(pos, vel, rho, p, n, nb, domain)
             _summation(rho, n, nb, h)
         else:
             for i in range(n):
                 rho[i] += dt * drho[i]
         tait(rho, p, n, rho0, c, gamma)
         t0 = lap(on, tacc, OTHER, t0)
-        refresh(pos, vel, rho, p, n, nb, lo, hi, wall_vel, corner_mode)
+        refresh(pos, vel, rho, p, n, nb, domain)
         pair_rates(nb, n, h, nu, eta2, viscous_form, False, False, True, None, drho, acc_new,
                    buf, F_COMPUTE, uniform_mass)
         t0 = lap(on, tacc, INTERACTIONS, t0)
@@ -163,23 +163,23 @@ def ab_weights(levels, dt, h1, h2):
 
 @numba.njit(cache=True)
 def _advance_ab3(n_steps, dt, pos, vel, rho, p, m, pid, acc, drho, hist, ab_state, pos_ref,
-                 nb, lo, hi, periodic, wall_on, wall_vel, corner_mode, force, has_force, h,
-                 nu, eta2, viscous_form, rho0, c, gamma, skin, full, rho_dev_max, ke_max,
-                 diffusion, shift_coef, shift, buf, uniform_mass, refl, tacc):
+                 nb, domain, phys, c, gamma, skin, full, rho_dev_max, ke_max, diffusion,
+                 shift_coef, shift, buf, refl, tacc):
     """``_advance`` with the one-pass AB3 scheme (module docstring). hist holds the rates
     of the last two steps, ab_state = (stored levels, their two step sizes)."""
     n = pos.shape[0]
+    lo, hi, periodic, wall_on, _, _ = domain
+    h, nu, eta2, viscous_form, rho0, force, has_force, uniform_mass = phys
     status = guard.OK
     done = n_steps
     for step in range(n_steps):
         on = step % timers.EVERY == 0
         t0 = timers.clock(on)
         nb, _ = maybe_rebuild(False, pos, vel, rho, p, m, pid, (hist,), (), pos_ref,
-                              nb, n, lo, hi, periodic, wall_on, wall_vel, corner_mode, h,
-                              skin, full)
+                              nb, n, domain, h, skin, full)
         t0 = lap(on, tacc, NEIGHBOURS, t0)
         tait(rho, p, n, rho0, c, gamma)
-        refresh(pos, vel, rho, p, n, nb, lo, hi, wall_vel, corner_mode)
+        refresh(pos, vel, rho, p, n, nb, domain)
         if shift_coef > 0.0:
             concentration_gradient(nb[5], nb[10], nb[8], n, nb[3], nb[4], h, shift)
         pair_rates(nb, n, h, nu, eta2, viscous_form, True, True, True, diffusion, drho, acc, buf,
@@ -259,8 +259,7 @@ def setup(sim):
 
 def _state(sim):
     return (sim.pos, sim.vel, sim.rho, sim.p, sim.m, sim.pid, sim.acc_p, sim.acc_v, sim.drho,
-            sim.pos_ref, sim.nb, sim.lo, sim.hi, sim.periodic, sim.wall_on, sim.wall_vel,
-            sim.corner_mode, sim.force)
+            sim.pos_ref, sim.nb, sim.domain, sim.physics, sim.c, sim.prm["gamma"], sim.skin)
 
 
 def prime(sim):
@@ -270,33 +269,25 @@ def prime(sim):
         sim.hist = np.zeros((sim.n, HIST))
         sim.ab_state = np.zeros(3)
         sim.nb, _ = maybe_rebuild(True, sim.pos, sim.vel, sim.rho, sim.p, sim.m, sim.pid,
-                                  (sim.hist,), (), sim.pos_ref, sim.nb,
-                                  sim.n, sim.lo, sim.hi, sim.periodic, sim.wall_on,
-                                  sim.wall_vel, sim.corner_mode, sim.h, sim.skin,
-                                  full_list(sim.prm))
+                                  (sim.hist,), (), sim.pos_ref, sim.nb, sim.n, sim.domain,
+                                  sim.h, sim.skin, full_list(sim.prm))
         return
-    sim.nb = _prime(*_state(sim), sim.h, sim.nu_visc, sim.eta2, sim.viscous_form, sim.rho0, sim.c,
-                    sim.prm["gamma"], sim.skin, full_list(sim.prm), sim.diffusion, sim.buf,
-                    sim.uniform_mass)
+    sim.nb = _prime(*_state(sim), full_list(sim.prm), sim.diffusion, sim.buf)
 
 
 def advance(sim, n_steps, dt):
     """n_steps steps of dt; returns (guard status, steps taken)."""
-    common = (sim.h, sim.nu_visc, sim.eta2, sim.viscous_form, sim.rho0, sim.c, sim.prm["gamma"],
-              sim.skin)
+    common = (sim.domain, sim.physics, sim.c, sim.prm["gamma"], sim.skin)
+    rest = (sim.prm["rho_dev_max"], sim.ke_max, sim.diffusion, sim.shift_coef, sim.shift,
+            sim.buf, sim.reflection_stats, sim.phase_time)     # alike for both integrators
     full = full_list(sim.prm)
     if sim.integrator == "ab3":
         sim.nb, status, done = _advance_ab3(
             n_steps, dt, sim.pos, sim.vel, sim.rho, sim.p, sim.m, sim.pid, sim.acc_v, sim.drho,
-            sim.hist, sim.ab_state, sim.pos_ref, sim.nb, sim.lo, sim.hi, sim.periodic,
-            sim.wall_on, sim.wall_vel, sim.corner_mode, sim.force, sim.has_force, *common,
-            full, sim.prm["rho_dev_max"], sim.ke_max, sim.diffusion, sim.shift_coef, sim.shift,
-            sim.buf, sim.uniform_mass, sim.reflection_stats, sim.phase_time)
+            sim.hist, sim.ab_state, sim.pos_ref, sim.nb, *common, full, *rest)
     else:
-        sim.nb, status, done = _advance(
-            n_steps, dt, *_state(sim), sim.has_force, *common, sim.summation, full,
-            sim.prm["rho_dev_max"], sim.ke_max, sim.diffusion, sim.shift_coef, sim.shift,
-            sim.buf, sim.uniform_mass, sim.reflection_stats, sim.phase_time)
+        sim.nb, status, done = _advance(n_steps, dt, *_state(sim), sim.summation, full,
+                                        *rest)
     return status, done
 
 
