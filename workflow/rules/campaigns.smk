@@ -1,19 +1,14 @@
 # Studies beyond the paper (config `campaigns:`): one run file per point of each campaign,
 # a table and a figure per campaign. Targets: stability, time_vs_error, variants,
 # convergence, poiseuille (e.g. `snakemake --cores 2 stability`).
-from sphstudy.campaigns import campaign_runs, run_file, set_args
+from sphstudy.campaigns import set_args
 
-CAMPAIGNS = {c: campaign_runs(config, c) for c in config.get("campaigns") or {}}
 TABLES = {"stability": "stability.csv", "time_vs_error": "benchmarks/time_vs_error.csv",
           "variants": "variants.csv", "convergence": "convergence.csv",
           "poiseuille": "poiseuille.csv"}
 CAMPAIGN_FIGURES = {"stability": "stability_map", "time_vs_error": "time_vs_error",
                     "variants": "variants_ghia", "convergence": "convergence",
                     "poiseuille": "poiseuille_convergence"}
-
-
-def campaign_files(campaign):
-    return [run_file(config, campaign, name, run) for name, run in CAMPAIGNS[campaign].items()]
 
 
 if CAMPAIGNS:

@@ -4,14 +4,6 @@
 from sphstudy.campaigns import study_params
 from sphstudy.scenes import CAVITY
 
-REFERENCE = f"{RESULTS}/reference/cavity_fd.nc"
-
-
-def reference_files():
-    """[the reference] where the study has a cavity, else []: the summary, the figures and
-    the campaign tables compare the cavity runs with it."""
-    return [REFERENCE] if "cavity" in config["sweep"]["scenes"] else []
-
 
 rule reference:
     output:

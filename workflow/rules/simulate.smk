@@ -2,12 +2,6 @@
 from sphstudy.campaigns import set_args, study_params
 
 
-def run_files():
-    s = config["sweep"]
-    return expand(f"{RESULTS}/runs/{{scene}}/{{method}}_N{{n}}.nc", scene=s["scenes"],
-                  method=s["methods"], n=s["n"])
-
-
 rule simulate:
     output:
         f"{RESULTS}/runs/{{scene}}/{{method}}_N{{n}}.nc",

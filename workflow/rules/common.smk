@@ -1,0 +1,46 @@
+# What the rules share: the config's validation, and the run files each target needs.
+import sys
+
+from snakemake.utils import validate
+
+from sphstudy.campaigns import campaign_runs, run_file
+from sphstudy.config import schema_error, semantic_error
+
+SCHEMA = os.path.join(workflow.basedir, "workflow", "schemas", "config.schema.yaml")
+
+
+def config_error(message):
+    """Stop before any job with one line naming the key."""
+    sys.stderr.write(f"sphstudy config error: {message}\n")
+    sys.exit(1)
+
+
+try:
+    validate(config, SCHEMA)
+    _problem = semantic_error(config)
+except Exception:  # snakemake's message dumps the whole config: name the key instead
+    _problem = schema_error(config, SCHEMA) or "does not match the schema"
+if _problem:
+    config_error(_problem)
+
+RESULTS = config["results"]
+REFERENCE = f"{RESULTS}/reference/cavity_fd.nc"
+CAMPAIGNS = {c: campaign_runs(config, c) for c in config.get("campaigns") or {}}
+
+
+def run_files():
+    """The main study's runs: results/runs/{scene}/{method}_N{n}.nc."""
+    s = config["sweep"]
+    return expand(f"{RESULTS}/runs/{{scene}}/{{method}}_N{{n}}.nc", scene=s["scenes"],
+                  method=s["methods"], n=s["n"])
+
+
+def reference_files():
+    """[the reference] where the study has a cavity, else []: the summary, the figures and
+    the campaign tables compare the cavity runs with it."""
+    return [REFERENCE] if "cavity" in config["sweep"]["scenes"] else []
+
+
+def campaign_files(campaign):
+    """A campaign's run files (a point equal to an earlier run reuses that run's file)."""
+    return [run_file(config, campaign, name, run) for name, run in CAMPAIGNS[campaign].items()]
