@@ -171,3 +171,24 @@ def test_lists_without_skin_give_the_same_flow(method, opts):
     assert np.abs(va).max() > 1e-3                 # the flow has started
     assert np.allclose(va, vb, rtol=0, atol=1e-9 * np.abs(va).max())
     assert np.allclose(a.pos[np.argsort(a.pid)], b.pos[np.argsort(b.pid)], rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("integrator", ["ab3", "kdk"])
+def test_wcsph_steps_allocate_nothing_between_rebuilds(integrator):
+    """No per-step allocation in the WCSPH step loops (numba's NRT counters): a call of 21
+    steps allocates as much as a call of one step (its arguments and results), with no
+    list rebuild between (the paper's dt: a list serves ~80 steps at N = 400)."""
+    import numba.core.runtime._nrt_python as nrt
+    sim = _sim("wcsph", {"integrator": integrator}, steps=2)
+    counts = []
+    nrt.memsys_enable_stats()
+    try:
+        for steps in (1, 21):
+            ref = sim.pos_ref.copy()
+            before = nrt.memsys_get_stats_alloc()
+            sim.method.advance(sim, steps, sim.dt)
+            counts.append(nrt.memsys_get_stats_alloc() - before)
+            assert np.array_equal(sim.pos_ref, ref)      # no rebuild in between
+    finally:
+        nrt.memsys_disable_stats()
+    assert counts[0] > 0 and counts[1] == counts[0]
