@@ -95,6 +95,7 @@ _COMPARE = {">": operator.gt, ">=": operator.ge, "<": operator.lt, "<=": operato
 
 
 MAX_PARTICLES = 10 ** 7
+MAX_STEPS = 10 ** 10
 
 
 class ParameterError(ValueError):
@@ -208,15 +209,30 @@ def resolve(scene, method, n, params):
     return sc, side, prm
 
 
+def planned_steps(sim):
+    """(dt, the number of steps to t_end) of a new run: each interval between stopping times
+    in equal steps no longer than dt, as ``solver.integrate`` takes them. ParameterError if
+    that is more than MAX_STEPS."""
+    prm = sim.prm
+    dt = sim.time_step()
+    stops = schedule(prm["t_end"], prm["t_out"], prm["n_samples"])
+    steps = sum(steps_between(t0, t1, dt) for t0, t1 in zip((0.0, *stops[:-1]), stops))
+    if steps > MAX_STEPS:
+        source = {"dt": "dt", "paper": "dt_mode = paper", "cfl": "the CFL and viscous "
+                  "limits: cfl, visc_cfl, dt_factor, c_factor, Re"}[sim.dt_source()]
+        raise ParameterError(
+            f"t_end = {prm['t_end']:g} at dt = {dt:.3g} (from {source}) takes {steps:.2g} "
+            f"steps, more than {MAX_STEPS:.0e} (at a microsecond or more per step: over 3 "
+            f"hours)")
+    return dt, steps
+
+
 def plan(scene="couette", method="wcsph", n=1600, **params):
     """What ``run`` would do with these arguments, without running it: the time step, the
-    number of steps to t_end (each interval between stopping times in equal steps no longer
-    than dt, as ``solver.integrate`` takes them) and the run's scales."""
+    number of steps to t_end (``planned_steps``) and the run's scales."""
     sc, side, prm = resolve(scene, method, n, params)
     sim = Simulation(sc, method, side, prm)
-    sim.dt = sim.time_step()
-    stops = schedule(prm["t_end"], prm["t_out"], prm["n_samples"])
-    steps = sum(steps_between(t0, t1, sim.dt) for t0, t1 in zip((0.0, *stops[:-1]), stops))
+    sim.dt, steps = planned_steps(sim)
     out = {"scene": sc.name, "method": method, "n_particles": sim.n, "dt": sim.dt,
            "n_steps": steps, "t_end": prm["t_end"], "h": sim.h, "nu": sim.nu}
     if method == "wcsph":
@@ -242,6 +258,7 @@ def run(scene="couette", method="wcsph", n=1600, progress=False, checkpoint=None
         numba.set_num_threads(min(prm["threads"], numba.config.NUMBA_NUM_THREADS))
     cpu0, wall0 = time.process_time(), time.perf_counter()
     sim = Simulation(sc, method, side, prm)
+    planned_steps(sim)                          # refuse a run of more than MAX_STEPS
     rec = Recorder(sim)
     key = repr((sc.name, method, side, sorted(prm.items())))
     resumed = False

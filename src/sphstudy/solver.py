@@ -82,15 +82,24 @@ class Simulation:
         return Physics(self.h, self.nu_visc, self.eta2, self.viscous_form, self.rho0,
                        self.force, self.has_force, self.uniform_mass)
 
+    def dt_source(self):
+        """Where ``time_step`` takes dt from: "dt" (given), "paper" (dt_mode = paper, where
+        the scene has the paper's dt for this method) or "cfl" (the CFL and viscous limits)."""
+        if self.prm["dt"] is not None:
+            return "dt"
+        if (self.prm["dt_mode"] == "paper"
+                and self.scene.paper_dt.get(self.method_name) is not None):
+            return "paper"
+        return "cfl"
+
     def time_step(self):
-        """The paper's dt (dt_mode = paper, where the scene has one), else the CFL limits."""
-        prm = self.prm
-        if prm["dt"] is not None:
-            return prm["dt"]
-        paper = self.scene.paper_dt.get(self.method_name)
-        if prm["dt_mode"] == "paper" and paper is not None:
-            return paper
-        return prm["dt_factor"] * self.cfl_time_step()
+        """The time step from ``dt_source``."""
+        source = self.dt_source()
+        if source == "dt":
+            return self.prm["dt"]
+        if source == "paper":
+            return self.scene.paper_dt[self.method_name]
+        return self.prm["dt_factor"] * self.cfl_time_step()
 
     def verlet_skin(self, dt):
         """8 U dt within [skin_factor h, h/2]: a particle at the reference speed crosses half
