@@ -21,6 +21,7 @@ BAD = [
     (["--threads", "x"], "threads"),
     (["--set", "h_factor=0.5"], "h_factor must be >= 1"),
     (["--set", "n_samples=1e9"], "n_samples must be <= 1e+06"),
+    (["--set", "t_out=0.001,nan"], "t_out must be finite numbers"),
     (["--dt", "1e-300"], "(from dt) takes 2.5e+299 steps"),      # was a numba traceback
     (["--set", "Re=1e-12"], "(from the CFL and viscous limits"),  # ran on, ~8e14 steps
     (["--scene", "cavity", "--t-end", "1e6"], "(from dt_mode = paper)"),

@@ -129,9 +129,13 @@ def convert(key, value):
     if key == "t_out":
         items = value.split(",") if isinstance(value, str) else list(value)
         try:
-            return tuple(float(v) for v in items)
+            times = tuple(float(v) for v in items)
         except (TypeError, ValueError):
-            raise ParameterError(f"t_out must be numbers separated by commas, got {value!r}")
+            times = (math.nan,)
+        if not all(math.isfinite(t) for t in times):
+            raise ParameterError(f"t_out must be finite numbers separated by commas, got "
+                                 f"{value!r}")
+        return times
     try:
         number = float(value)
     except (TypeError, ValueError):
