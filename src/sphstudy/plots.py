@@ -8,9 +8,11 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib.ticker import LogFormatterSciNotation, LogLocator, NullFormatter  # noqa: E402
 
 from .diagnostics import STEADY_WINDOW, steady_indicator  # noqa: E402
 from .reference import ghia  # noqa: E402
+from .scenes import SCENES  # noqa: E402
 
 
 def _label(ds):
@@ -273,6 +275,10 @@ def time_vs_error(df, runs):
             t, e = m["cpu_time_s"].to_numpy(float), err(m).to_numpy(float)
             for mode, mk in (("paper", "o"), ("cfl", "^")):
                 sel = (m["dt_mode"] == mode).to_numpy()
+                if not sel.any():
+                    continue
+                if mode == "paper" and method not in SCENES[scene].paper_dt:
+                    mode = "cfl (the paper gives no dt)"      # paper mode takes the CFL dt
                 ax.scatter(t[sel], e[sel], c=colour, marker=mk, s=50,
                            label=f"{method.upper()} dt {mode}")
                 for ti, ei, n in zip(t[sel], e[sel], m["n_particles"][sel]):
@@ -281,6 +287,10 @@ def time_vs_error(df, runs):
             front = _pareto(t, e)
             ax.step(t[front], e[front], where="post", c=colour, lw=1)
         ax.set_xscale("log"), ax.set_yscale("log")
+        # ticks at 1, 2, 5 x 10^k, labelled: the minor labels of a short log axis overlap
+        ax.xaxis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
+        ax.xaxis.set_major_formatter(LogFormatterSciNotation(labelOnlyBase=False))
+        ax.xaxis.set_minor_formatter(NullFormatter())
         ax.set_xlabel("CPU time to t_end [s] (one thread)"), ax.set_ylabel(label)
         ax.set_title(f"{scene}: time against error (lines: Pareto fronts)")
         ax.legend(fontsize=7)
