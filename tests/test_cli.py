@@ -100,6 +100,8 @@ def test_good_run_writes_annotated_netcdf(tmp_path):
                 "c", "cpu_time_s", "wall_time_s", "status", "sphstudy_version"):
         assert key in ds.attrs, key
     assert ds.attrs["status"] == "completed" and ds.attrs["n_particles"] == 256
+    import sphstudy
+    assert ds.attrs["sphstudy_source"] == sphstudy.source_digest()     # which code made it
     # the one line it prints ends with the scene's headline result, as written
     assert r.stdout.strip().endswith(f"max_error {ds.attrs['max_error']:.3g}"), r.stdout
     # --dry-run foretells the step count and dt, writes nothing, and needs no --out

@@ -10,16 +10,22 @@ import numba
 __version__ = "0.1.0"
 
 
+def source_digest():
+    """The first 12 hex digits of the SHA-1 of the package's source files (names and
+    contents): which code made a result (every output file records it as
+    ``sphstudy_source``), finer than the version number."""
+    digest = hashlib.sha1()
+    for path in sorted(Path(__file__).parent.glob("*.py")):
+        digest.update(path.name.encode())
+        digest.update(path.read_bytes())
+    return digest.hexdigest()[:12]
+
+
 def _numba_cache_dir():
     """A numba cache directory keyed by the package's source: numba checks only the
     timestamp of the file that defines a cached function, so a function compiled against
     an older version of a callee in another module would keep running the old callee."""
-    here = Path(__file__).parent
-    digest = hashlib.sha1()
-    for path in sorted(here.glob("*.py")):
-        digest.update(path.name.encode())
-        digest.update(path.read_bytes())
-    return str(here / "__pycache__" / f"numba-{digest.hexdigest()[:12]}")
+    return str(Path(__file__).parent / "__pycache__" / f"numba-{source_digest()}")
 
 
 def _prune_numba_caches(current, keep=2, age_s=86400.0):
@@ -42,4 +48,4 @@ if "NUMBA_CACHE_DIR" not in os.environ:
 
 from .run import run  # noqa: E402
 
-__all__ = ["run", "__version__"]
+__all__ = ["run", "source_digest", "__version__"]

@@ -153,7 +153,6 @@ def solve(m=256, re=1000.0, t_end=55.0, sample_dt=0.5, out_every=5.0):
                "steady_indicator_final": float(indicator[-1])})
     if tabulated(re):
         ds.attrs.update(ghia_errors(ds, re))
-    ds.attrs.update(versions(), scipy_version=scipy.__version__,
-                    wall_time_s=time.perf_counter() - start)
+    ds.attrs.update(versions(), wall_time_s=time.perf_counter() - start)
     ds["kinetic_energy"].attrs["long_name"] = "kinetic energy of the flow, 1/2 int |u|^2 dA"
     return annotate(ds)

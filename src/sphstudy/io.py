@@ -35,10 +35,15 @@ VARIABLES = {
 
 
 def versions():
-    """The versions every output file records: sphstudy, NumPy, Python."""
-    from . import __version__
-    return {"sphstudy_version": __version__, "numpy_version": np.__version__,
-            "python_version": platform.python_version()}
+    """What every output file records of the code that made it: sphstudy's version and
+    source digest (``sphstudy.source_digest``), NumPy, SciPy, numba and Python."""
+    import numba
+    import scipy
+
+    from . import __version__, source_digest
+    return {"sphstudy_version": __version__, "sphstudy_source": source_digest(),
+            "numpy_version": np.__version__, "scipy_version": scipy.__version__,
+            "numba_version": numba.__version__, "python_version": platform.python_version()}
 
 
 def annotate(ds):

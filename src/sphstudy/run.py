@@ -296,7 +296,7 @@ def run(scene="couette", method="wcsph", n=1600, progress=False, checkpoint=None
         "dx": sim.dx, "nu": sim.nu, "Re": prm["Re"], "U": sc.U, "L": sc.L,
         "cpu_time_s": time.process_time() - cpu0, "wall_time_s": time.perf_counter() - wall0,
         "loop_wall_time_s": loop_s, "status": sim.status, **versions(),
-        "numba_version": numba.__version__, "threads": numba.get_num_threads(),
+        "threads": numba.get_num_threads(),
         "description": sc.description, "resumed": str(resumed),
         "stopped_at_steady": getattr(sim, "stopped_steady_at", -1.0),
         "variant": prm["variant"],
