@@ -79,7 +79,7 @@ def particle_ghia_errors(d):
     import xarray as xr
 
     from sphstudy import diagnostics
-    from sphstudy.run import resolve
+    from sphstudy.params import resolve
     from sphstudy.solver import Simulation
 
     n = len(d["x"])

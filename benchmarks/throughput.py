@@ -25,7 +25,7 @@ import pandas as pd
 
 import sphstudy
 from sphstudy.io import atomic
-from sphstudy.run import resolve
+from sphstudy.params import resolve
 from sphstudy.solver import Simulation
 
 _cli = argparse.ArgumentParser(description="Throughput of the cavity step loops.")
@@ -40,7 +40,7 @@ THREADS, REPEATS = ARGS.threads, ARGS.repeats
 CAVITY_STEPS = """
 import sys, time
 import sphstudy
-from sphstudy.run import resolve
+from sphstudy.params import resolve
 from sphstudy.solver import Simulation
 sc, side, prm = resolve("cavity", "wcsph", 3600, {})
 sim = Simulation(sc, "wcsph", side, prm)

@@ -74,7 +74,7 @@ def test_stop_at_steady_ends_the_run_and_says_so():
 def test_load_state_reproduces_the_runs_final_profiles():
     """A run file's final particles loaded into a new Simulation (how the benchmarks load
     developed flows and foreign particle sets) give the run's own final centrelines."""
-    from sphstudy.run import resolve
+    from sphstudy.params import resolve
     from sphstudy.solver import Simulation
     ds = sphstudy.run("cavity", "wcsph", 400, t_end=0.5, dt_mode="cfl", n_samples=2)
     sc, side, prm = resolve("cavity", "wcsph", 400, {})

@@ -42,7 +42,7 @@ def test_bad_input(tmp_path, args, name):
 def test_every_numeric_parameter_has_its_range():
     """No number goes unchecked: RANGES covers every numeric parameter, and its edges hold
     (eta2 = 0 divides by zero at a wall, SOR diverges for omega >= 2)."""
-    from sphstudy.run import BOOLEAN, CHOICES, DEFAULTS, RANGES, ParameterError, convert
+    from sphstudy.params import BOOLEAN, CHOICES, DEFAULTS, RANGES, ParameterError, convert
     numeric = set(DEFAULTS) - set(CHOICES) - BOOLEAN - {"t_out", "variant"}
     assert numeric == set(RANGES)
     for key, value in [("eta2_factor", 0), ("sor_omega", 2), ("sor_omega", -0.1),
@@ -56,7 +56,7 @@ def test_every_numeric_parameter_has_its_range():
 def test_params_lists_every_parameter_as_set_takes_it():
     """`sphstudy params` names every parameter once, with a meaning, and its default in the
     form --set takes back unchanged."""
-    from sphstudy.run import DEFAULTS, convert
+    from sphstudy.params import DEFAULTS, convert
     r = subprocess.run([sys.executable, "-m", "sphstudy.cli", "params"], capture_output=True,
                        text=True)
     assert r.returncode == 0 and r.stderr == ""

@@ -4,7 +4,7 @@ import pytest
 
 import sphstudy
 from sphstudy.equations import acoustic_dt_limit
-from sphstudy.run import ParameterError
+from sphstudy.params import ParameterError
 from sphstudy.wcsph import AB3_IMAG_LIMIT, AB3_REAL_LIMIT, ab_weights
 
 

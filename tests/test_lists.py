@@ -10,7 +10,7 @@ from sphstudy.equations import F_COMPUTE, F_LOAD, F_STORE, kernel_sums, pair_rat
 from sphstudy.kernel import SIGMA
 from sphstudy.neighbours import FULL, HALF, POINTS, cell_order, neighbour_list, row_members
 from sphstudy.poisson import grid_sums
-from sphstudy.run import resolve
+from sphstudy.params import resolve
 from sphstudy.solver import Simulation
 
 LISTS = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])

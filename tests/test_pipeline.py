@@ -93,7 +93,7 @@ BAD = {
 
 
 def test_campaign_n_is_checked_like_the_command_line_and_named_as_an_int():
-    """The config and the campaigns check n with run.particle_side, as `sphstudy run` does;
+    """The config and the campaigns check n with params.particle_side, as `sphstudy run` does;
     a campaign's 400.0 or "1600" names the same run file as 400 or 1600."""
     from sphstudy.campaigns import campaign_runs
     cfg = _merge(yaml.safe_load((ROOT / "config.yaml").read_text()),

@@ -82,7 +82,7 @@ def test_projected_face_velocity_is_divergence_free():
 
 def _isph_at_rest(scene, n):
     """An ISPH simulation of ``scene`` on its initial lattice, lists built."""
-    from sphstudy.run import resolve
+    from sphstudy.params import resolve
     from sphstudy.solver import Simulation
     sc, side, prm = resolve(scene, "isph", n, {})
     sim = Simulation(sc, "isph", side, prm)

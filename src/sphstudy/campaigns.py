@@ -15,7 +15,7 @@ study (or of an earlier campaign) reuses that run's file.
 """
 import itertools
 
-from .run import DEFAULTS, ParameterError, convert, particle_side
+from .params import DEFAULTS, ParameterError, convert, particle_side
 from .scenes import SCENES
 from .solver import METHODS
 

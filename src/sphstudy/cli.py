@@ -6,7 +6,7 @@ import argparse
 import os
 import sys
 
-from .run import ParameterError
+from .params import ParameterError
 
 # The scene's headline results, printed after a run when its summary has them
 HEADLINE = ("max_error", "ghia_u_rms", "ghia_v_rms", "steady_indicator_final")
@@ -58,9 +58,9 @@ def _shown(value):
 
 
 def list_params():
-    """``sphstudy params``: the parameter table of run.PARAMETERS."""
+    """``sphstudy params``: the parameter table of params.PARAMETERS."""
     import textwrap
-    from .run import PARAMETERS, allowed
+    from .params import PARAMETERS, allowed
     text = "".join(f"{key}={_shown(default)}  ({allowed(key)})\n"
                    + textwrap.fill(meaning, 88, initial_indent="    ",
                                    subsequent_indent="    ") + "\n"
@@ -153,7 +153,8 @@ def main(argv=None):
     if args.out is None:
         return _fail("--out is required (or --dry-run)")
     from . import checkpoint
-    from .run import Interrupted, resolve, run
+    from .params import resolve
+    from .run import Interrupted, run
     ckpt = checkpoint.path_for(args.out)
     use_ckpt = args.resume or args.checkpoint_every is not None
     if use_ckpt and not args.resume and os.path.exists(ckpt):

@@ -5,7 +5,7 @@ cannot say. Every failure is one line naming the key."""
 import jsonschema
 import yaml
 
-from .run import ParameterError, convert, particle_side
+from .params import ParameterError, convert, particle_side
 
 TOP_LEVEL_ONLY = ("t_end", "t_out", "dt", "dt_mode", "threads", "poisson_solver")
 

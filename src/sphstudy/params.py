@@ -1,0 +1,204 @@
+"""The run parameters: their one table (default, meaning; ``sphstudy params`` prints it),
+what each accepts, and their validation (one ``ParameterError`` naming the key)."""
+import difflib
+import math
+import operator
+
+from .scenes import SCENES
+from .solver import CORNERS, METHODS, VISCOUS
+
+# Every parameter: (default, meaning). The defaults are the paper's scheme. h/dx is not
+# stated in the paper; 2.0 reproduces its Couette density RMS (~0.7 permil, Fig. 5) -- see
+# docs/architecture.md for the measurements behind it. `sphstudy params` prints this table.
+PARAMETERS = {
+    "h_factor": (2.0, "smoothing length h / particle spacing dx"),
+    "c_factor": (10.0, "WCSPH sound speed c / U (paper: c >= 10 max|u|)"),
+    "gamma": (7.0, "Tait exponent of (4.1)"),
+    "rho0": (1.0, "reference density"),
+    "eta2_factor": (0.01, "eta^2 / h^2 in the viscous term (3.13)"),
+    "viscous": ("cleary", "viscous term: cleary, (3.13) of the paper; morris, Morris et al. "
+                          "(1997)"),
+    "viscous_normalise": (False, "scale the viscous operator to be exact for quadratics on "
+                                 "the lattice"),
+    "density": ("continuity", "WCSPH density: continuity (3.8) or summation (3.9)"),
+    "integrator": ("auto", "WCSPH: kdk (two pair passes per step), ab3 (one), auto (ab3 "
+                           "where stable with margin 2, e.g. the paper's cavity dt; else kdk)"),
+    "corner": ("paper", "velocity of the corner images: paper, (5.2) as printed; lid, exact "
+                        "on the moving lid"),
+    "Re": (None, "Reynolds number (None: the scene's)"),
+    "t_end": (None, "end time (None: the scene's)"),
+    "t_out": (None, "profile output times, comma-separated (None: the scene's); t_end is "
+                    "always one"),
+    "dt": (None, "fixed time step; overrides dt_mode"),
+    "dt_mode": ("paper", "paper (the paper's dt where it gives one, else cfl) or cfl"),
+    "dt_factor": (1.0, "dt / the CFL dt, in cfl mode"),
+    "cfl": (0.25, "dt <= cfl h / (c + U) (WCSPH) or cfl h / U (ISPH)"),
+    "visc_cfl": (None, "dt <= visc_cfl h^2 / nu (None: the viscous operator's, 0.03 or "
+                       "0.125)"),
+    "skin_factor": (0.05, "Verlet skin / h (speed only: results do not depend on it)"),
+    "n_samples": (100, "time-series samples between 0 and t_end"),
+    "poisson_solver": ("spectral", "ISPH grid solver: spectral (exact, fast) or sor (the "
+                                   "paper's iterative one)"),
+    "poisson_tol": (1e-6, "SOR relative-residual tolerance"),
+    "poisson_max_iter": (20000, "SOR iteration cap (hits are counted in poisson_cap_hits)"),
+    "sor_omega": (0.0, "SOR over-relaxation (0: the optimum for the grid)"),
+    "delta": (0.0, "WCSPH delta-SPH density diffusion coefficient (0.1 typical; 0: off)"),
+    "shifting": (0.0, "particle shifting, D = shifting h U dt (2 typical; 0: off)"),
+    "density_correction": (0.0, "ISPH Pozorski-Wawrenczuk density source, relaxation per "
+                                "step (0: off)"),
+    "isph_divergence": ("sph", "ISPH source of (4.7): sph, (3.8) at the nodes over fluid and "
+                               "ghosts; grid, face balance of Shepard node velocities"),
+    "isph_gradient": ("sph", "ISPH correction (4.5): sph, (3.12) of p; grid, the grid's face "
+                             "gradients"),
+    "background_pressure": (0.0, "ISPH with the sph gradient: p_b / (rho0 U^2) added above "
+                                 "min p"),
+    "grid_factor": (0.5, "Poisson grid nodes per side / particles per side (0.5: N/4 nodes)"),
+    "rho_dev_max": (0.2, "guard: the run stops once |rho/rho0 - 1| exceeds this (WCSPH)"),
+    "ke_factor": (4.0, "guard: the run stops once E exceeds this times M U^2 / 2"),
+    "stop_at_steady": (0.0, "end at the first sample where the steady-state indicator (the "
+                            "slope of E over the last 10 % of t_end, over E) is below this "
+                            "(0: run to t_end)"),
+    "threads": (0, "numba threads (0: all cores)"),
+    "variant": ("paper", "name of the option set (a label in the output, no physics)"),
+}
+DEFAULTS = {key: default for key, (default, _) in PARAMETERS.items()}
+BOOLEAN = {"viscous_normalise"}
+CHOICES = {"viscous": tuple(VISCOUS), "density": ("continuity", "summation"),
+           "corner": tuple(CORNERS), "dt_mode": ("paper", "cfl"),
+           "poisson_solver": ("spectral", "sor"), "isph_divergence": ("grid", "sph"),
+           "isph_gradient": ("grid", "sph"), "integrator": ("auto", "kdk", "ab3")}
+INTEGER = {"n_samples", "poisson_max_iter", "threads"}
+_POSITIVE = ((">", 0, ""),)
+_NONNEGATIVE = ((">=", 0, ""),)
+# The bounds of every numeric parameter: (comparison, value, why), the reason given where
+# the bound is more than a sign
+RANGES = {
+    **dict.fromkeys(("c_factor", "gamma", "rho0", "Re", "t_end", "dt", "dt_factor", "cfl",
+                     "visc_cfl", "skin_factor", "poisson_tol", "grid_factor", "rho_dev_max",
+                     "ke_factor", "poisson_max_iter"), _POSITIVE),
+    **dict.fromkeys(("background_pressure", "stop_at_steady", "delta", "shifting",
+                     "density_correction", "threads"), _NONNEGATIVE),
+    "eta2_factor": ((">", 0, "(3.13) divides by r^2 + eta^2, and r = 0 at a wall"),),
+    "h_factor": ((">=", 1, "below h = dx the support 2h holds almost no neighbours"),),
+    "n_samples": ((">=", 1, ""), ("<=", 10 ** 6, "each sample ends a step and stores a row")),
+    "sor_omega": ((">=", 0, ""), ("<", 2, "0 takes the optimum; SOR diverges for 2 and above")),
+}
+_COMPARE = {">": operator.gt, ">=": operator.ge, "<": operator.lt, "<=": operator.le}
+
+
+MAX_PARTICLES = 10 ** 7
+
+
+class ParameterError(ValueError):
+    """Bad input; the message names the parameter."""
+
+
+def convert(key, value):
+    """Parse a --set string (or check a Python value) for parameter ``key``."""
+    if key not in DEFAULTS:
+        close = difflib.get_close_matches(str(key), DEFAULTS, n=3)
+        hint = f"did you mean {' or '.join(close)}? " if close else ""
+        raise ParameterError(f"unknown parameter '{key}' ({hint}sphstudy params lists "
+                             "them all)")
+    if key == "variant":
+        if not (isinstance(value, str) and value.replace("_", "").isalnum()):
+            raise ParameterError(f"variant must be a name of letters, digits and _, got {value!r}")
+        return value
+    if key in CHOICES:
+        if value not in CHOICES[key]:
+            raise ParameterError(f"{key} must be one of {', '.join(CHOICES[key])}, got {value!r}")
+        return value
+    if key in BOOLEAN:
+        text = str(value).lower()
+        if text not in ("true", "false", "1", "0", "yes", "no"):
+            raise ParameterError(f"{key} must be true or false, got {value!r}")
+        return text in ("true", "1", "yes")
+    if value is None or (isinstance(value, str) and value.lower() == "none"):
+        if DEFAULTS[key] is None:
+            return None
+        raise ParameterError(f"{key} needs a value")
+    if key == "t_out":
+        items = value.split(",") if isinstance(value, str) else list(value)
+        try:
+            times = tuple(float(v) for v in items)
+        except (TypeError, ValueError):
+            times = (math.nan,)
+        if not all(math.isfinite(t) for t in times):
+            raise ParameterError(f"t_out must be finite numbers separated by commas, got "
+                                 f"{value!r}")
+        return times
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{key} must be a number, got {value!r}")
+    if isinstance(value, bool) or not math.isfinite(number):
+        raise ParameterError(f"{key} must be a finite number, got {value!r}")
+    if key in INTEGER:
+        if number != int(number):
+            raise ParameterError(f"{key} must be an integer, got {value!r}")
+        number = int(number)
+    for op, bound, why in RANGES[key]:
+        if not _COMPARE[op](number, bound):
+            reason = f" ({why})" if why else ""
+            raise ParameterError(f"{key} must be {op} {bound:g}{reason}, got {value!r}")
+    return number
+
+
+def allowed(key):
+    """What parameter ``key`` accepts, in words (``sphstudy params``)."""
+    if key in CHOICES:
+        return " | ".join(CHOICES[key])
+    if key in BOOLEAN:
+        return "true | false"
+    if key == "t_out":
+        return "numbers, comma-separated"
+    if key == "variant":
+        return "letters, digits and _"
+    bounds = ", ".join(f"{op} {bound:g}" for op, bound, _ in RANGES[key])
+    kind = "integer" if key in INTEGER else "number"
+    return f"{kind} {bounds}" + (" or none" if DEFAULTS[key] is None else "")
+
+
+def particle_side(n):
+    """Particles per side of the n-particle lattice; ParameterError unless n is a perfect
+    square from 16 to MAX_PARTICLES (the command line, the config and the campaigns all
+    check n here)."""
+    if isinstance(n, bool) or (isinstance(n, float) and not n.is_integer()):
+        raise ParameterError(f"n must be an integer, got {n!r}")
+    try:
+        n = int(n)
+    except (TypeError, ValueError):
+        raise ParameterError(f"n must be an integer, got {n!r}")
+    side = math.isqrt(n) if n >= 0 else 0
+    if n < 16 or side * side != n:
+        raise ParameterError(f"n must be a perfect square >= 16, got {n}")
+    if n > MAX_PARTICLES:
+        raise ParameterError(f"n must be <= {MAX_PARTICLES:.0e} (each particle takes ~1 kB "
+                             f"and ~0.2-0.7 us of one core per step), got {n}")
+    return side
+
+
+def resolve(scene, method, n, params):
+    """Validated (scene object, particles per side, full parameter dict)."""
+    if scene not in SCENES:
+        raise ParameterError(f"unknown scene '{scene}' (known: {', '.join(SCENES)})")
+    if method not in METHODS:
+        raise ParameterError(f"unknown method '{method}' (known: {', '.join(METHODS)})")
+    side = particle_side(n)
+    sc = SCENES[scene]
+    prm = dict(DEFAULTS)
+    for key, value in params.items():
+        prm[key] = convert(key, value)
+    prm["Re"] = prm["Re"] or sc.Re
+    prm["t_end"] = prm["t_end"] or sc.t_end
+    t_out = prm["t_out"] if prm["t_out"] is not None else sc.t_out
+    t_out = tuple(t for t in t_out if t <= prm["t_end"] + 1e-12)
+    if prm["t_out"] is not None and len(t_out) < len(prm["t_out"]):
+        raise ParameterError(f"t_out must not exceed t_end = {prm['t_end']:g}")
+    if any(t < 0 for t in t_out):
+        raise ParameterError("t_out must be >= 0")
+    prm["t_out"] = tuple(sorted(set(t_out) | {prm["t_end"]}))
+    if prm["integrator"] == "ab3" and prm["density"] == "summation":
+        raise ParameterError("integrator=ab3 needs density=continuity (summation density "
+                             "is a function of the positions, not a rate to integrate)")
+    return sc, side, prm
