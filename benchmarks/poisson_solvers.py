@@ -3,17 +3,27 @@ solver, the Poisson share of the ISPH step, and the speed-up over SOR at the def
 tolerance. Usage: python benchmarks/poisson_solvers.py [N] [steps] [threads]
 Writes results/benchmarks/poisson_solvers.csv.
 """
-import sys
+import argparse
 
 import numpy as np
 import pandas as pd
 
 import sphstudy
 from sphstudy.io import atomic
+from sphstudy.params import ParameterError, particle_side
 
-N = int(sys.argv[1]) if len(sys.argv) > 1 else 3600
-STEPS = int(sys.argv[2]) if len(sys.argv) > 2 else 200
-THREADS = int(sys.argv[3]) if len(sys.argv) > 3 else 1
+_cli = argparse.ArgumentParser(description=__doc__.split("Usage")[0].strip())
+_cli.add_argument("n", nargs="?", type=int, default=3600, help="particles (default 3600)")
+_cli.add_argument("steps", nargs="?", type=int, default=200, help="ISPH steps (default 200)")
+_cli.add_argument("threads", nargs="?", type=int, default=1, help="numba threads (default 1)")
+ARGS = _cli.parse_args()
+if ARGS.steps < 1 or ARGS.threads < 1:
+    _cli.error("steps and threads must be >= 1")
+try:
+    particle_side(ARGS.n)
+except ParameterError as err:
+    _cli.error(str(err))
+N, STEPS, THREADS = ARGS.n, ARGS.steps, ARGS.threads
 DT = 3.25e-3
 
 
