@@ -94,10 +94,22 @@ def particle_ghia_errors(d):
     return e["ghia_u_rms"], e["ghia_v_rms"]
 
 
+def parse_ours(spec, tf):
+    """(method, N, parameters) of an --ours entry, checked as ``sphstudy run`` checks them
+    (ParameterError naming the fault) before any run, PySPH's included, starts."""
+    from sphstudy.params import ParameterError, resolve
+    words = spec.split()
+    if len(words) < 2 or any("=" not in s for s in words[2:]):
+        raise ParameterError(f"--ours {spec!r}: expected 'method N key=value ...'")
+    method, n, *sets = words
+    params = dict(s.split("=", 1) for s in sets)
+    resolve("cavity", method, n, {**params, "t_end": tf})
+    return method, n, params
+
+
 def run_ours(spec, tf, threads):
     import sphstudy
-    method, n, *sets = spec.split()
-    params = dict(s.split("=", 1) for s in sets)
+    method, n, params = parse_ours(spec, tf)
     # compile (or load from the disk cache) the loops this configuration takes, untimed
     sphstudy.run("cavity", method, 400, **{"dt_mode": "cfl", **params, "t_end": 0.01,
                                           "n_samples": 1})
@@ -118,11 +130,19 @@ def main():
     ap.add_argument("--ours", action="append",
                     default=None, help='"method N key=value ..." (repeatable)')
     args = ap.parse_args()
+    if args.threads < 1 or not args.tf > 0:
+        ap.error("--threads must be >= 1 and --tf > 0")
     # default: the variant isph_best of config.yaml at its CFL step on N = 1600 (the fastest
     # configuration of the study no worse than PySPH in u and v) and at the paper's on 3600
     # (the study's most accurate cavity)
     best = "isph_gradient=grid shifting=2 h_factor=1.5 viscous=morris viscous_normalise=true"
     ours = args.ours or [f"isph 1600 {best} dt_mode=cfl", f"isph 3600 {best}"]
+    from sphstudy.params import ParameterError
+    for spec in ours:
+        try:
+            parse_ours(spec, args.tf)
+        except ParameterError as err:
+            ap.error(str(err))
     rows = []
     csv = ROOT / "results" / "benchmarks" / "peer.csv"
     if args.skip_peer and csv.exists():
