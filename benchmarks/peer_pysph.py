@@ -147,6 +147,9 @@ def main():
     csv = ROOT / "results" / "benchmarks" / "peer.csv"
     if args.skip_peer and csv.exists():
         old = pd.read_csv(csv)
+        if "t_end" in old and not (old["t_end"] == args.tf).all():
+            ap.error(f"--tf {args.tf:g} with --skip-peer: the kept PySPH row ran to "
+                     f"t = {old['t_end'].iloc[0]:g}, so the times would not compare")
         for _, r in old[old["code"].str.startswith("PySPH")].iterrows():
             rows.append({k: r[k] for k in ("code", "wall_s", "ghia_u_rms", "ghia_v_rms",
                                            "status")})
