@@ -121,12 +121,12 @@ def convert(key, value):
         items = value.split(",") if isinstance(value, str) else list(value)
         try:
             times = tuple(float(v) for v in items)
+            if all(math.isfinite(t) for t in times):
+                return times
         except (TypeError, ValueError):
-            times = (math.nan,)
-        if not all(math.isfinite(t) for t in times):
-            raise ParameterError(f"t_out must be finite numbers separated by commas, got "
-                                 f"{value!r}")
-        return times
+            pass
+        raise ParameterError(f"t_out must be finite numbers separated by commas, got "
+                             f"{value!r}")
     try:
         number = float(value)
     except (TypeError, ValueError):

@@ -257,9 +257,14 @@ def setup(sim):
     sim.buf = pair_buffer(sim.n)
 
 
+def _constants(sim):
+    """The arguments both integrators and ``_prime`` take after the state arrays."""
+    return sim.domain, sim.physics, sim.c, sim.prm["gamma"], sim.skin
+
+
 def _state(sim):
     return (sim.pos, sim.vel, sim.rho, sim.p, sim.m, sim.pid, sim.acc_p, sim.acc_v, sim.drho,
-            sim.pos_ref, sim.nb, sim.domain, sim.physics, sim.c, sim.prm["gamma"], sim.skin)
+            sim.pos_ref, sim.nb, *_constants(sim))
 
 
 def prime(sim):
@@ -277,14 +282,13 @@ def prime(sim):
 
 def advance(sim, n_steps, dt):
     """n_steps steps of dt; returns (guard status, steps taken)."""
-    common = (sim.domain, sim.physics, sim.c, sim.prm["gamma"], sim.skin)
     rest = (sim.prm["rho_dev_max"], sim.ke_max, sim.diffusion, sim.shift_coef, sim.shift,
             sim.buf, sim.reflection_stats, sim.phase_time)     # alike for both integrators
     full = full_list(sim.prm)
     if sim.integrator == "ab3":
         sim.nb, status, done = _advance_ab3(
             n_steps, dt, sim.pos, sim.vel, sim.rho, sim.p, sim.m, sim.pid, sim.acc_v, sim.drho,
-            sim.hist, sim.ab_state, sim.pos_ref, sim.nb, *common, full, *rest)
+            sim.hist, sim.ab_state, sim.pos_ref, sim.nb, *_constants(sim), full, *rest)
     else:
         sim.nb, status, done = _advance(n_steps, dt, *_state(sim), sim.summation, full,
                                         *rest)
