@@ -97,3 +97,25 @@ def test_reflection_safety_net_mirrors_and_records_how_hard_it_acted():
     np.testing.assert_allclose([a["wall_reflection_speed_mean"], a["wall_reflection_speed_max"],
                                 a["wall_reflection_depth_max"]], [0.3, 0.4, 1.5])
     assert reflection_attributes(np.zeros(4), 0.02, 1.0)["wall_reflection_speed_mean"] == 0.0
+
+
+def test_a_box_narrower_than_twice_the_reach_gets_images_across_both_walls():
+    """Where 2h + skin exceeds half the box (few particles, large h/dx), a particle within
+    reach of both walls of an axis is imaged across each, corners included (N = 36 at
+    h = 2 dx: reach 0.67 of the box; the images used to be across the low wall only, and
+    the lid of a 4 x 4 cavity had none)."""
+    side = 6
+    c = (np.arange(side) + 0.5) / side
+    pos = np.column_stack([a.ravel() for a in np.meshgrid(c, c)])
+    reach = 4.0 / side
+    n = len(pos)
+    src, shift, mirror = make_ghosts(pos, n, LO, HI, np.zeros(2, np.bool_),
+                                     np.ones(4, np.bool_), reach)
+    have = {(int(s), int(mx), int(my)) for s, (mx, my) in zip(src, mirror)}
+    need = set()
+    for i, (x, y) in enumerate(pos):
+        xs = [0] + [m for m, d in ((1, x), (2, 1 - x)) if d < reach]
+        ys = [0] + [m for m, d in ((3, y), (4, 1 - y)) if d < reach]
+        need |= {(i, mx, my) for mx in xs for my in ys if (mx, my) != (0, 0)}
+    assert have == need and len(src) == len(need)
+    assert any(mx == 2 for _, mx, _ in need) and any(my == 4 for _, _, my in need)

@@ -25,6 +25,11 @@ BAD = [
     (["--dt", "1e-300"], "(from dt) takes 2.5e+299 steps"),      # was a numba traceback
     (["--set", "Re=1e-12"], "(from the CFL and viscous limits"),  # ran on, ~8e14 steps
     (["--scene", "cavity", "--t-end", "1e6"], "(from dt_mode = paper)"),
+    # the lid had no images: its fluid never moved, and the run 'completed'
+    (["--scene", "cavity", "--n", "16"], "n = 16 (4 per side) is too few for h_factor = 2"),
+    (["--n", "400", "--set", "h_factor=8"], "take n >= 441"),
+    # delta-SPH diffusion was silently left out
+    (["--set", "delta=0.1", "--set", "density=summation"], "delta > 0 needs density=continuity"),
 ]
 
 

@@ -7,7 +7,8 @@ normally). Walls are numbered LEFT, RIGHT, BOTTOM, TOP.
 Every ghost is a copy of one fluid particle ``src``: first shifted by a whole period
 (periodic copy), then mirrored across at most one x-wall and at most one y-wall. A particle
 within reach of one wall gets its image a' (5.1); within reach of two walls that meet in an
-inner corner it gets a', a'' and the double image a''' (5.2). Nothing is built for a scene
+inner corner it gets a', a'' and the double image a''' (5.2); within reach of both walls of
+an axis (a box less than twice the reach across), an image across each. Nothing is built for a scene
 without walls or corners: the image list simply holds none.
 
 Each ghost carries two velocities:
@@ -81,36 +82,35 @@ def make_ghosts(pos, n, lo, hi, periodic, wall_on, reach):
                     shift[ng, 1] = shift[g, 1]
                     shift[ng, ax] += k * length[ax]
                     ng += 1
-    # 2. wall and corner images of the particles and their periodic copies.
+    # 2. wall and corner images of the particles and their periodic copies: across every
+    # wall within reach (both walls of an axis where the reach exceeds half the box) and,
+    # for each x-wall and y-wall pair within reach, the corner image.
     nout = 0
-    osrc = np.empty(4 * ng, np.int64)
-    oshift = np.empty((4 * ng, 2))
-    omir = np.zeros((4 * ng, 2), np.int8)
+    osrc = np.empty(9 * ng, np.int64)
+    oshift = np.empty((9 * ng, 2))
+    omir = np.zeros((9 * ng, 2), np.int8)
     for g in range(ng):
         x = pos[src[g], 0] + shift[g, 0]
         y = pos[src[g], 1] + shift[g, 1]
-        mx = 0
-        my = 0
-        if wall_on[LEFT] and x - lo[0] < reach:
-            mx = LEFT + 1
-        elif wall_on[RIGHT] and hi[0] - x < reach:
-            mx = RIGHT + 1
-        if wall_on[BOTTOM] and y - lo[1] < reach:
-            my = BOTTOM + 1
-        elif wall_on[TOP] and hi[1] - y < reach:
-            my = TOP + 1
+        # the mirrors of each axis: 0 (none), then the low wall's, then the high wall's
+        mx1 = LEFT + 1 if wall_on[LEFT] and x - lo[0] < reach else 0
+        mx2 = RIGHT + 1 if wall_on[RIGHT] and hi[0] - x < reach else 0
+        my1 = BOTTOM + 1 if wall_on[BOTTOM] and y - lo[1] < reach else 0
+        my2 = TOP + 1 if wall_on[TOP] and hi[1] - y < reach else 0
         # g >= n are periodic copies: keep them unmirrored too; g < n is the fluid itself.
-        for a in range(2):
-            for b in range(2):
-                if a == 0 and b == 0 and g < n:
-                    continue
-                if (a == 1 and mx == 0) or (b == 1 and my == 0):
+        for a in range(3):
+            mx = 0 if a == 0 else (mx1 if a == 1 else mx2)
+            if a > 0 and mx == 0:
+                continue
+            for b in range(3):
+                my = 0 if b == 0 else (my1 if b == 1 else my2)
+                if (b > 0 and my == 0) or (a == 0 and b == 0 and g < n):
                     continue
                 osrc[nout] = src[g]
                 oshift[nout, 0] = shift[g, 0]
                 oshift[nout, 1] = shift[g, 1]
-                omir[nout, 0] = mx if a == 1 else 0
-                omir[nout, 1] = my if b == 1 else 0
+                omir[nout, 0] = mx
+                omir[nout, 1] = my
                 nout += 1
     return osrc[:nout].copy(), oshift[:nout].copy(), omir[:nout].copy()
 

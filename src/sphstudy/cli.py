@@ -25,7 +25,8 @@ def parser():
     r = sub.add_parser("run", help="run one simulation and write its netCDF file")
     r.add_argument("--scene", default="couette", help="couette | cavity | poiseuille")
     r.add_argument("--method", default="wcsph", help="wcsph | isph")
-    r.add_argument("--n", default="1600", help="fluid particles, a perfect square, 16 to 1e7")
+    r.add_argument("--n", default="1600", help="fluid particles, a perfect square, 16 to 1e7 "
+                   "(and at least 36 at h = 2 dx: the kernel reach must fit in the box)")
     r.add_argument("--out", help="output netCDF file (written atomically; its folder is "
                                  "created); required unless --dry-run")
     r.add_argument("--dry-run", dest="dry_run", action="store_true",

@@ -42,7 +42,8 @@ PARAMETERS = {
     "poisson_tol": (1e-6, "SOR relative-residual tolerance"),
     "poisson_max_iter": (20000, "SOR iteration cap (hits are counted in poisson_cap_hits)"),
     "sor_omega": (0.0, "SOR over-relaxation (0: the optimum for the grid)"),
-    "delta": (0.0, "WCSPH delta-SPH density diffusion coefficient (0.1 typical; 0: off)"),
+    "delta": (0.0, "WCSPH delta-SPH density diffusion coefficient (0.1 typical; 0: off; "
+                   "needs density=continuity)"),
     "shifting": (0.0, "particle shifting, D = shifting h U dt (2 typical; 0: off)"),
     "density_correction": (0.0, "ISPH Pozorski-Wawrenczuk density source, relaxation per "
                                 "step (0: off)"),
@@ -74,12 +75,15 @@ _NONNEGATIVE = ((">=", 0, ""),)
 # the bound is more than a sign
 RANGES = {
     **dict.fromkeys(("c_factor", "gamma", "rho0", "Re", "t_end", "dt", "dt_factor", "cfl",
-                     "visc_cfl", "skin_factor", "poisson_tol", "grid_factor", "rho_dev_max",
-                     "ke_factor", "poisson_max_iter"), _POSITIVE),
+                     "visc_cfl", "skin_factor", "poisson_tol", "rho_dev_max", "ke_factor"),
+                  _POSITIVE),
     **dict.fromkeys(("background_pressure", "stop_at_steady", "delta", "shifting",
                      "density_correction", "threads"), _NONNEGATIVE),
     "eta2_factor": ((">", 0, "(3.13) divides by r^2 + eta^2, and r = 0 at a wall"),),
-    "h_factor": ((">=", 1, "below h = dx the support 2h holds almost no neighbours"),),
+    "h_factor": ((">=", 1, "below h = dx the support 2h holds almost no neighbours"),
+                 ("<=", 10, "each particle would have over 1200 neighbours")),
+    "grid_factor": ((">", 0, ""), ("<=", 8, "the grid would have 64 nodes per particle")),
+    "poisson_max_iter": ((">", 0, ""), ("<=", 10 ** 9, "")),
     "n_samples": ((">=", 1, ""), ("<=", 10 ** 6, "each sample ends a step and stores a row")),
     "sor_omega": ((">=", 0, ""), ("<", 2, "0 takes the optimum; SOR diverges for 2 and above")),
 }
@@ -198,7 +202,16 @@ def resolve(scene, method, n, params):
     if any(t < 0 for t in t_out):
         raise ParameterError("t_out must be >= 0")
     prm["t_out"] = tuple(sorted(set(t_out) | {prm["t_end"]}))
+    if 2.5 * prm["h_factor"] >= side:
+        # the lists reach 2h + skin <= 2.5 h; the images across one wall cover one box width
+        raise ParameterError(f"n = {side * side} ({side} per side) is too few for h_factor = "
+                             f"{prm['h_factor']:g}: the kernel reach 2h + skin (up to 2.5 h) "
+                             f"must stay within the box; take n >= "
+                             f"{(math.floor(2.5 * prm['h_factor']) + 1) ** 2}")
     if prm["integrator"] == "ab3" and prm["density"] == "summation":
         raise ParameterError("integrator=ab3 needs density=continuity (summation density "
                              "is a function of the positions, not a rate to integrate)")
+    if prm["delta"] > 0.0 and prm["density"] == "summation":
+        raise ParameterError("delta > 0 needs density=continuity (delta-SPH diffuses the "
+                             "continuity rate; summation density has none)")
     return sc, side, prm
