@@ -46,6 +46,7 @@ def test_couette_density_rms_paper_defaults(method):
 
 def test_paper_operator_has_the_fixed_h_deficit():
     """(3.13) on the lattice at h = 2dx is a few percent low: measurable, not hidden."""
-    from sphstudy.equations import CLEARY, MORRIS, lattice_laplacian
+    from sphstudy.equations import CLEARY, MORRIS
+    from sphstudy.lattice import lattice_laplacian
     assert 1.85 < lattice_laplacian(CLEARY, 2.0, 0.01) < 1.95
     assert abs(lattice_laplacian(MORRIS, 2.0, 0.0) - 2.0) < 0.005

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 import sphstudy
-from sphstudy.equations import acoustic_dt_limit
+from sphstudy.lattice import acoustic_dt_limit
 from sphstudy.params import ParameterError
 from sphstudy.wcsph import AB3_IMAG_LIMIT, AB3_REAL_LIMIT, ab_weights
 

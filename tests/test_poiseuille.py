@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 import sphstudy
-from sphstudy.equations import CLEARY, lattice_laplacian
+from sphstudy.equations import CLEARY
+from sphstudy.lattice import lattice_laplacian
 from sphstudy.scenes import POISEUILLE, poiseuille_exact
 
 CONSISTENT = {"viscous": "morris", "viscous_normalise": True}

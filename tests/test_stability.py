@@ -1,10 +1,10 @@
-"""The WCSPH time-step limit: the linear lattice analysis (equations.acoustic_dt_limit)
+"""The WCSPH time-step limit: the linear lattice analysis (lattice.acoustic_dt_limit)
 against the scheme itself, on a quiescent box with a density perturbation."""
 import numpy as np
 import pytest
 
 import sphstudy
-from sphstudy.equations import acoustic_dt_limit
+from sphstudy.lattice import acoustic_dt_limit
 
 
 def test_acoustic_limit_of_default_kernel_is_above_the_cfl_rule():
@@ -25,3 +25,18 @@ def test_cavity_at_rest_is_stable_below_the_limit_and_not_above(factor, stable):
     assert (ds.attrs["status"] == "completed") == stable, ds.attrs["status"]
     if stable:
         assert np.isfinite(ds["density_rms"].values).all()
+
+
+@pytest.mark.parametrize("viscous", ["cleary", "morris"])
+@pytest.mark.parametrize("factor, stable", [(0.9, True), (1.15, False)])
+def test_viscous_limit_of_the_lattice_analysis_holds_for_kdk(viscous, factor, stable):
+    """lattice.viscous_rate_max gives the largest decay rate lambda of each viscous operator;
+    KDK's lagged mid-step predictor is stable for lambda dt < 1. The Couette at Re = 1 is
+    all viscosity: at 0.9 of that step it completes, at 1.15 it blows up."""
+    from sphstudy.equations import CLEARY, MORRIS
+    from sphstudy.lattice import viscous_rate_max
+    lam = viscous_rate_max(CLEARY if viscous == "cleary" else MORRIS, 2.0, 0.01)
+    ds = sphstudy.run("couette", "wcsph", 400, dt_mode="cfl", visc_cfl=factor / lam,
+                      viscous=viscous, integrator="kdk", n_samples=4, threads=1)
+    assert ds.attrs["integrator"] == "kdk"
+    assert (ds.attrs["status"] == "completed") == stable, ds.attrs["status"]

@@ -250,26 +250,6 @@ def kernel_sums(qpos, nq, start, idx, pos, weight, values, h):
     return s0, s
 
 
-def lattice_laplacian(viscous_form, h_factor, eta2_factor, reach=8):
-    """The viscous operator applied to the divergence-free field u = (y^2, 0) at a particle
-    of the infinite square lattice (dx = 1); the exact value is 2.
-
-    Its ratio to 2 is the operator's fixed-h/dx consistency deficit (eta^2 included).
-    """
-    h = h_factor
-    k = np.arange(-reach, reach + 1, dtype=float)
-    x, y = (a.ravel() for a in np.meshgrid(k, k))
-    keep = (x != 0) | (y != 0)
-    x, y = x[keep], y[keep]
-    r2 = x * x + y * y
-    fr = np.array([f(math.sqrt(s), h) for s in r2])
-    # a at the origin, b at (x, y): r_ab = -(x, y), u_ab = (-y^2, 0); unit mass and density
-    uab = -y * y
-    if viscous_form == CLEARY:
-        return float(np.sum(16.0 * 0.5 * uab * x * x / (r2 + eta2_factor * h * h) * fr))
-    return float(np.sum(2.0 * uab * fr * r2 / (r2 + eta2_factor * h * h)))
-
-
 @numba.njit(cache=True, parallel=True)
 def concentration_gradient(pos, m, rho, n, start, idx, h, out):
     """grad C_a = sum_b (m_b/rho_b) grad_a W_ab over fluid and ghosts (zero on a perfect,
@@ -306,23 +286,3 @@ def shift_particles(pos, n, d, grad_c):
     for a in range(n):
         pos[a, 0] -= d * grad_c[a, 0]
         pos[a, 1] -= d * grad_c[a, 1]
-
-
-def acoustic_dt_limit(h_factor, reach=8, n_k=61):
-    """Largest stable c dt / dx of the linearised WCSPH scheme on the square lattice.
-
-    Sound waves exp(i k.x) see the pair-sum gradient (3.12) and divergence (3.8) through
-    the symbol G(k) = sum_b V_b F(r_b) r_b sin(k.r_b), so omega(k) = c |G(k)|; velocity
-    Verlet is stable for omega dt < 2, i.e. c dt / dx < 2 / max_k |G(k)| dx.
-    """
-    h = h_factor
-    k = np.arange(-reach, reach + 1, dtype=float)
-    x, y = (a.ravel() for a in np.meshgrid(k, k))
-    keep = (x != 0) | (y != 0)
-    x, y = x[keep], y[keep]
-    fr = np.array([f(math.hypot(a, b), h) for a, b in zip(x, y)])
-    g = 0.0
-    for kx in np.linspace(0.0, math.pi, n_k):
-        s = np.sin(kx * x[:, None] + np.linspace(0.0, math.pi, n_k)[None, :] * y[:, None])
-        g = max(g, float(np.max(np.hypot((fr * x) @ s, (fr * y) @ s))))
-    return 2.0 / g

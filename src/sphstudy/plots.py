@@ -163,10 +163,10 @@ STEADY = 0.05   # steady-state indicator |dE/dt|/E below which a run counts as s
 
 def stability_map(df, runs):
     """Outcome of every stability run: WCSPH over dt/dt_CFL x c/U (KDK, with the linear
-    acoustic limit of equations.acoustic_dt_limit; AB3 runs, if any, in a top row with
+    acoustic limit of lattice.acoustic_dt_limit; AB3 runs, if any, in a top row with
     their own limit), ISPH over dt/dt_CFL, both over Re.
     Colour: final density RMS (stable runs); red cross: diverged, with its time."""
-    from .equations import acoustic_dt_limit
+    from .lattice import acoustic_dt_limit
     from .wcsph import AB3_IMAG_LIMIT
     integ = df["integrator"].astype(str) if "integrator" in df else ""
     ab3 = (df["method"] == "wcsph") & (integ == "ab3") & (df["dt_mode"] == "cfl")

@@ -10,13 +10,16 @@ import numpy as np
 
 from . import guard, isph, wcsph
 from .boundary import CORNER_LID, CORNER_PAPER, Domain
-from .equations import CLEARY, MORRIS, Physics, lattice_laplacian
+from .equations import CLEARY, MORRIS, Physics
+from .lattice import lattice_laplacian
 from .verlet import rebuild, refresh
 
 METHODS = {"wcsph": wcsph, "isph": isph}
-# operator -> (code, default visc_cfl). The limits come from the largest eigenvalue of each
-# operator on the lattice (h = 2dx): lambda h^2/nu ~ 33 for (3.13), whose grad-div part is
-# stiff, and ~6.6 for Morris's; the mid-step viscous predictor is stable for lambda dt < 1.
+# operator -> (code, default visc_cfl). The largest decay rate of each operator on the
+# lattice (h = 2 dx, lattice.viscous_rate_max) is lambda h^2/nu = 16.7 for (3.13), whose
+# grad-div part is stiff, and 6.6 for Morris's; the mid-step viscous predictor is stable
+# for lambda dt < 1 (measured: the Couette, N = 400, KDK, completes at visc_cfl 0.055,
+# lambda dt 0.92, and diverges at 0.065, 1.09). The defaults put lambda dt at 0.50 / 0.83.
 VISCOUS = {"cleary": (CLEARY, 0.03), "morris": (MORRIS, 0.125)}
 CORNERS = {"paper": CORNER_PAPER, "lid": CORNER_LID}
 

@@ -15,7 +15,8 @@ mid-step, one neighbour list per step:
 For the pressure-density pair this is velocity Verlet (symplectic, stable for c dt < ~h);
 the density rate is taken at mid-step positions -- taken at end-of-step positions it
 drifts (docs/architecture.md). The viscous term is midpoint-centred with a lagged predictor
-(second order; stable for nu dt / h^2 <= 1/8).
+(second order; stable for lambda dt < 1, lambda = ``lattice.viscous_rate_max`` nu / h^2:
+nu dt / h^2 < 0.06 for (3.13), < 0.15 for Morris's).
 
 ``integrator: ab3`` takes one pair pass per step instead of two: the third-order
 Adams-Bashforth scheme on the whole state y = (x, u, rho), y' = F(y), all rates at the same
@@ -37,8 +38,9 @@ import numpy as np
 from . import guard, timers
 from .timers import INTERACTIONS, NEIGHBOURS, OTHER, lap
 from .eos import tait
-from .equations import (F_COMPUTE, acoustic_dt_limit, add_body_force, concentration_gradient,
-                        kernel_sums, pair_buffer, pair_rates, shift_particles)
+from .equations import (F_COMPUTE, add_body_force, concentration_gradient, kernel_sums,
+                        pair_buffer, pair_rates, shift_particles)
+from .lattice import acoustic_dt_limit, viscous_rate_max
 from .kernel import w
 from .verlet import maybe_rebuild, refresh
 
@@ -221,8 +223,9 @@ def _advance_ab3(n_steps, dt, pos, vel, rho, p, m, pid, acc, drho, hist, ab_stat
 def choose_integrator(sim):
     """'kdk' or 'ab3' for this run's dt: ``auto`` takes AB3 where omega_max dt and
     lambda_max dt are within AB3_MARGIN of its limits (acoustic: (c + U) |G|_max dt, |G| the
-    pair-gradient symbol of ``acoustic_dt_limit``; viscous: dt / dt_visc, the operator's
-    default visc_cfl h^2 / nu marking lambda dt ~ 1) and the density is continuity."""
+    pair-gradient symbol of ``lattice.acoustic_dt_limit``; viscous: lambda the operator's
+    largest lattice decay rate, ``lattice.viscous_rate_max``) and the density is
+    continuity."""
     choice = sim.prm["integrator"]
     if choice != "auto":
         return choice
@@ -230,7 +233,8 @@ def choose_integrator(sim):
         return "kdk"
     omega_dt = (sim.c + sim.scene.U) * sim.dt * 2.0 / (acoustic_dt_limit(sim.prm["h_factor"])
                                                       * sim.dx)
-    lambda_dt = sim.dt * sim.nu_visc / (sim.visc_cfl_default * sim.h ** 2)
+    lambda_dt = sim.dt * sim.nu_visc / sim.h ** 2 * viscous_rate_max(
+        sim.viscous_form, sim.prm["h_factor"], sim.prm["eta2_factor"])
     inside = (omega_dt <= AB3_MARGIN * AB3_IMAG_LIMIT and
               lambda_dt <= AB3_MARGIN * AB3_REAL_LIMIT)
     return "ab3" if inside else "kdk"
