@@ -22,7 +22,7 @@ One step, in this order (all at the positions x^n):
    face gradients interpolated bilinearly to the particles (``isph_gradient: grid``; with
    ``isph_divergence: grid`` the exact discrete projection at the grid scale, which
    leaves the particle scale uncorrected: the particles cluster, node density RMS
-   114-125 % on the cavity at t = 55);
+   97 / 123 % at N = 1600 / 3600 on the cavity at t = 55, ``results/variants.csv``);
 5. move with the corrected velocity: x^(n+1) = x^n + dt u^(n+1).
 
 The particles keep rho = rho0; the density deviations the method allows show in the node
@@ -163,6 +163,7 @@ def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_v, pos_ref, nb, cells, d
     drho = np.empty(0)
     px, py = periodic[0], periodic[1]
     iters, res, caps = 0, 0.0, 0
+    status, done = guard.OK, n_steps
     for step in range(n_steps):
         on = step % timers.EVERY == 0
         t0 = timers.clock(on)
@@ -218,10 +219,11 @@ def _advance(n_steps, dt, pos, vel, rho, p, m, pid, acc_v, pos_ref, nb, cells, d
         if (step + 1) % 16 == 0 or step == n_steps - 1:
             status = guard.check(pos, vel, rho, m, n, lo, hi, periodic, rho0, 1.0, ke_max)
             if status != guard.OK:
-                return nb, cells, status, step + 1, iters, res, caps
+                done = step + 1
+                break
         lap(on, tacc, OTHER, t0)
-    _particle_pressure(grid, lo, px, py, pos, n, p)
-    return nb, cells, guard.OK, n_steps, iters, res, caps
+    _particle_pressure(grid, lo, px, py, pos, n, p)     # the written p: ungauged, at x^n
+    return nb, cells, status, done, iters, res, caps
 
 
 def sums_at_checked_positions(sim):

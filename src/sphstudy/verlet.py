@@ -1,12 +1,14 @@
 """Verlet-list bookkeeping shared by both methods: when to rebuild, and the rebuild itself.
 
 A rebuild sorts the fluid by cell (cache locality), lists the ghosts of every particle within
-rc = 2h + skin of the box edges, and builds the fluid neighbour list with radius rc halved
-(each pair once, for the symmetric pair loop) and, where an option needs it, in full (every
+rc = 2h + skin of the box edges, and builds the fluid neighbour list of radius rc as a half
+list (each pair once, for the symmetric pair loop) and, where an option needs it, in full (every
 partner of each particle: summation density, shifting). Between
 rebuilds the same ghosts and pairs are reused; only their values are refreshed
 (``boundary.update_ghosts``). A rebuild is due when some particle has moved more than skin/2
-since the last one, so no pair closer than 2h is ever missed.
+since the last one, so no pair closer than 2h at the checked positions is missed. KDK sums
+also at x_h and x^(n+1), up to dt |u| farther on, where a pair within 2 dt |u| of 2h can go
+unlisted: its F is ~(2 dt |u| / h)^4 of a pair's at r ~ h (~1e-9 at the paper's Couette dt, N = 400).
 """
 import numba
 import numpy as np
