@@ -82,3 +82,12 @@ def test_reference_errors_measure_profiles_and_energy_at_the_same_time_and_re():
     assert err["fd_ke_error"] == pytest.approx(0.1)
     assert reference_errors(run.assign_attrs(Re=1000.0), ref) == {}
     assert reference_errors(run.assign_coords(t_out=[4.0]), ref) == {}
+
+
+def test_profiles_at_every_output_time_whatever_the_sample_spacing():
+    """The output times and t_end are sampled even off the 0.5 spacing; a t_end below one
+    spacing used to leave no step at all (an xarray error instead of a file)."""
+    assert list(solve(8, 1000.0, 0.2).t_out.values) == [0.2]
+    ds = solve(8, 1000.0, 7.3)
+    assert list(ds.t_out.values) == [5.0, 7.3] and ds.time.values[-1] == 7.3
+    assert ds.kinetic_energy.values[-1] > ds.kinetic_energy.values[1] > 0

@@ -127,9 +127,10 @@ def solve(m=256, re=1000.0, t_end=55.0, sample_dt=0.5, out_every=5.0):
         raise ValueError("t_end, sample_dt and out_every must be finite numbers > 0")
     start = time.perf_counter()
     fd = CavityFD(m, re)
-    n_samples = int(round(t_end / sample_dt))
-    times = np.linspace(0.0, t_end, n_samples + 1)
     outs = set(np.round(np.append(np.arange(out_every, t_end, out_every), t_end), 9))
+    # every sample_dt, and at every output time and t_end whether or not on that spacing
+    times = np.unique(np.round(np.concatenate(
+        [np.arange(0.0, t_end, sample_dt), sorted(outs)]), 9))
     s = np.linspace(0.0, 1.0, N_LINE)
     energy, prof_t, prof_u, prof_v = [], [], [], []
     for t in times:
