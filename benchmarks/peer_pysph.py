@@ -117,7 +117,9 @@ def run_ours(spec, tf, threads):
     ds = sphstudy.run("cavity", method, int(n), t_end=tf, threads=threads, n_samples=20,
                       **params)
     wall = time.perf_counter() - t0
-    return wall, ds.attrs["ghia_u_rms"], ds.attrs["ghia_v_rms"], ds.attrs["status"]
+    nan = float("nan")      # a run the guard stopped has no Ghia errors
+    return wall, ds.attrs.get("ghia_u_rms", nan), ds.attrs.get("ghia_v_rms", nan), \
+        ds.attrs["status"]
 
 
 def main():
@@ -130,8 +132,8 @@ def main():
     ap.add_argument("--ours", action="append",
                     default=None, help='"method N key=value ..." (repeatable)')
     args = ap.parse_args()
-    if args.threads < 1 or not args.tf > 0:
-        ap.error("--threads must be >= 1 and --tf > 0")
+    if not 1 <= args.threads <= (os.cpu_count() or 1) or not args.tf > 0:
+        ap.error(f"--threads must be 1 to {os.cpu_count() or 1} (the cores) and --tf > 0")
     # default: the variant isph_best of config.yaml at its CFL step on N = 1600 (the fastest
     # configuration of the study no worse than PySPH in u and v) and at the paper's on 3600
     # (the study's most accurate cavity)

@@ -34,6 +34,8 @@ _cli.add_argument("--repeats", type=int, default=3)
 ARGS = _cli.parse_args()
 if ARGS.repeats < 1 or min(ARGS.threads, default=1) < 1:
     _cli.error("--repeats and the thread counts must be >= 1")
+if max(ARGS.threads, default=1) > numba.config.NUMBA_NUM_THREADS:
+    _cli.error(f"this machine runs at most {numba.config.NUMBA_NUM_THREADS} threads")
 THREADS, REPEATS = ARGS.threads, ARGS.repeats
 # A new process: the N = 3600 WCSPH cavity at the paper's dt, argv[1] untimed steps, then
 # argv[2] steps whose loop wall seconds it prints, with the integrator taken.
