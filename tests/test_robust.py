@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from sphstudy import __version__, checkpoint
+from sphstudy import checkpoint, run, source_digest, timers
 from sphstudy.io import atomic
 
 # t = 30: ~2 s of stepping after the first checkpoint, so a kill up to 0.8 s after it comes
@@ -93,18 +93,81 @@ def test_atomic_write_gives_plain_permissions_and_leaves_nothing_on_failure(tmp_
         os.umask(old)
 
 
-def test_checkpoint_of_other_state_is_refused(tmp_path):
-    """A checkpoint that lacks an entry of checkpoint.STATE (written by code that kept
-    other state, e.g. a reflection count instead of reflection_stats) is refused, not
-    restored with that entry silently started afresh."""
-    path = tmp_path / "old.checkpoint"
-    state = {k: None for k in checkpoint.STATE if k != "reflection_stats"}
-    state["reflections"] = 3
-    with open(path, "wb") as fh:
-        pickle.dump({"version": __version__, "key": "k", "sim": state, "recorder": {}}, fh)
-    with pytest.raises(ValueError, match="another run or version"):
-        checkpoint.load(path, "k")
-    state["reflection_stats"] = None
-    with open(path, "wb") as fh:
-        pickle.dump({"version": __version__, "key": "k", "sim": state, "recorder": {}}, fh)
-    assert checkpoint.load(path, "k")["sim"]["reflections"] == 3
+# in-process runs, each a fraction of a second (t = 4 at N = 400)
+CAVITY = dict(scene="cavity", method="wcsph", n=400, t_end=4.0, dt_mode="cfl", threads=1)
+
+
+class _Killed(Exception):
+    pass
+
+
+def _checkpoint_at(path, t, monkeypatch, **params):
+    """The checkpoint of CAVITY (with params) written at the first chunk at or after t, the
+    run killed right after it."""
+    save = checkpoint.save
+
+    def save_then_die(path, sim, *args):
+        save(path, sim, *args)
+        if sim.t >= t:
+            raise _Killed
+
+    with monkeypatch.context() as m:
+        m.setattr(checkpoint, "save", save_then_die)
+        with pytest.raises(_Killed):
+            run(**{**CAVITY, **params}, checkpoint=path, checkpoint_every=1e-9)
+    with open(path, "rb") as fh:
+        return pickle.load(fh)
+
+
+def test_resumed_run_times_are_the_totals_of_its_parts(tmp_path, monkeypatch):
+    """The checkpoint carries the CPU, wall and step-loop times spent so far (the sampled
+    phase times are state); a resumed run's cpu_time_s, wall_time_s, loop_wall_time_s and
+    cpu_<phase>_s are the totals: at least the time recorded at the checkpoint plus the
+    resumed part, at most that plus the resume's whole time. They covered only the resumed
+    part, and the cost figures use them."""
+    path = tmp_path / ".run.nc.checkpoint"
+    blob = _checkpoint_at(path, 2.0, monkeypatch)
+    cpu, wall = time.process_time(), time.perf_counter()
+    a = run(**CAVITY, checkpoint=path).attrs
+    cpu, wall = time.process_time() - cpu, time.perf_counter() - wall
+    before, sim = blob["spent"], blob["sim"]
+    assert a["resumed"] == "True" and sim["t"] < a["t_reached"]
+    assert before["cpu_time_s"] >= sim["loop_cpu"] > 0 and sim["phase_time"].sum() > 0
+    loop_cpu = sum(a[k] for k in timers.NAMES if k in a)       # the phases split the loop
+    assert loop_cpu > sim["loop_cpu"] and a["loop_wall_time_s"] > sim["loop_wall"]
+    assert (before["cpu_time_s"] + loop_cpu - sim["loop_cpu"] <= a["cpu_time_s"]
+            <= before["cpu_time_s"] + cpu)
+    assert (before["wall_time_s"] + a["loop_wall_time_s"] - sim["loop_wall"] <= a["wall_time_s"]
+            <= before["wall_time_s"] + wall)
+
+
+def test_checkpoint_resumes_on_another_thread_count(tmp_path, monkeypatch):
+    """threads is not in the run's key: results are bitwise the same on any number. (threads
+    = 0, "all cores", leaves numba on the one thread the first part set: two threads on a
+    busy machine cost seconds.)"""
+    path = tmp_path / ".run.nc.checkpoint"
+    _checkpoint_at(path, 2.0, monkeypatch)
+    assert run(**{**CAVITY, "threads": 0}, checkpoint=path).attrs["resumed"] == "True"
+
+
+def test_checkpoint_of_another_run_or_source_is_set_aside(tmp_path, monkeypatch, capsys):
+    """A checkpoint of another run (other parameters), written by other source code (a file
+    made by two codes would claim one) or unreadable does not block the run (an interrupted
+    Snakemake job, then a config or code change): one line on stderr, the run starts afresh
+    and its own checkpoints replace it."""
+    path = tmp_path / ".run.nc.checkpoint"
+    other_run = _checkpoint_at(path, 2.0, monkeypatch, t_end=3.0)
+    this_run = _checkpoint_at(path, 2.0, monkeypatch)
+    cases = {"other parameters": pickle.dumps(other_run),
+             "other source": pickle.dumps({**this_run, "source": "0" * 12}),
+             "unreadable": b"not a pickle"}
+    for why, data in cases.items():
+        path.write_bytes(data)
+        capsys.readouterr()
+        a = run(**CAVITY, checkpoint=path, checkpoint_every=1e-9).attrs
+        err = capsys.readouterr().err.splitlines()
+        assert len(err) == 1 and why in err[0] and str(path) in err[0], err
+        assert "set aside" in err[0], err
+        assert a["resumed"] == "False" and a["t_reached"] == CAVITY["t_end"], why
+        own = pickle.loads(path.read_bytes())
+        assert own["source"] == source_digest() and own["sim"]["t"] == CAVITY["t_end"], why

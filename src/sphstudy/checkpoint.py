@@ -2,17 +2,22 @@
 
 A checkpoint holds every array the step loop reads (fluid state, stored rates, ghost and
 neighbour lists -- their order fixes the summation order, so a resumed run is bitwise the
-run that was never stopped), the clock, counters and everything recorded so far. It is
-taken between output chunks; it is refused on resume if the run's parameters differ.
+run that was never stopped), the clock, counters, the time spent so far and everything
+recorded so far. It is taken between output chunks. On resume, a checkpoint of another run
+(other parameters), written by other source code (``sphstudy.source_digest``: a file made by
+two codes could claim neither) or unreadable is set aside with one line on stderr: the run
+starts afresh and its own checkpoints replace it.
 """
 import os
 import pickle
+import sys
 
-from . import __version__
+from . import source_digest
 from .io import atomic
 
 STATE = ("pos", "vel", "rho", "p", "m", "uniform_mass", "pid", "acc_p", "acc_v", "drho", "pos_ref",
-         "nb", "skin", "t", "steps", "reflection_stats", "phase_time", "dt", "status")
+         "nb", "skin", "t", "steps", "reflection_stats", "phase_time", "loop_wall", "loop_cpu",
+         "dt", "status")
 METHOD_STATE = ("pg", "last_iters", "last_res", "cap_hits", "node_cells", "integrator", "hist",
                 "ab_state")
 
@@ -23,27 +28,39 @@ def path_for(out):
     return os.path.join(folder, f".{name}.checkpoint")
 
 
-def save(path, sim, recorder, key):
+def save(path, sim, recorder, key, spent):
+    """Write the checkpoint; spent: the run's times so far ({"cpu_time_s": .., "wall_time_s": ..})."""
     state = {k: getattr(sim, k) for k in STATE}
     state.update({k: getattr(sim, k) for k in METHOD_STATE if hasattr(sim, k)})
-    blob = {"version": __version__, "key": key, "sim": state,
+    blob = {"source": source_digest(), "key": key, "spent": spent, "sim": state,
             "recorder": recorder.__getstate__()}
     with atomic(path) as tmp, open(tmp, "wb") as fh:
         pickle.dump(blob, fh, protocol=pickle.HIGHEST_PROTOCOL)
 
 
 def load(path, key):
-    """The saved blob, or None if there is none; ValueError if it belongs to another run."""
+    """The saved blob of the run ``key``, or None: if there is no checkpoint, or if it is of
+    another run, of other source code or unreadable (then set aside, see above)."""
     if not os.path.exists(path):
         return None
-    with open(path, "rb") as fh:
-        blob = pickle.load(fh)
-    # a blob without every STATE entry was written by code whose state differed (the same
-    # version string): restored, its missing entries would silently start afresh
-    if (blob.get("version") != __version__ or blob.get("key") != key
-            or not set(STATE) <= set(blob.get("sim", ()))):
-        raise ValueError(f"checkpoint {path} belongs to another run or version; delete it")
+    try:
+        with open(path, "rb") as fh:
+            blob = pickle.load(fh)
+        source, its_key = blob.get("source", "unknown"), blob.get("key")
+    except Exception as err:    # a pickle fails in many ways (a class since renamed, ...)
+        return _set_aside(path, f"is unreadable ({type(err).__name__})")
+    if source != source_digest():
+        return _set_aside(path, f"was written by other source (sphstudy_source {source}, "
+                                f"this is {source_digest()})")
+    if its_key != key:
+        return _set_aside(path, "is of a run with other parameters")
     return blob
+
+
+def _set_aside(path, why):
+    print(f"sphstudy: warning: checkpoint {path} {why}: set aside, starting afresh",
+          file=sys.stderr)
+    return None
 
 
 def restore(blob, sim, recorder):

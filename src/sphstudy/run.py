@@ -57,7 +57,9 @@ def run(scene="couette", method="wcsph", n=1600, progress=False, checkpoint=None
     With ``checkpoint`` (a file path) the run resumes from that checkpoint if it exists,
     writes it every ``checkpoint_every`` wall seconds, on SIGINT/SIGTERM (then raises
     Interrupted). The checkpoint outlives the run: the caller removes it once the output is
-    safely written (``sphstudy run`` does), so a failed write loses no work.
+    safely written (``sphstudy run`` does), so a failed write loses no work. One of another
+    run or other source code is set aside (``checkpoint.load``). A resumed run's times
+    (cpu_time_s, wall_time_s, loop_wall_time_s, cpu_<phase>_s) are the totals of its parts.
     """
     sc, side, prm = resolve(scene, method, n, params)
     if prm["threads"]:
@@ -66,14 +68,21 @@ def run(scene="couette", method="wcsph", n=1600, progress=False, checkpoint=None
     sim = Simulation(sc, method, side, prm)
     planned_steps(sim)                          # refuse a run of more than MAX_STEPS
     rec = Recorder(sim)
-    key = repr((sc.name, method, side, sorted(prm.items())))
-    resumed = False
-    if checkpoint is not None:
-        blob = ckpt.load(checkpoint, key)
-        if blob is not None:
-            ckpt.restore(blob, sim, rec)
-            resumed = True
-    on_chunk, stop = _checkpointer(checkpoint, checkpoint_every, sim, rec, key)
+    # not threads: a run's results are bitwise the same on any number of threads
+    key = repr((sc.name, method, side, sorted(kv for kv in prm.items() if kv[0] != "threads")))
+    blob = None if checkpoint is None else ckpt.load(checkpoint, key)
+    resumed = blob is not None
+    before = {"cpu_time_s": 0.0, "wall_time_s": 0.0}    # spent before the checkpoint
+    if resumed:
+        ckpt.restore(blob, sim, rec)
+        before = blob["spent"]
+
+    def spent():
+        """The run's CPU and wall seconds so far, those before its checkpoint included."""
+        return {"cpu_time_s": before["cpu_time_s"] + time.process_time() - cpu0,
+                "wall_time_s": before["wall_time_s"] + time.perf_counter() - wall0}
+
+    on_chunk, stop = _checkpointer(checkpoint, checkpoint_every, sim, rec, key, spent)
     bar = None
     if progress:
         from tqdm import tqdm
@@ -96,8 +105,7 @@ def run(scene="couette", method="wcsph", n=1600, progress=False, checkpoint=None
         "dt_mean": sim.t / max(sim.steps, 1),
         "n_steps": sim.steps, "t_end": prm["t_end"], "t_reached": sim.t, "h": sim.h,
         "dx": sim.dx, "nu": sim.nu, "Re": prm["Re"], "U": sc.U, "L": sc.L,
-        "cpu_time_s": time.process_time() - cpu0, "wall_time_s": time.perf_counter() - wall0,
-        "loop_wall_time_s": loop_s, "status": sim.status, **versions(),
+        **spent(), "loop_wall_time_s": loop_s, "status": sim.status, **versions(),
         "threads": numba.get_num_threads(),
         "description": sc.description, "resumed": str(resumed),
         "stopped_at_steady": getattr(sim, "stopped_steady_at", -1.0),
@@ -114,8 +122,9 @@ def run(scene="couette", method="wcsph", n=1600, progress=False, checkpoint=None
     return annotate(ds)
 
 
-def _checkpointer(path, every, sim, rec, key):
-    """(on_chunk callback, cleanup): periodic and on-signal checkpoints."""
+def _checkpointer(path, every, sim, rec, key, spent):
+    """(on_chunk callback, cleanup): periodic and on-signal checkpoints; spent() gives the
+    times spent so far that they record."""
     import signal
 
     if path is None:
@@ -130,7 +139,7 @@ def _checkpointer(path, every, sim, rec, key):
     def on_chunk(sim):
         due = every is not None and time.perf_counter() - state["last"] >= every
         if due or state["signal"] is not None:
-            ckpt.save(path, sim, rec, key)
+            ckpt.save(path, sim, rec, key, spent())
             state["last"] = time.perf_counter()
         if state["signal"] is not None:
             raise Interrupted(f"stopped by signal {state['signal']} at t={sim.t:.6g}; "

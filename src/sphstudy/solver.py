@@ -76,6 +76,7 @@ class Simulation:
         self.status = "completed"
         self.reflection_stats = np.zeros(4)   # guard.reflect: the wall safety net's record
         self.phase_time = np.zeros(4)      # sampled seconds per phase (timers.py)
+        self.loop_wall = self.loop_cpu = 0.0   # wall and CPU seconds in the step loop so far
         self.method.setup(self)
 
     @property
@@ -178,7 +179,9 @@ def integrate(sim, t_end, t_out, n_samples, on_sample, progress=None, resumed=Fa
     Each interval between stopping times is split into equal steps no longer than dt, so
     outputs fall exactly on their times. Stops early (status 'diverged: ...') if the guard
     trips, or once is_steady(sim) holds (the run then ends there, status 'completed'). A resumed
-    sim continues from its own clock. Returns the wall-clock seconds spent in the step loop.
+    sim continues from its own clock and its own loop times. Returns the wall-clock seconds
+    spent in the step loop (sim.loop_wall; sim.loop_cpu, the CPU seconds): a resumed sim's
+    include those before its checkpoint.
     """
     if not resumed:
         sim.dt = sim.time_step()
@@ -187,8 +190,6 @@ def integrate(sim, t_end, t_out, n_samples, on_sample, progress=None, resumed=Fa
         on_sample(sim, 0.0 in t_out)
     dt_max = sim.dt
     outputs = set(t_out)
-    spent = 0.0
-    cpu = 0.0
     if progress is not None:
         progress.update(sim.t)
     for t_next in schedule(t_end, t_out, n_samples):
@@ -198,8 +199,8 @@ def integrate(sim, t_end, t_out, n_samples, on_sample, progress=None, resumed=Fa
         dt = (t_next - sim.t) / k
         t0, c0 = time.perf_counter(), time.process_time()
         status, done = sim.method.advance(sim, k, dt)
-        spent += time.perf_counter() - t0
-        cpu += time.process_time() - c0
+        sim.loop_wall += time.perf_counter() - t0
+        sim.loop_cpu += time.process_time() - c0
         sim.steps += done
         sim.t = t_next if done == k else sim.t + done * dt
         if progress is not None:
@@ -215,5 +216,4 @@ def integrate(sim, t_end, t_out, n_samples, on_sample, progress=None, resumed=Fa
         if steady:
             sim.stopped_steady_at = sim.t
             break
-    sim.loop_cpu = cpu
-    return spent
+    return sim.loop_wall
