@@ -14,6 +14,6 @@ include: "workflow/rules/campaigns.smk"
 rule all:
     input:  # the run files too: a deleted one is redone (snakemake/snakemake#1978)
         f"{RESULTS}/summary.csv",
-        rules.figures.output,
+        FIGURE_FILES,
         run_files(),
     default_target: True

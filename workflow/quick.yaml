@@ -17,10 +17,9 @@ scenes:
 dt_mode: cfl
 reference: {cells: 32}
 threads: 1
-variants:
-  paper: {}
-  isph_shift: {shifting: 2}
-  viscous_consistent: {viscous: morris, viscous_normalise: true}
+# variants: config.yaml's (paper, isph_shift, viscous_consistent below are those). Snakemake
+# merges this file into config.yaml key by key, so a variant given here would only add to or
+# change keys of config.yaml's variant of that name, not replace it: give a new name instead.
 campaigns:                  # tiny versions of the campaigns, same rules
   stability:
     base: {scene: cavity, n: 256, t_end: 0.3, n_samples: 4}

@@ -15,7 +15,7 @@ study (or of an earlier campaign) reuses that run's file.
 """
 import itertools
 
-from .params import DEFAULTS, ParameterError, convert, particle_side
+from .params import DEFAULTS, ParameterError, convert, particle_side, resolve
 from .scenes import SCENES
 from .solver import METHODS
 
@@ -36,6 +36,29 @@ def study_params(cfg, scene, method):
     if method == "isph":
         p["poisson_solver"] = cfg["poisson_solver"]
     return p
+
+
+def checked(where, params):
+    """convert() each key of a config parameter mapping (``params.X``, ``variants.X``, a
+    campaign point); the ParameterError names ``where.key``. ``threads`` is refused: the
+    workflow passes the top-level ``threads`` to every run as --threads, which overrides it."""
+    for key, value in params.items():
+        if key == "threads":
+            raise ParameterError(f"{where}.threads: not settable here, the top-level threads "
+                                 "key sets it for every run")
+        try:
+            convert(key, value)
+        except ParameterError as err:
+            raise ParameterError(f"{where}.{key}: {err}") from None
+
+
+def resolved(where, scene, method, n, params):
+    """params.resolve() of a run as `sphstudy run` will resolve it (the parameters together:
+    t_out within t_end, integrator and density, ...); the ParameterError names ``where``."""
+    try:
+        resolve(scene, method, n, params)
+    except ParameterError as err:
+        raise ParameterError(f"{where}: {err}") from None
 
 
 def _points(grid):
@@ -68,6 +91,9 @@ def campaign_runs(cfg, campaign):
                     raise ParameterError(f"{where}: no {key}")
             if point["scene"] not in SCENES:
                 raise ParameterError(f"{where}.scene: unknown scene {point['scene']!r}")
+            if point["scene"] not in cfg["scenes"]:
+                raise ParameterError(f"{where}.scene: no times for {point['scene']!r}: add "
+                                     f"scenes.{point['scene']} (t_end, t_out)")
             if point["method"] not in METHODS:
                 raise ParameterError(f"{where}.method: unknown method {point['method']!r}")
             try:
@@ -82,16 +108,15 @@ def campaign_runs(cfg, campaign):
                     raise ParameterError(f"{where}.variant: unknown variant {variant!r}")
                 params.update(cfg["variants"][variant] or {})
                 params["variant"] = variant
-            params.update({k: v for k, v in point.items() if k not in POINT_KEYS})
+            own = {k: v for k, v in point.items() if k not in POINT_KEYS}
+            checked(where, own)
+            params.update(own)
             if "t_end" in point and "t_out" not in point:
                 keep = [t for t in cfg["scenes"][point["scene"]]["t_out"]
                         if t <= point["t_end"]]
                 params["t_out"] = ",".join(f"{t:g}" for t in keep) or f"{point['t_end']:g}"
-            for key, value in params.items():
-                try:
-                    convert(key, value)
-                except ParameterError as err:
-                    raise ParameterError(f"{where}.{key}: {err}") from None
+            resolved(where + (f" (variants.{variant})" if variant else ""),
+                     point["scene"], point["method"], n, params)
             name = _name(point, swept)
             if name in runs and runs[name][3] != params:
                 raise ParameterError(f"{where}: a second, different run named {name}; "

@@ -2,10 +2,12 @@
 (workflow/schemas/config.schema.yaml, through snakemake.utils.validate) and what a schema
 cannot say. Every failure is one line naming the key."""
 
+import itertools
+
 import jsonschema
 import yaml
 
-from .params import ParameterError, convert, particle_side
+from .params import ParameterError, particle_side
 
 TOP_LEVEL_ONLY = ("t_end", "t_out", "dt", "dt_mode", "threads", "poisson_solver")
 
@@ -23,46 +25,51 @@ def schema_error(cfg, schema_path):
 
 
 def semantic_error(cfg):
-    """Checks beyond the schema (cfg already schema-valid), as one line, or None."""
+    """Checks beyond the schema (cfg already schema-valid), as one line, or None: each key,
+    then every run of the study and of the campaigns resolved as `sphstudy run` resolves it."""
+    try:
+        _check(cfg)
+    except ParameterError as err:
+        return str(err)
+    return None
+
+
+def _check(cfg):
+    from .campaigns import campaign_runs, checked, resolved, study_params
     for n in cfg["sweep"]["n"]:
         try:
             particle_side(n)
         except ParameterError as err:
-            return f"sweep.n: {err}"
+            raise ParameterError(f"sweep.n: {err}") from None
     if "reference" in cfg:
         from .fdcavity import check_cells
         try:
             check_cells(cfg["reference"]["cells"])
         except ValueError as err:
-            return f"reference.cells: {err}"
+            raise ParameterError(f"reference.cells: {err}") from None
     for scene in cfg["sweep"]["scenes"]:
         if scene not in cfg["scenes"]:
-            return f"scenes.{scene}: missing (t_end, t_out)"
-        times = cfg["scenes"][scene]
+            raise ParameterError(f"scenes.{scene}: missing (t_end, t_out)")
+    for scene, times in cfg["scenes"].items():
         late = [t for t in times["t_out"] if t > times["t_end"]]
         if late:
-            return f"scenes.{scene}.t_out: {late} beyond t_end = {times['t_end']}"
+            raise ParameterError(f"scenes.{scene}.t_out: {late} beyond t_end = "
+                                 f"{times['t_end']}")
     for group, values in cfg["params"].items():
-        for key, value in (values or {}).items():
+        for key in values or {}:
             if key in TOP_LEVEL_ONLY:
-                return f"params.{group}.{key}: set it at the top level"
-            try:
-                convert(key, value)
-            except ParameterError as err:
-                return f"params.{group}.{key}: {err}"
+                raise ParameterError(f"params.{group}.{key}: set it at the top level")
+        checked(f"params.{group}", values or {})
     for name, values in (cfg.get("variants") or {}).items():
-        for key, value in (values or {}).items():
-            try:
-                convert(key, value)
-            except ParameterError as err:
-                return f"variants.{name}.{key}: {err}"
-    from .campaigns import campaign_runs
+        checked(f"variants.{name}", values or {})
+    sweep = cfg["sweep"]
+    for scene, method in itertools.product(sweep["scenes"], sweep["methods"]):
+        where = " + ".join(f"params.{g}" for g in ("all", method) if cfg["params"].get(g))
+        for n in sweep["n"]:
+            resolved(f"{where or 'sweep'} (the {scene} {method} N = {n} run)", scene, method,
+                     n, study_params(cfg, scene, method))
     for campaign in cfg.get("campaigns") or {}:
-        try:
-            campaign_runs(cfg, campaign)
-        except ParameterError as err:
-            return str(err)
-    return None
+        campaign_runs(cfg, campaign)
 
 
 def error(cfg, schema_path):

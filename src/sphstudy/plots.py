@@ -298,10 +298,18 @@ def time_vs_error(df, runs):
     return fig
 
 
-def variants_ghia(df, runs):
+def _pysph_ghia(peer):
+    """PySPH's (u, v) Ghia rms errors from a peer.csv table (benchmarks/peer_pysph.py), or
+    () without one or without its PySPH row."""
+    rows = peer[peer["code"].str.startswith("PySPH")] if peer is not None else ()
+    return tuple(rows.iloc[0][["ghia_u_rms", "ghia_v_rms"]].astype(float)) if len(rows) else ()
+
+
+def variants_ghia(df, runs, peer=None):
     """Cavity runs of the variants at their largest N and Re = 1000: centreline profiles
-    against Ghia, and per variant the Ghia rms errors and the density RMS at t_end. (The
-    variants' Couette and Re = 100 checks are rows of the table.)"""
+    against Ghia, and per variant the Ghia rms errors and the density RMS at t_end, beside
+    PySPH's Ghia errors where ``peer`` (the table results/benchmarks/peer.csv) is given.
+    (The variants' Couette and Re = 100 checks are rows of the table.)"""
     cav = df[(df["scene"] == "cavity") & (df["Re"].astype(float) == 1000.0)]
     cav = cav[cav["n_particles"] == cav["n_particles"].max()]
     fig, (au, av, ab) = plt.subplots(1, 3, figsize=(17, 5.5))
@@ -325,7 +333,8 @@ def variants_ghia(df, runs):
     ab.bar(k - 0.27, cav["ghia_u_rms"].astype(float), 0.27, label="Ghia rms u")
     ab.bar(k, cav["ghia_v_rms"].astype(float), 0.27, label="Ghia rms v")
     ab.bar(k + 0.27, cav["density_rms_final"].astype(float), 0.27, label="density RMS")
-    ab.axhline(0.042, color="grey", ls=":", lw=1, label="PySPH TVF u (0.042)")
+    for value, what, ls in zip(_pysph_ghia(peer), "uv", (":", "-.")):
+        ab.axhline(value, color="grey", ls=ls, lw=1, label=f"PySPH TVF {what} ({value:.3f})")
     ab.set_xticks(k, labels, rotation=45, ha="right", fontsize=7)
     ab.set_yscale("log"), ab.legend(fontsize=7)
     fig.tight_layout()

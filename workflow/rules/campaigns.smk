@@ -10,6 +10,8 @@ CAMPAIGN_FIGURES = {"stability": "stability_map", "time_vs_error": "time_vs_erro
                     "variants": "variants_ghia", "convergence": "convergence",
                     "poiseuille": "poiseuille_convergence"}
 
+PEER = f"{RESULTS}/benchmarks/peer.csv"
+
 
 if CAMPAIGNS:
 
@@ -43,7 +45,9 @@ if CAMPAIGNS:
                 f"{_c}_table"
             input:
                 runs=campaign_files(_c),
-                reference=reference_files(),
+                reference=reference_files(campaign_scenes(_c)),
+                # PySPH's Ghia errors (benchmarks/peer_pysph.py) for the variants figure
+                peer=[PEER] if _c == "variants" and os.path.exists(PEER) else [],
             output:
                 table=f"{RESULTS}/{TABLES[_c]}",
                 figure=report(f"{RESULTS}/figures/{CAMPAIGN_FIGURES[_c]}.png",

@@ -1,6 +1,7 @@
 # What the rules share: the config's validation, and the run files each target needs.
 import sys
 
+from snakemake.exceptions import WorkflowError
 from snakemake.utils import validate
 
 from sphstudy.campaigns import campaign_runs, run_file
@@ -17,9 +18,9 @@ def config_error(message):
 
 try:
     validate(config, SCHEMA)
-    _problem = semantic_error(config)
-except Exception:  # snakemake's message dumps the whole config: name the key instead
-    _problem = schema_error(config, SCHEMA) or "does not match the schema"
+except WorkflowError:  # snakemake's message dumps the whole config: name the key instead
+    config_error(schema_error(config, SCHEMA) or "does not match the schema")
+_problem = semantic_error(config)
 if _problem:
     config_error(_problem)
 
@@ -35,10 +36,15 @@ def run_files():
                   method=s["methods"], n=s["n"])
 
 
-def reference_files():
-    """[the reference] where the study has a cavity, else []: the summary, the figures and
-    the campaign tables compare the cavity runs with it."""
-    return [REFERENCE] if "cavity" in config["sweep"]["scenes"] else []
+def reference_files(scenes=()):
+    """[the reference] where the study or ``scenes`` (a campaign's) have a cavity, else []:
+    the summary, the figures and the campaign tables compare the cavity runs with it."""
+    return [REFERENCE] if "cavity" in {*config["sweep"]["scenes"], *scenes} else []
+
+
+def campaign_scenes(*campaigns):
+    """The scenes of these campaigns' runs (none named: of every campaign's)."""
+    return {run[0] for c in campaigns or CAMPAIGNS for run in CAMPAIGNS[c].values()}
 
 
 def campaign_files(campaign):

@@ -5,17 +5,19 @@ from sphstudy.campaigns import study_params
 from sphstudy.scenes import CAVITY
 
 
-rule reference:
-    output:
-        REFERENCE,
-    params:
-        cells=config.get("reference", {"cells": 256})["cells"],
-        re=study_params(config, "cavity", "isph").get("Re", CAVITY.Re),
-        t_end=config["scenes"]["cavity"]["t_end"],
-    log:
-        f"{RESULTS}/logs/reference.log",
-    benchmark:
-        f"{RESULTS}/benchmarks/reference.tsv"
-    shell:
-        "sphstudy reference --cells {params.cells} --re {params.re} --t-end {params.t_end} "
-        "--out {output} > {log} 2>&1"
+if reference_files(campaign_scenes()):   # else no run needs it (nor has scenes.cavity)
+
+    rule reference:
+        output:
+            REFERENCE,
+        params:
+            cells=config.get("reference", {"cells": 256})["cells"],
+            re=study_params(config, "cavity", "isph").get("Re", CAVITY.Re),
+            t_end=config["scenes"]["cavity"]["t_end"],
+        log:
+            f"{RESULTS}/logs/reference.log",
+        benchmark:
+            f"{RESULTS}/benchmarks/reference.tsv"
+        shell:
+            "sphstudy reference --cells {params.cells} --re {params.re} --t-end {params.t_end} "
+            "--out {output} > {log} 2>&1"

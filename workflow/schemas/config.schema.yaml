@@ -16,6 +16,7 @@ $defs:
       t_end: {type: number, exclusiveMinimum: 0}
       t_out:
         type: array
+        minItems: 1
         items: {type: number, minimum: 0}
   param_set:
     type: object
@@ -106,6 +107,7 @@ properties:
   resources:
     type: object
     additionalProperties: false
+    required: [runtime_min, mem_mb]   # the rules read both
     properties:
       runtime_min: {type: integer, minimum: 1}
       mem_mb: {type: integer, minimum: 1}

@@ -1,6 +1,7 @@
 """Rule of one campaign (config `campaigns:`): its table (CSV, atomically) and figure."""
 import sys
 
+import pandas as pd
 import xarray as xr
 
 from sphstudy import plots
@@ -13,6 +14,8 @@ with atomic(snakemake.output.table) as tmp:
     df.to_csv(tmp, index=False)
 runs = {name: xr.load_dataset(p) for name, p in zip(snakemake.params.names,
                                                    snakemake.input.runs)}
-fig = plots.CAMPAIGN_PLOTS[snakemake.params.campaign](df, runs)
+# the variants figure: PySPH's Ghia errors (benchmarks/peer_pysph.py), where measured
+extra = {"peer": pd.read_csv(snakemake.input.peer[0])} if snakemake.input.peer else {}
+fig = plots.CAMPAIGN_PLOTS[snakemake.params.campaign](df, runs, **extra)
 with atomic(snakemake.output.figure) as tmp:
     fig.savefig(tmp, dpi=110)
