@@ -141,3 +141,14 @@ def test_variants_figure_takes_pysph_from_peer_csv(tmp_path):
     assert rc == 0, text[-2000:]
     table = text[text.index("rule variants_table:"):].split("\n\n")[0]
     assert "results/benchmarks/peer.csv" in table
+
+
+def test_output_times_reach_the_runs_with_every_digit():
+    """The study's and the campaigns' t_out reach `sphstudy run` exactly: short where that
+    is exact (the default's command lines), every digit where not (0.1000001 was sent as
+    0.1)."""
+    from sphstudy.campaigns import study_params, times_arg
+    assert times_arg([5.0, 10, 0.25]) == "5,10,0.25"
+    cfg = yaml.safe_load((ROOT / "config.yaml").read_text())
+    cfg["scenes"]["couette"]["t_out"] = [0.1000001, 0.25]
+    assert study_params(cfg, "couette", "wcsph")["t_out"] == "0.1000001,0.25"

@@ -22,6 +22,15 @@ from .solver import METHODS
 POINT_KEYS = ("scene", "method", "n", "variant")
 
 
+def times_arg(times):
+    """Output times as the comma-separated --set value: short (5, not 5.0) where that is
+    exact, else every digit (0.1000001 must not become 0.1)."""
+    def exact(t):
+        short = f"{t:g}"
+        return short if float(short) == t else repr(float(t))
+    return ",".join(exact(t) for t in times)
+
+
 def study_params(cfg, scene, method):
     """Every solver parameter of the main-study run (scene, method): config ``params``
     (all, then per method), the scene's times, dt mode and Poisson solver."""
@@ -29,7 +38,7 @@ def study_params(cfg, scene, method):
     p.update(cfg["params"].get(method) or {})
     times = cfg["scenes"][scene]
     p["t_end"] = times["t_end"]
-    p["t_out"] = ",".join(f"{t:g}" for t in times["t_out"])
+    p["t_out"] = times_arg(times["t_out"])
     p["dt_mode"] = cfg["dt_mode"]
     if cfg.get("dt") is not None:
         p["dt"] = cfg["dt"]
@@ -114,7 +123,7 @@ def campaign_runs(cfg, campaign):
             if "t_end" in point and "t_out" not in point:
                 keep = [t for t in cfg["scenes"][point["scene"]]["t_out"]
                         if t <= point["t_end"]]
-                params["t_out"] = ",".join(f"{t:g}" for t in keep) or f"{point['t_end']:g}"
+                params["t_out"] = times_arg(keep or [point["t_end"]])
             resolved(where + (f" (variants.{variant})" if variant else ""),
                      point["scene"], point["method"], n, params)
             name = _name(point, swept)
