@@ -62,13 +62,21 @@ def test_steady_indicator_measures_drift_not_noise():
     assert np.isnan(steady_indicator(t, np.zeros_like(t), 5.5)).all()
 
 
-def test_stop_at_steady_ends_the_run_and_says_so():
-    ds = sphstudy.run("cavity", "isph", 400, Re=100, t_end=40.0, stop_at_steady=1e-3,
-                      n_samples=80, threads=1)
-    stop = ds.attrs["stopped_at_steady"]
-    assert ds.attrs["status"] == "completed" and 4.0 <= stop < 40.0
-    assert ds.attrs["t_reached"] == pytest.approx(stop)
-    assert ds["steady_indicator"].values[-1] < 1e-3
+def test_stop_at_steady_ends_the_run_once_the_flow_is_steady_and_says_so():
+    """stop_at_steady ends a run once the indicator has stayed below tol for one window
+    (10 % of t_end), and then the flow is steady: its kinetic energy is within 2 % of the
+    same run's, unstopped, over t = 20-40. (Stopping at the first sample below tol, as it
+    did, ended this run at t ~ 9 on a dip of the indicator, E ~6 % short.)"""
+    opts = dict(Re=100, t_end=40.0, n_samples=80, threads=1)
+    full = sphstudy.run("cavity", "isph", 400, **opts)
+    ds = sphstudy.run("cavity", "isph", 400, stop_at_steady=1e-2, **opts)
+    stop, window = ds.attrs["stopped_at_steady"], 0.1 * opts["t_end"]
+    assert ds.attrs["status"] == "completed" and 2 * window <= stop < 40.0
+    assert ds["time"].values[-1] == pytest.approx(stop)
+    last = ds["time"].values >= stop - window - 1e-9
+    assert (ds["steady_indicator"].values[last] < 1e-2).all()
+    t, e = full["time"].values, full["kinetic_energy"].values
+    assert abs(ds["kinetic_energy"].values[-1] / e[t >= 20].mean() - 1) < 0.02
 
 
 def test_load_state_reproduces_the_runs_final_profiles():

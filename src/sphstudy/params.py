@@ -56,9 +56,9 @@ PARAMETERS = {
     "grid_factor": (0.5, "Poisson grid nodes per side / particles per side (0.5: N/4 nodes)"),
     "rho_dev_max": (0.2, "guard: the run stops once |rho/rho0 - 1| exceeds this (WCSPH)"),
     "ke_factor": (4.0, "guard: the run stops once E exceeds this times M U^2 / 2"),
-    "stop_at_steady": (0.0, "end at the first sample where the steady-state indicator (the "
-                            "slope of E over the last 10 % of t_end, over E) is below this "
-                            "(0: run to t_end)"),
+    "stop_at_steady": (0.0, "end once the steady-state indicator (the slope of E over the "
+                            "last 10 % of t_end, over E) has stayed below this for 10 % of "
+                            "t_end (0: run to t_end)"),
     "threads": (0, "numba threads (0: all cores)"),
     "variant": ("paper", "name of the option set (a label in the output, no physics)"),
 }

@@ -157,8 +157,12 @@ class Recorder:
 
     def steady_test(self, tol):
         """None, or a test of sim at a sample time, before it is recorded: the
-        steady-state indicator there is below tol (its window, STEADY_WINDOW of t_end,
-        filled)."""
+        steady-state indicator (its window, STEADY_WINDOW of t_end, filled) has stayed
+        below tol at every sample for one window. A single sample below tol is not enough:
+        the indicator of a particle run scatters (docs/architecture.md), and a dip stopped
+        an ISPH cavity at Re = 100 at t = 9 with E still 6.6 % short of its steady value.
+        The time it went below (``steady_since``) is kept with the recorder, so a resumed
+        run stops where the uninterrupted one does."""
         if not tol:
             return None
         t, e = self.series["time"], self.series["kinetic_energy"]
@@ -166,8 +170,14 @@ class Recorder:
         def is_steady(sim):
             if sim.t < self.steady_window:
                 return False
-            return diagnostics.steady_rate(t + [sim.t], e + [diagnostics.kinetic_energy(sim)],
-                                           self.steady_window) < tol
+            rate = diagnostics.steady_rate(t + [sim.t], e + [diagnostics.kinetic_energy(sim)],
+                                           self.steady_window)
+            if not rate < tol:
+                self.steady_since = None
+                return False
+            if self.steady_since is None:
+                self.steady_since = sim.t
+            return sim.t - self.steady_since >= self.steady_window - 1e-12
         return is_steady
 
     def __getstate__(self):
@@ -179,6 +189,7 @@ class Recorder:
     def __init__(self, sim):
         self.sim = sim
         self.steady_window = diagnostics.STEADY_WINDOW * sim.prm["t_end"]
+        self.steady_since = None        # since when the indicator has been below stop_at_steady
         self.series = {"time": [], "density_mean": [], "density_rms": [], "kinetic_energy": []}
         self.extra = {}
         self.out_t, self.profiles, self.coords = [], [], {}
