@@ -71,12 +71,18 @@ def test_lid_corner_compromise_and_lid_mode():
 
 
 def test_periodic_copies_and_no_images_without_walls():
-    pos = np.array([[0.02, 0.5], [0.5, 0.5]])
-    vel = np.array([[1.0, 2.0], [0.0, 0.0]])
+    """Periodic in x, no walls: the open y sides (neither periodic nor walled) give no
+    images, not even to particles within reach of them (2, 3) or of a y side and a periodic
+    x side at once (4: its periodic copy only, no corner image)."""
+    pos = np.array([[0.02, 0.5], [0.5, 0.5], [0.5, 0.03], [0.4, 0.98], [0.97, 0.04]])
+    vel = np.array([[1.0, 2.0], [0.0, 0.0], [0.3, -0.1], [0.2, 0.4], [-0.5, 0.6]])
     src, (pa, vk, vv, ra, pr), _, _ = ghosts(pos, vel, np.zeros(4, np.bool_),
                                              np.zeros((4, 2)), periodic=(True, False))
-    assert list(src) == [0]
-    assert np.allclose(pa[2], [1.02, 0.5]) and np.allclose(vv[2], vel[0])
+    assert sorted(src) == [0, 4]
+    n = len(pos)
+    images = {int(s): (pa[n + k], vv[n + k]) for k, s in enumerate(src)}
+    assert np.allclose(images[0][0], [1.02, 0.5]) and np.allclose(images[0][1], vel[0])
+    assert np.allclose(images[4][0], [-0.03, 0.04]) and np.allclose(images[4][1], vel[4])
 
 
 def test_reflection_safety_net_mirrors_and_records_how_hard_it_acted():

@@ -1,13 +1,43 @@
 """The numba disk cache: keyed by the package source, old versions pruned."""
+import hashlib
 import os
+import shutil
 import time
+from pathlib import Path
 
 import sphstudy
 
+PKG = Path(sphstudy.__file__).parent
 
-def test_cache_dir_is_keyed_by_the_package_source():
+
+def digest_of(directory):
+    """The recipe, reimplemented: SHA-1 over the sorted *.py of a directory, each file's
+    name (encoded) then its bytes; the first 12 hex digits."""
+    sha = hashlib.sha1()
+    for path in sorted(Path(directory).glob("*.py")):
+        sha.update(path.name.encode())
+        sha.update(path.read_bytes())
+    return sha.hexdigest()[:12]
+
+
+def test_cache_dir_is_keyed_by_the_package_source(tmp_path):
     d = sphstudy._numba_cache_dir()
-    assert os.path.basename(d).startswith("numba-") and d == sphstudy._numba_cache_dir()
+    assert d == sphstudy._numba_cache_dir()
+    expect = digest_of(PKG)
+    assert sphstudy.source_digest() == expect
+    assert os.path.basename(d) == "numba-" + expect
+    assert Path(d).parent == PKG / "__pycache__"
+    # one changed byte in any source file gives another key (so another cache dir)
+    copy = tmp_path / "pkg"
+    copy.mkdir()
+    for path in PKG.glob("*.py"):
+        shutil.copy(path, copy / path.name)
+    assert digest_of(copy) == expect
+    target = copy / "kernel.py"
+    data = bytearray(target.read_bytes())
+    data[-1] ^= 1
+    target.write_bytes(bytes(data))
+    assert digest_of(copy) != expect
 
 
 def test_prune_keeps_current_recent_and_newest(tmp_path):

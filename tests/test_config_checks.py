@@ -123,6 +123,7 @@ def test_quick_variants_mean_what_they_say():
     """--configfile merges into config.yaml key by key: a variant of config.yaml's name in
     quick.yaml would silently keep config.yaml's other keys of that variant."""
     quick = yaml.safe_load((ROOT / "workflow" / "quick.yaml").read_text())
+    assert "variants" not in quick      # its comment: the quick study uses config.yaml's
     for name, keys in (quick.get("variants") or {}).items():
         assert name not in CONFIG["variants"] or keys == CONFIG["variants"][name], name
 
@@ -132,8 +133,13 @@ def test_variants_figure_takes_pysph_from_peer_csv(tmp_path):
     df = pd.DataFrame(columns=["name", "scene", "Re", "n_particles", "method", "variant",
                                "ghia_u_rms", "ghia_v_rms", "density_rms_final"])
     lines = lambda fig: [l.get_label() for l in fig.axes[2].get_lines()]   # noqa: E731
-    assert lines(plots.variants_ghia(df, {}, pd.read_csv(PEER))) == [
-        "PySPH TVF u (0.045)", "PySPH TVF v (0.034)"]
+    peer = pd.read_csv(PEER)
+    pysph = peer[peer["code"].str.startswith("PySPH")]
+    assert len(pysph) == 1
+    u, v = float(pysph["ghia_u_rms"].iloc[0]), float(pysph["ghia_v_rms"].iloc[0])
+    assert f"{u:.3f}" != f"{v:.3f}"     # else a u/v swap would go unseen
+    assert lines(plots.variants_ghia(df, {}, peer)) == [
+        f"PySPH TVF u ({u:.3f})", f"PySPH TVF v ({v:.3f})"]
     assert lines(plots.variants_ghia(df, {})) == []
     (tmp_path / "results" / "benchmarks").mkdir(parents=True)
     shutil.copy(PEER, tmp_path / "results" / "benchmarks")

@@ -15,6 +15,22 @@ def test_series_initial_and_steady_limits():
     assert np.max(np.abs(couette_exact(y, 1e-5))) < 1e-6     # still at rest inside
     assert np.allclose(couette_exact(y, 5.0), y, atol=1e-12)  # linear steady profile
     assert couette_exact(np.array([1.0]), 0.1)[0] == pytest.approx(1.0)
+    # off the unit case (as the Poiseuille test does): nu, L and w all enter. Boundary
+    # values, limits, and u_t = nu u_yy by finite differences of the series at interior
+    # points (measured residual 1.9e-7 against max|u_t| = 7.1; an exponent without / L^2,
+    # without nu, or sin(k pi y) without / L gives 5.4, 2.2, 20)
+    w, nu, L = 1.5, 0.7, 2.0
+    u = lambda y, t: couette_exact(y, t, w=w, L=L, nu=nu)   # noqa: E731
+    y = np.linspace(0.1, 1.9, 19)
+    assert np.max(np.abs(u(y, 1e-5))) < 1e-6
+    assert np.allclose(u(y, 40.0), w * y / L, atol=1e-12)
+    for t in (0.05, 0.3):
+        assert np.allclose(u(np.array([0.0, L]), t), [0.0, w], atol=1e-12)
+    t, dt, dy = 0.05, 1e-6, 1e-4
+    u_t = (u(y, t + dt) - u(y, t - dt)) / (2 * dt)
+    u_yy = (u(y + dy, t) - 2 * u(y, t) + u(y - dy, t)) / dy ** 2
+    assert np.max(np.abs(u_t)) > 1.0                          # not yet steady at t
+    assert np.max(np.abs(u_t - nu * u_yy)) < 1e-4 * w
 
 
 @pytest.mark.parametrize("method", ["wcsph", "isph"])

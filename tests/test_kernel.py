@@ -35,15 +35,14 @@ def test_continuum_normalisation():
     assert abs(integral - 1.0) < 1e-8
 
 
-def test_gradient_matches_finite_difference_and_is_antisymmetric():
+def test_gradient_matches_finite_difference_and_vanishes_at_support():
     h = 1.1
     for r in (0.1, 0.5, 1.3, 2.1):
         eps = 1e-6
         dwdr = (w(r + eps, h) - w(r - eps, h)) / (2 * eps)
         assert abs(f(r, h) * r - dwdr) < 1e-7
-    # grad_a W_ab = F r_ab is odd in r_ab
-    rab = np.array([0.4, -0.9])
-    g_ab = f(np.linalg.norm(rab), h) * rab
-    g_ba = f(np.linalg.norm(-rab), h) * (-rab)
-    assert np.allclose(g_ab, -g_ba)
+    # No antisymmetry check here: grad_a W_ab = F(|r_ab|) r_ab is odd in r_ab by
+    # construction (comparing it with F(|-r|)(-r) is a tautology). Pair antisymmetry of
+    # the assembled forces is tested by
+    # tests/test_properties.py::test_pair_forces_conserve_linear_momentum_in_periodic_box.
     assert w(2 * h, h) == 0.0 and f(2 * h, h) == 0.0

@@ -44,7 +44,7 @@ def test_delta_sph_leaves_uniform_state_alone_and_conserves_mass():
 
 
 @pytest.mark.parametrize("method, extra", [("isph", {}), ("wcsph", {"dt_mode": "cfl"}),
-                                           ("wcsph", {"dt_mode": "cfl", "integrator": "ab3"})])
+                                           ("wcsph", {"dt_mode": "cfl", "integrator": "kdk"})])
 def test_shifting_keeps_particles_inside_and_improves_density(method, extra):
     base = sphstudy.run("cavity", method, 400, t_end=2.0, n_samples=4, **extra)
     shifted = sphstudy.run("cavity", method, 400, t_end=2.0, n_samples=4, shifting=2.0,
@@ -54,7 +54,9 @@ def test_shifting_keeps_particles_inside_and_improves_density(method, extra):
         assert ds.sizes["particle"] == 400                 # mass: every particle kept
         x, y = ds["x"].values, ds["y"].values
         assert np.all((x > 0) & (x < 1) & (y > 0) & (y < 1))
-    assert shifted["density_rms"].values[-1] < base["density_rms"].values[-1]
+    # measured ratio shifted/base: 0.153 (isph), 0.317 (wcsph ab3), 0.315 (kdk); a 100x weaker
+    # shifting (0.02) gives 0.90 / 0.88 and fails
+    assert shifted["density_rms"].values[-1] < 0.5 * base["density_rms"].values[-1]
 
 
 def test_concentration_gradient_vanishes_on_lattice_and_points_to_crowding():
@@ -64,14 +66,30 @@ def test_concentration_gradient_vanishes_on_lattice_and_points_to_crowding():
     g = np.zeros((len(pos), 2))
     concentration_gradient(nb[5], nb[10] * len(pos) * dx * dx, nb[8], len(pos), nb[3], nb[4],
                            h, g)
-    assert np.max(np.abs(g)) * h < 1e-2                  # perfect lattice with images
+    assert np.max(np.abs(g)) * h < 1e-12                 # perfect lattice with images
+    # (measured 1.3e-15; the old bound 1e-2 would pass a gradient missing most images)
+
+    # crowding: move interior particle 210 (at (0.525, 0.525)) +0.2 dx towards its +x
+    # neighbour. grad C points to the crowded side, +x here (shifting then moves it back,
+    # x -= d grad C); measured g[210] * h = (0.0514, ~2e-16).
+    assert np.allclose(pos[210], [0.525, 0.525])
+    pos = pos.copy()
+    pos[210, 0] += 0.2 * dx
+    nb = cavity_lists(pos, np.ones(len(pos)), h)
+    g = np.zeros((len(pos), 2))
+    concentration_gradient(nb[5], nb[10] * len(pos) * dx * dx, nb[8], len(pos), nb[3], nb[4],
+                           h, g)
+    assert 0.04 < g[210, 0] * h < 0.065
+    assert abs(g[210, 1]) * h < 1e-12
+    assert np.argmax(np.linalg.norm(g, axis=1)) == 210  # the displaced particle is the largest
 
 
 def test_density_correction_reduces_node_density_rms():
     base = sphstudy.run("cavity", "isph", 400, t_end=2.0, n_samples=4)
     corrected = sphstudy.run("cavity", "isph", 400, t_end=2.0, n_samples=4,
                              density_correction=0.2)
-    assert corrected["density_rms"].values[-1] < base["density_rms"].values[-1]
+    # measured ratio corrected/base: 0.503; a 100x weaker correction (0.002) gives 0.934
+    assert corrected["density_rms"].values[-1] < 0.7 * base["density_rms"].values[-1]
 
 
 @pytest.mark.parametrize("method", ["wcsph", "isph"])

@@ -134,7 +134,19 @@ def test_slurm_profile_dry_run_parses(tmp_path):
                         str(ROOT / "workflow" / "profiles" / "slurm")],
                        capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr[-2000:]
-    assert "simulate" in r.stdout + r.stderr
+    # every simulate job carries the resources config.yaml gives it (not the profile's
+    # default-resources, runtime=60 and mem_mb=1000, which a rule without them would get)
+    cfg = yaml.safe_load((ROOT / "config.yaml").read_text())
+    want = {"mem_mb": str(cfg["resources"]["mem_mb"]),
+            "runtime": str(cfg["resources"]["runtime_min"]),
+            "cpus_per_task": str(cfg["threads"])}
+    jobs = [job for job in (r.stdout + r.stderr).split("rule ")[1:]
+            if job.startswith("simulate:")]
+    assert jobs, r.stdout[-2000:]
+    for job in jobs:
+        line = next(ln for ln in job.splitlines() if ln.strip().startswith("resources:"))
+        got = dict(kv.split("=", 1) for kv in line.split(":", 1)[1].replace(" ", "").split(","))
+        assert {k: got.get(k) for k in want} == want, line
 
 
 def test_campaigns_record_divergence_and_reuse_identical_runs(quick_study):

@@ -5,6 +5,7 @@ import io
 import math
 from pathlib import Path
 
+import jsonschema
 import numpy as np
 import yaml
 from hypothesis import HealthCheck, given, settings
@@ -21,6 +22,8 @@ from reference_sums import fast_rates, rates
 ROOT = Path(__file__).resolve().parents[1]
 SCHEMA = ROOT / "workflow" / "schemas" / "config.schema.yaml"
 BASE = yaml.safe_load((ROOT / "config.yaml").read_text())
+SCHEMA_DOC = yaml.safe_load(SCHEMA.read_text())
+SCHEMA_VALIDATOR = jsonschema.validators.validator_for(SCHEMA_DOC)(SCHEMA_DOC)
 FAST = settings(max_examples=120, deadline=None,
                 suppress_health_check=[HealthCheck.too_slow])
 
@@ -118,6 +121,7 @@ PATHS = st.sampled_from([("sweep", "n"), ("sweep", "scenes"), ("sweep", "methods
 @settings(max_examples=150, deadline=None)
 @given(PATHS, VALUES)
 def test_random_config_values_give_one_line_or_pass(path, value):
+    assert SCHEMA_VALIDATOR.is_valid(BASE)
     cfg = yaml.safe_load(yaml.safe_dump(BASE))
     node = cfg
     for key in path[:-1]:
@@ -126,6 +130,11 @@ def test_random_config_values_give_one_line_or_pass(path, value):
     msg = config_error(cfg, SCHEMA)     # never raises: a message or None
     if msg is not None:
         assert "\n" not in msg and len(msg) < 400
+    # BASE is valid, so a config the schema itself rejects (checked here independently of
+    # sphstudy.config) was made so by the perturbed key: a message, and it names that key
+    if not SCHEMA_VALIDATOR.is_valid(cfg):
+        assert msg is not None, (path, value)
+        assert path[0] in msg, (path, value, msg)
 
 
 @FAST

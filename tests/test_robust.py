@@ -1,7 +1,6 @@
 """Robust runs: kill and resume bitwise, signals, no half-written results."""
 import os
 import pickle
-import random
 import signal
 import subprocess
 import sys
@@ -14,10 +13,12 @@ import xarray as xr
 from sphstudy import checkpoint, run, source_digest, timers
 from sphstudy.io import atomic
 
-# t = 30: ~2 s of stepping after the first checkpoint, so a kill up to 0.8 s after it comes
-# mid-run (at t = 12 the run took 0.75 s in all and a late kill failed the test by chance)
+# t = 30: ~2 s of stepping after the first checkpoint. The signal tests wait for the first
+# checkpoint file (the step loop has started, the signal handlers are in place) instead of
+# sleeping, and take "mid-run" from the checkpoint's own clock (t < t_end), not from timing.
 RUN = [sys.executable, "-m", "sphstudy.cli", "run", "--scene", "cavity", "--n", "400",
        "--t-end", "30", "--set", "dt_mode=cfl", "--threads", "1", "--quiet"]
+T_END = float(RUN[RUN.index("--t-end") + 1])
 
 
 def _start(out, *extra):
@@ -25,7 +26,7 @@ def _start(out, *extra):
                             stderr=subprocess.PIPE, text=True)
 
 
-def _wait_for(path, proc, timeout=120):
+def _wait_for(path, proc, timeout=300):    # generous: only a hung run takes this long
     t0 = time.time()
     while not path.exists():
         assert proc.poll() is None, proc.communicate()
@@ -37,11 +38,12 @@ def test_sigkill_then_resume_is_bitwise_the_uninterrupted_run(tmp_path):
     out = tmp_path / "run.nc"
     ckpt = tmp_path / ".run.nc.checkpoint"
     proc = _start(out, "--checkpoint-every", "0.3")
-    _wait_for(ckpt, proc)
-    time.sleep(random.uniform(0.0, 0.8))          # a random moment after the first one
-    assert proc.poll() is None                    # still running: the kill is mid-run
+    _wait_for(ckpt, proc)                         # the first checkpoint: then kill
     proc.kill()
     proc.wait()
+    with open(ckpt, "rb") as fh:                  # written atomically: always whole
+        t_ckpt = pickle.load(fh)["sim"]["t"]
+    assert 0 < t_ckpt < T_END                     # the kill came mid-run
     assert not out.exists()                       # a killed run leaves no result
     r = subprocess.run([*RUN, "--resume", "--checkpoint-every", "0.3", "--out", str(out)],
                        capture_output=True, text=True)
@@ -59,14 +61,20 @@ def test_sigterm_writes_checkpoint_and_exits_cleanly(tmp_path):
     out = tmp_path / "run.nc"
     ckpt = tmp_path / ".run.nc.checkpoint"
     # long enough (t = 200) never to finish before the signal; the last --t-end wins
-    proc = _start(out, "--checkpoint-every", "1000", "--t-end", "200")
-    time.sleep(4.0)
-    assert proc.poll() is None
+    proc = _start(out, "--checkpoint-every", "0.5", "--t-end", "200")
+    _wait_for(ckpt, proc)                         # the loop runs, the handler is in place
+    with open(ckpt, "rb") as fh:
+        t_first = pickle.load(fh)["sim"]["t"]
     proc.send_signal(signal.SIGTERM)
-    _, err = proc.communicate(timeout=120)
-    assert proc.returncode == 130
+    _, err = proc.communicate(timeout=300)
+    assert proc.returncode == 130, err
     assert "checkpoint" in err and "--resume" in err and "Traceback" not in err
     assert ckpt.exists() and not out.exists()
+    with open(ckpt, "rb") as fh:
+        t_ckpt = pickle.load(fh)["sim"]["t"]
+    assert t_first <= t_ckpt < 200                # mid-run, by the checkpoint's clock
+    # the checkpoint on file is the one written on the signal, at the time it reports
+    assert f"stopped by signal {int(signal.SIGTERM)} at t={t_ckpt:.6g};" in err, err
 
 
 def test_atomic_write_gives_plain_permissions_and_leaves_nothing_on_failure(tmp_path):
@@ -147,7 +155,12 @@ def test_checkpoint_resumes_on_another_thread_count(tmp_path, monkeypatch):
     busy machine cost seconds.)"""
     path = tmp_path / ".run.nc.checkpoint"
     _checkpoint_at(path, 2.0, monkeypatch)
-    assert run(**{**CAVITY, "threads": 0}, checkpoint=path).attrs["resumed"] == "True"
+    a = run(**{**CAVITY, "threads": 0}, checkpoint=path)
+    assert a.attrs["resumed"] == "True"
+    b = run(**CAVITY)                                   # uninterrupted, one thread
+    assert b.attrs["resumed"] == "False" and set(a.data_vars) == set(b.data_vars)
+    for name in a.data_vars:   # NaN where a quantity is undefined (the indicator at rest)
+        assert np.array_equal(a[name].values, b[name].values, equal_nan=True), name
 
 
 def test_checkpoint_of_another_run_or_source_is_set_aside(tmp_path, monkeypatch, capsys):
