@@ -1,4 +1,5 @@
 """sphstudy: WCSPH and ISPH on validated flows, after Szewc (2010)."""
+import functools
 import hashlib
 import os
 import shutil
@@ -10,10 +11,12 @@ import numba
 __version__ = "0.1.0"
 
 
+@functools.lru_cache
 def source_digest():
     """The first 12 hex digits of the SHA-1 of the package's source files (names and
     contents): which code made a result (every output file records it as
-    ``sphstudy_source``), finer than the version number."""
+    ``sphstudy_source``, every checkpoint too), finer than the version number. Read once,
+    at import: the source this process runs, even if the files change under it."""
     digest = hashlib.sha1()
     for path in sorted(Path(__file__).parent.glob("*.py")):
         digest.update(path.name.encode())
@@ -39,6 +42,7 @@ def _prune_numba_caches(current, keep=2, age_s=86400.0):
             shutil.rmtree(d, ignore_errors=True)
 
 
+source_digest()
 if "NUMBA_CACHE_DIR" not in os.environ:
     numba.config.CACHE_DIR = _numba_cache_dir()
     try:

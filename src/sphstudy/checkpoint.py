@@ -49,9 +49,10 @@ def load(path, key):
         source, its_key = blob.get("source", "unknown"), blob.get("key")
     except Exception as err:    # a pickle fails in many ways (a class since renamed, ...)
         return _set_aside(path, f"is unreadable ({type(err).__name__})")
-    if source != source_digest():
+    this = source_digest()
+    if source != this:
         return _set_aside(path, f"was written by other source (sphstudy_source {source}, "
-                                f"this is {source_digest()})")
+                                f"this is {this})")
     if its_key != key:
         return _set_aside(path, "is of a run with other parameters")
     return blob

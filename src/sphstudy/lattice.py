@@ -1,6 +1,7 @@
 """Linear analyses of the pair sums on the infinite square lattice (dx = 1, unit mass and
 density): what the operators of ``equations.py`` do at fixed h/dx, and the time steps they
-allow. Plain numpy, evaluated once per run.
+allow. Plain numpy, each value computed once per process (``functools.lru_cache``: a run
+asks for its integrator more than once, the stability map for every point).
 
 * ``lattice_laplacian``: the viscous operator's consistency deficit (``viscous_normalise``);
 * ``acoustic_dt_limit``: the sound-wave limit of WCSPH (``integrator: auto``, the stability
@@ -9,6 +10,7 @@ allow. Plain numpy, evaluated once per run.
   limits).
 """
 import math
+from functools import lru_cache
 
 import numpy as np
 
@@ -29,6 +31,15 @@ def _neighbours(h_factor):
     return x, y, r2, np.array([f(math.sqrt(s), h_factor) for s in r2])
 
 
+def _phases(x, y, n_k):
+    """k.r_b of every partner (rows) for the Fourier modes k in [0, pi]^2 on an n_k x n_k
+    grid: one (partners, n_k) array per k_x."""
+    ky = np.linspace(0.0, math.pi, n_k)
+    for kx in np.linspace(0.0, math.pi, n_k):
+        yield kx * x[:, None] + ky[None, :] * y[:, None]
+
+
+@lru_cache
 def lattice_laplacian(viscous_form, h_factor, eta2_factor):
     """The viscous operator applied to the divergence-free field u = (y^2, 0) at a particle
     of the lattice; the exact value is 2.
@@ -44,6 +55,7 @@ def lattice_laplacian(viscous_form, h_factor, eta2_factor):
     return float(np.sum(2.0 * uab * fr * r2 / (r2 + eta2_factor * h * h)))
 
 
+@lru_cache
 def acoustic_dt_limit(h_factor, n_k=61):
     """Largest stable c dt / dx of the linearised WCSPH scheme on the square lattice.
 
@@ -53,12 +65,13 @@ def acoustic_dt_limit(h_factor, n_k=61):
     """
     x, y, _, fr = _neighbours(h_factor)
     g = 0.0
-    for kx in np.linspace(0.0, math.pi, n_k):
-        s = np.sin(kx * x[:, None] + np.linspace(0.0, math.pi, n_k)[None, :] * y[:, None])
+    for phase in _phases(x, y, n_k):
+        s = np.sin(phase)
         g = max(g, float(np.max(np.hypot((fr * x) @ s, (fr * y) @ s))))
     return 2.0 / g
 
 
+@lru_cache
 def viscous_rate_max(viscous_form, h_factor, eta2_factor, n_k=61):
     """The largest decay rate lambda of the viscous operator over the lattice's Fourier
     modes u = e exp(i k.x), in units of nu / h^2: an explicit step is stable for
@@ -74,8 +87,8 @@ def viscous_rate_max(viscous_form, h_factor, eta2_factor, n_k=61):
     x, y, r2, fr = _neighbours(h_factor)
     weight = -fr / (r2 + eta2_factor * h_factor ** 2)      # |F| / (r^2 + eta^2)
     best = 0.0
-    for kx in np.linspace(0.0, math.pi, n_k):
-        c = 1.0 - np.cos(kx * x[:, None] + np.linspace(0.0, math.pi, n_k)[None, :] * y[:, None])
+    for phase in _phases(x, y, n_k):
+        c = 1.0 - np.cos(phase)
         if viscous_form == CLEARY:
             wc = 8.0 * weight[:, None] * c
             axx, axy, ayy = (x * x) @ wc, (x * y) @ wc, (y * y) @ wc

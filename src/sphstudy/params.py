@@ -5,7 +5,7 @@ import math
 import operator
 
 from .scenes import SCENES
-from .solver import CORNERS, METHODS, VISCOUS
+from .solver import CORNERS, MAX_SKIN, METHODS, VISCOUS
 
 # Every parameter: (default, meaning). The defaults are the paper's scheme. h/dx is not
 # stated in the paper; 2.0 reproduces its Couette density RMS (~0.7 permil, Fig. 5) -- see
@@ -202,12 +202,13 @@ def resolve(scene, method, n, params):
     if any(t < 0 for t in t_out):
         raise ParameterError("t_out must be >= 0")
     prm["t_out"] = tuple(sorted(set(t_out) | {prm["t_end"]}))
-    if 2.5 * prm["h_factor"] >= side:
-        # the lists reach 2h + skin <= 2.5 h; the images across one wall cover one box width
+    reach = (2.0 + MAX_SKIN) * prm["h_factor"]      # the lists' 2h + skin, in dx
+    if reach >= side:
+        # the images across one wall cover one box width
         raise ParameterError(f"n = {side * side} ({side} per side) is too few for h_factor = "
-                             f"{prm['h_factor']:g}: the kernel reach 2h + skin (up to 2.5 h) "
-                             f"must stay within the box; take n >= "
-                             f"{(math.floor(2.5 * prm['h_factor']) + 1) ** 2}")
+                             f"{prm['h_factor']:g}: the kernel reach 2h + skin (up to "
+                             f"{2.0 + MAX_SKIN:g} h) must stay within the box; take n >= "
+                             f"{(math.floor(reach) + 1) ** 2}")
     if prm["integrator"] == "ab3" and prm["density"] == "summation":
         raise ParameterError("integrator=ab3 needs density=continuity (summation density "
                              "is a function of the positions, not a rate to integrate)")

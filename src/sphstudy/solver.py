@@ -22,6 +22,7 @@ METHODS = {"wcsph": wcsph, "isph": isph}
 # lambda dt 0.92, and diverges at 0.065, 1.09). The defaults put lambda dt at 0.50 / 0.83.
 VISCOUS = {"cleary": (CLEARY, 0.03), "morris": (MORRIS, 0.125)}
 CORNERS = {"paper": CORNER_PAPER, "lid": CORNER_LID}
+MAX_SKIN = 0.5   # the Verlet skin is at most this times h (``Simulation.verlet_skin``)
 
 
 class Simulation:
@@ -38,7 +39,7 @@ class Simulation:
         self.nu = scene.U * scene.L / prm["Re"]
         self.eta2 = prm["eta2_factor"] * self.h ** 2
         self.c = prm["c_factor"] * scene.U
-        self.skin = prm["skin_factor"] * self.h
+        self.skin = min(prm["skin_factor"], MAX_SKIN) * self.h   # integrate() sets its own
         self.viscous_form, self.visc_cfl_default = VISCOUS[prm["viscous"]]
         self.visc_cfl = prm["visc_cfl"] or self.visc_cfl_default
         # optional consistency fix: scale the operator so it is exact for quadratic fields
@@ -117,10 +118,10 @@ class Simulation:
         extra pairs cost more in every pass than the rebuilds they save (measured, ISPH at
         the paper's dt, ms per step with skin 0 / h/2: 63 / 93 at N = 57600, 15 / 17 at
         14400, 3.9 / 4.2 at 3600). Speed only: every pair within 2h is listed."""
-        if 8.0 * self.scene.U * dt > 0.5 * self.h and self.method.sums_at_checked_positions(self):
+        cap = MAX_SKIN * self.h
+        if 8.0 * self.scene.U * dt > cap and self.method.sums_at_checked_positions(self):
             return 0.0
-        return min(max(self.prm["skin_factor"] * self.h, 8.0 * self.scene.U * dt),
-                   0.5 * self.h)
+        return min(max(self.prm["skin_factor"] * self.h, 8.0 * self.scene.U * dt), cap)
 
     def cfl_time_step(self):
         """min(cfl h / v_signal, visc_cfl h^2 / nu_eff), v_signal = c + U (WCSPH) or U (ISPH)."""
