@@ -69,6 +69,10 @@ campaigns:                  # studies beyond the paper; list values are swept (o
     base: {scene: poiseuille}   # steady state depends on nu: the paper's viscous operator
     grids:                  # against the consistent one, error against dx
       - {method: [wcsph, isph], n: [400, 1600, 3600, 6400], variant: [paper, viscous_consistent]}
+  gauge:                    # `snakemake --cores 2 gauge`: the pressure level of (3.12), which
+    base: {scene: cavity, method: isph}   # the paper leaves open (paper mode: min p = 0);
+    grids:                  # p_b = 0 is the study's run
+      - {n: [1600, 3600], background_pressure: [0, 0.03, 0.1, 0.3, 1]}
 resources:                  # per run, for cluster executors (workflow/profiles/slurm)
   runtime_min: 240
   mem_mb: 2000

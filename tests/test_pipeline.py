@@ -151,15 +151,16 @@ def test_slurm_profile_dry_run_parses(tmp_path):
 
 def test_campaigns_record_divergence_and_reuse_identical_runs(quick_study):
     import pandas as pd
-    targets = ["stability", "time_vs_error", "variants", "convergence", "poiseuille"]
+    targets = ["stability", "time_vs_error", "variants", "convergence", "poiseuille",
+               "gauge"]
     r = snakemake(quick_study, *targets, "--cores", "2", "-n", "--quiet", "rules")
     assert r.returncode == 0, r.stderr[-2000:]
     # stability 8 runs; time_vs_error reuses the study's runs; variants: 1 new (isph_shift
     # at N=400; paper = the study's run); convergence: N=256 new, N=400 = the variant's;
-    # poiseuille 4 (a scene outside the sweep)
+    # poiseuille 4 (a scene outside the sweep); gauge 1 (p_b = 0 is the study's run)
     counts = dict(line.split()[:2] for line in r.stdout.splitlines()
                   if line.split()[:1] in (["campaign_run"], ["simulate"]))
-    assert counts == {"campaign_run": "14"}, r.stdout
+    assert counts == {"campaign_run": "15"}, r.stdout
     r = snakemake(quick_study, *targets, "--cores", "2")
     assert r.returncode == 0, r.stderr[-3000:]
     out = quick_study / "results" / "quick"
@@ -175,12 +176,16 @@ def test_campaigns_record_divergence_and_reuse_identical_runs(quick_study):
     tve = pd.read_csv(out / "benchmarks" / "time_vs_error.csv")
     assert len(tve) == 8 and tve["file"].str.contains("/runs/").all()
     for name in ("stability_map", "time_vs_error", "variants_ghia", "convergence",
-                 "poiseuille_convergence"):
+                 "poiseuille_convergence", "pressure_gauge"):
         assert (out / "figures" / f"{name}.png").stat().st_size > 10000, name
     assert len(pd.read_csv(out / "convergence.csv")) == 2
     pois = pd.read_csv(out / "poiseuille.csv")
     assert len(pois) == 4 and set(pois["variant"]) == {"paper", "viscous_consistent"}
     assert np.isfinite(pois["max_error"].to_numpy(float)).all()
+    gauge = pd.read_csv(out / "gauge.csv")
+    assert sorted(gauge["background_pressure"]) == [0, 1]
+    assert gauge.loc[gauge["background_pressure"] == 0, "file"].str.contains("/runs/").all()
+    assert np.isfinite(gauge[["ghia_u_rms", "density_rms_final"]].to_numpy(float)).all()
     # a deleted run file is redone by its target (Snakemake by itself ignores deleted inputs
     # of an up-to-date table: snakemake/snakemake#1978)
     sorted((out / "stability").glob("*.nc"))[0].unlink()

@@ -43,3 +43,7 @@ campaigns:                  # tiny versions of the campaigns, same rules
     base: {scene: poiseuille, method: wcsph}
     grids:
       - {n: [256, 400], variant: [paper, viscous_consistent]}
+  gauge:
+    base: {scene: cavity, method: isph, n: 256}
+    grids:
+      - {background_pressure: [0, 1]}

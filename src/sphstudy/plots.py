@@ -364,6 +364,36 @@ def convergence(df, runs):
     return fig
 
 
+def pressure_gauge(df, runs):
+    """ISPH's pressure level in (3.12), which the projection leaves free and the paper does
+    not state (paper mode: min p = 0 over the particles; ``background_pressure`` p_b puts
+    min p at p_b rho0 U^2): per N, the Ghia rms errors and the node density RMS (5.3) at
+    t_end against p_b, and the density RMS over time at the largest N. Diverged runs are
+    left out (NaN)."""
+    cav = df[df["scene"] == "cavity"]
+    cav = cav.assign(pb=cav["background_pressure"].astype(float)
+                     if "background_pressure" in cav else 0.0)
+    fig, (ae, ad, ah) = plt.subplots(1, 3, figsize=(16, 4.8))
+    for k, (n, g) in enumerate(cav.sort_values("pb").groupby("n_particles")):
+        ae.plot(g["pb"], g["ghia_u_rms"].astype(float), "o-", c=f"C{k}", label=f"N={n}: u")
+        ae.plot(g["pb"], g["ghia_v_rms"].astype(float), "s--", c=f"C{k}", label=f"N={n}: v")
+        ad.plot(g["pb"], g["density_rms_final"].astype(float), "o-", c=f"C{k}", label=f"N={n}")
+    for ax, what in ((ae, "Ghia rms error at t_end"), (ad, "node density RMS / rho0 at t_end")):
+        ax.set_xscale("symlog", linthresh=0.03), ax.set_yscale("log")
+        ax.set_xlabel("background pressure p_b (min p / (rho0 U^2))"), ax.set_ylabel(what)
+        ax.legend(fontsize=7)
+    largest = cav[cav["n_particles"] == cav["n_particles"].max()].sort_values("pb")
+    for name, pb in zip(largest["name"], largest["pb"]):
+        ds = runs[name]
+        if ds.attrs["status"] == "completed":
+            ah.plot(ds["time"], ds["density_rms"], label=f"p_b = {pb:g}")
+    ah.set_xlabel("t"), ah.set_ylabel("node density RMS / rho0"), ah.legend(fontsize=7)
+    ah.set_title(f"N = {largest['n_particles'].max() if len(largest) else 0}")
+    ae.set_title("ISPH cavity: the pressure level of (3.12)")
+    fig.tight_layout()
+    return fig
+
+
 CAMPAIGN_PLOTS = {"stability": stability_map, "time_vs_error": time_vs_error,
                   "variants": variants_ghia, "convergence": convergence,
-                  "poiseuille": convergence}
+                  "poiseuille": convergence, "gauge": pressure_gauge}

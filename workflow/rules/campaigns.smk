@@ -5,10 +5,10 @@ from sphstudy.campaigns import set_args
 
 TABLES = {"stability": "stability.csv", "time_vs_error": "benchmarks/time_vs_error.csv",
           "variants": "variants.csv", "convergence": "convergence.csv",
-          "poiseuille": "poiseuille.csv"}
+          "poiseuille": "poiseuille.csv", "gauge": "gauge.csv"}
 CAMPAIGN_FIGURES = {"stability": "stability_map", "time_vs_error": "time_vs_error",
                     "variants": "variants_ghia", "convergence": "convergence",
-                    "poiseuille": "poiseuille_convergence"}
+                    "poiseuille": "poiseuille_convergence", "gauge": "pressure_gauge"}
 
 PEER = f"{RESULTS}/benchmarks/peer.csv"
 

@@ -98,6 +98,7 @@ properties:
       variants: {$ref: "#/$defs/campaign"}
       convergence: {$ref: "#/$defs/campaign"}
       poiseuille: {$ref: "#/$defs/campaign"}
+      gauge: {$ref: "#/$defs/campaign"}
   reference:                # the finite-difference cavity reference (sphstudy reference)
     type: object
     additionalProperties: false
