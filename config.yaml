@@ -51,6 +51,9 @@ campaigns:                  # studies beyond the paper; list values are swept (o
       - {scene: cavity, method: isph, dt_mode: [paper, cfl], n: [400, 900, 1600, 3600, 6400]}
       - {scene: cavity, method: wcsph, dt_mode: [paper], n: [400, 1600, 3600]}
       - {scene: couette, method: [wcsph, isph], n: [400, 900, 1600, 3600, 6400]}
+      # and the most accurate option set of each method (variants:)
+      - {scene: cavity, method: isph, variant: isph_best, dt_mode: [paper, cfl], n: [400, 900, 1600, 3600, 6400]}
+      - {scene: cavity, method: wcsph, variant: wcsph_shift, n: [400, 900, 1600, 3600]}
   variants:                 # `snakemake --cores 2 variants`: cavity N = 3600 at t = 55, and
     grids:                  # each variant's Couette and Re = 100 checks
       - {scene: cavity, n: 3600, method: wcsph, variant: [paper, wcsph_cfl, wcsph_delta, wcsph_shift]}

@@ -155,8 +155,9 @@ def test_campaigns_record_divergence_and_reuse_identical_runs(quick_study):
                "gauge"]
     r = snakemake(quick_study, *targets, "--cores", "2", "-n", "--quiet", "rules")
     assert r.returncode == 0, r.stderr[-2000:]
-    # stability 8 runs; time_vs_error reuses the study's runs; variants: 1 new (isph_shift
-    # at N=400; paper = the study's run); convergence: N=256 new, N=400 = the variant's;
+    # stability 8 runs; time_vs_error reuses the study's runs, 2 new (isph_shift at N=256,
+    # 400); variants: 0 new (paper = the study's run, isph_shift time_vs_error's);
+    # convergence: 0 new (time_vs_error's);
     # poiseuille 4 (a scene outside the sweep); gauge 1 (p_b = 0 is the study's run)
     counts = dict(line.split()[:2] for line in r.stdout.splitlines()
                   if line.split()[:1] in (["campaign_run"], ["simulate"]))
@@ -174,7 +175,10 @@ def test_campaigns_record_divergence_and_reuse_identical_runs(quick_study):
     assert len(ok) == 7 and np.isfinite(ok[["density_rms_final", "ghia_u_rms",
                                             "ghia_v_rms"]].to_numpy(float)).all()
     tve = pd.read_csv(out / "benchmarks" / "time_vs_error.csv")
-    assert len(tve) == 8 and tve["file"].str.contains("/runs/").all()
+    paper = tve["variant"] == "paper"
+    assert len(tve) == 10 and tve.loc[paper, "file"].str.contains("/runs/").all()
+    assert (tve.loc[~paper, "file"].str.contains("/time_vs_error/").all()
+            and set(tve.loc[~paper, "variant"]) == {"isph_shift"})
     for name in ("stability_map", "time_vs_error", "variants_ghia", "convergence",
                  "poiseuille_convergence", "pressure_gauge"):
         assert (out / "figures" / f"{name}.png").stat().st_size > 10000, name

@@ -31,6 +31,7 @@ campaigns:                  # tiny versions of the campaigns, same rules
     grids:
       - {scene: cavity, method: [wcsph, isph], n: [256, 400]}
       - {scene: couette, method: [wcsph, isph], n: [256, 400]}
+      - {scene: cavity, method: isph, variant: isph_shift, n: [256, 400]}
   variants:
     base: {scene: cavity, n: 400}
     grids:

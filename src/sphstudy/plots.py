@@ -258,29 +258,35 @@ def _pareto(t, e):
     return front
 
 
+def _series_order(series):
+    """Paper mode first (WCSPH, ISPH), then the option sets by name."""
+    method, variant = series
+    return variant != "paper", variant, method != "wcsph"
+
+
 def time_vs_error(df, runs):
     """CPU time (the runs are single-threaded; wall time on a shared machine is noise) against
-    error, one marker per run (colour: method, shape: dt mode), the
-    Pareto front of each method drawn: cavity (Ghia rms at t_end) and Couette (max error
-    at t = 0.25)."""
+    error, one marker per run (colour: method and option set, shape: dt mode), the Pareto
+    front of each method and option set drawn: cavity (Ghia rms at t_end) and Couette (max
+    error at t = 0.25)."""
     fig, axes = plt.subplots(1, 2, figsize=(13, 5))
     for ax, scene, err, label in ((axes[0], "cavity", _ghia_rms, "Ghia rms error (max of u, v)"),
                                   (axes[1], "couette", lambda d: d["max_error"].astype(float),
                                    "max |u_x - u_exact| at t = 0.25")):
         d = df[(df["scene"] == scene) & ~df["diverged"].to_numpy(bool)]
-        for method, colour in (("wcsph", "C0"), ("isph", "C1")):
-            m = d[d["method"] == method]
-            if m.empty:
-                continue
+        series = sorted(set(zip(d["method"], d["variant"])), key=_series_order)
+        for k, (method, variant) in enumerate(series):
+            m = d[(d["method"] == method) & (d["variant"] == variant)]
+            colour = f"C{k}"
             t, e = m["cpu_time_s"].to_numpy(float), err(m).to_numpy(float)
+            name = method.upper() + ("" if variant == "paper" else f" {variant}")
             for mode, mk in (("paper", "o"), ("cfl", "^")):
                 sel = (m["dt_mode"] == mode).to_numpy()
                 if not sel.any():
                     continue
                 if mode == "paper" and method not in SCENES[scene].paper_dt:
                     mode = "cfl (the paper gives no dt)"      # paper mode takes the CFL dt
-                ax.scatter(t[sel], e[sel], c=colour, marker=mk, s=50,
-                           label=f"{method.upper()} dt {mode}")
+                ax.scatter(t[sel], e[sel], c=colour, marker=mk, s=50, label=f"{name} dt {mode}")
                 for ti, ei, n in zip(t[sel], e[sel], m["n_particles"][sel]):
                     ax.annotate(str(n), (ti, ei), textcoords="offset points", xytext=(4, 3),
                                 fontsize=6)
