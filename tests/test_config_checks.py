@@ -53,13 +53,13 @@ BAD = {
     # the parameters together, as the run will resolve them
     "variant t_end before the scene's t_out": (
         {"variants": {"isph_best": {"t_end": 5}}},
-        "campaigns.variants.grids[1] (variants.isph_best): t_out must not exceed t_end = 5"),
+        "campaigns.time_vs_error.grids[4] (variants.isph_best): t_out must not exceed t_end = 5"),
     "ab3 with summation density in params": (
         {"params": {"wcsph": {"integrator": "ab3", "density": "summation"}}},
         "params.wcsph (the couette wcsph N = 400 run): integrator=ab3 needs density=continuity"),
     "ab3 with summation density in a variant": (
         {"variants": {"wcsph_shift": {"integrator": "ab3"}}},
-        "campaigns.variants.grids[0] (variants.wcsph_shift): integrator=ab3 needs"),
+        "campaigns.time_vs_error.grids[5] (variants.wcsph_shift): integrator=ab3 needs"),
     "empty t_out": ({"scenes": {"couette": {"t_out": []}}},
                     "scenes.couette.t_out: [] should be non-empty"),
     "t_out beyond t_end of a campaign-only scene": (
