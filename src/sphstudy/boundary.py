@@ -93,17 +93,18 @@ def make_ghosts(pos, n, lo, hi, periodic, wall_on, reach):
         x = pos[src[g], 0] + shift[g, 0]
         y = pos[src[g], 1] + shift[g, 1]
         # the mirrors of each axis: 0 (none), then the low wall's, then the high wall's
-        mx1 = LEFT + 1 if wall_on[LEFT] and x - lo[0] < reach else 0
-        mx2 = RIGHT + 1 if wall_on[RIGHT] and hi[0] - x < reach else 0
-        my1 = BOTTOM + 1 if wall_on[BOTTOM] and y - lo[1] < reach else 0
-        my2 = TOP + 1 if wall_on[TOP] and hi[1] - y < reach else 0
+        # (0 where that wall is out of reach)
+        mxs = (0, LEFT + 1 if wall_on[LEFT] and x - lo[0] < reach else 0,
+               RIGHT + 1 if wall_on[RIGHT] and hi[0] - x < reach else 0)
+        mys = (0, BOTTOM + 1 if wall_on[BOTTOM] and y - lo[1] < reach else 0,
+               TOP + 1 if wall_on[TOP] and hi[1] - y < reach else 0)
         # g >= n are periodic copies: keep them unmirrored too; g < n is the fluid itself.
         for a in range(3):
-            mx = 0 if a == 0 else (mx1 if a == 1 else mx2)
+            mx = mxs[a]
             if a > 0 and mx == 0:
                 continue
             for b in range(3):
-                my = 0 if b == 0 else (my1 if b == 1 else my2)
+                my = mys[b]
                 if (b > 0 and my == 0) or (a == 0 and b == 0 and g < n):
                     continue
                 osrc[nout] = src[g]
