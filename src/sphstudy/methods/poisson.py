@@ -27,8 +27,8 @@ import math
 import numba
 import numpy as np
 
-from .kernel import f, w
-from .neighbours import SUB, cell_row
+from ..core.kernel import f, w
+from ..core.cells import SUB, cell_row
 
 
 def second_difference(n, d, periodic):
@@ -239,10 +239,11 @@ def _lerp_index(s, n, periodic):
 
 
 @numba.njit(cache=True)
-def bilinear(field, x0, y0, dgx, dgy, nx, ny, px, py, pos, n, out, col):
-    """Bilinear interpolation of samples field[j, i] at (x0 + i dgx, y0 + j dgy),
-    i < nx, j < ny distinct samples (a periodic duplicate end column is not counted), to
-    pos[:n], into out[:n, col]."""
+def bilinear(field, samples, pos, n, out, col):
+    """Bilinear interpolation of samples field[j, i] at (x0 + i dgx, y0 + j dgy) to pos[:n],
+    into out[:n, col]; samples = (x0, y0, dgx, dgy, nx, ny, px, py): i < nx, j < ny distinct
+    samples (a periodic duplicate end column is not counted), px, py the periodic axes."""
+    x0, y0, dgx, dgy, nx, ny, px, py = samples
     for a in range(n):
         i0, i1, tx = _lerp_index((pos[a, 0] - x0) / dgx, nx, px)
         j0, j1, ty = _lerp_index((pos[a, 1] - y0) / dgy, ny, py)
@@ -251,14 +252,14 @@ def bilinear(field, x0, y0, dgx, dgy, nx, ny, px, py, pos, n, out, col):
 
 
 @numba.njit(cache=True, parallel=True)
-def grid_sums(nodes, ngx, ngy, pos, rows, members, lo_y, rc, weight, values, h, moments):
-    """``equations.kernel_sums`` at the grid nodes (nodes[j ngx + i] = node (j, i)) without
+def grid_sums(nodes, ngx, ngy, pos, cells, lo_y, rc, weight, values, h, moments):
+    """``pairs.kernel_sums`` at the grid nodes (nodes[j ngx + i] = node (j, i)) without
     a node list: s0[q] = sum_b weight_b W_qb and s[q, c] = sum_b weight_b values[b, c] W_qb;
     with ``moments`` (a constant) also the kernel-gradient moments
     g[q] = sum_b weight_b F_qb ((r_qb . values_b), x_qb, y_qb), r_qb = r_q - r_b, of which
     ``node_divergence`` takes the SPH divergence (else g has no rows).
 
-    The particles come by row of cells (``neighbours.row_members`` with rc, rows from
+    The particles come by row of cells (``cells``: ``cells.row_members`` with rc, rows from
     lo_y, built when the particles last moved less than (rc - 2h)/2 from where they are): a
     node row takes the members of its cell row and the SUB rows on each side (those within
     rc), one contiguous run, and each particle adds to the nodes of that row within 2h of
@@ -269,6 +270,7 @@ def grid_sums(nodes, ngx, ngy, pos, rows, members, lo_y, rc, weight, values, h, 
     thread count).
     """
     numba.literally(moments)
+    rows, members = cells.start, cells.members
     nc = values.shape[1]
     if nc > 2:
         raise ValueError("grid_sums: at most 2 value columns")

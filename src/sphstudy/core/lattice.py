@@ -1,5 +1,5 @@
 """Linear analyses of the pair sums on the infinite square lattice (dx = 1, unit mass and
-density): what the operators of ``equations.py`` do at fixed h/dx, and the time steps they
+density): what the operators of ``pairs.py`` do at fixed h/dx, and the time steps they
 allow. Plain numpy, each value computed once per process (``functools.lru_cache``: a run
 asks for its integrator more than once, the stability map for every point).
 
@@ -14,7 +14,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from .equations import CLEARY
+from .pairs import CLEARY
 from .kernel import f
 
 

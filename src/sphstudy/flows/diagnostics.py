@@ -1,13 +1,13 @@
 """Measurements: node density (5.3), kinetic energy, profiles, Ghia errors, vortex centre."""
 import numpy as np
 
-from .equations import kernel_sums
-from .neighbours import POINTS, neighbour_list
+from ..core.pairs import kernel_sums
+from ..core.cells import POINTS, neighbour_list
 
 
 def _sums(sim, qpts, weight, values):
     """Kernel sums of the current particles (fluid + ghosts) at the query points."""
-    pos_all = sim.nb[5]
+    pos_all = sim.lists.all.pos
     lo, hi = sim.lo, sim.hi
     r = 2.0 * sim.h
     start, idx, _ = neighbour_list(qpts, qpts.shape[0], pos_all, pos_all.shape[0],
@@ -17,7 +17,8 @@ def _sums(sim, qpts, weight, values):
 
 def node_density(sim):
     """rho at the n x n regular nodes: sum_b m_b W(r_node - r_b) over fluid and ghosts, /rho0."""
-    s0, _ = _sums(sim, sim.nodes, sim.nb[10], np.zeros((sim.nb[5].shape[0], 0)))
+    everyone = sim.lists.all
+    s0, _ = _sums(sim, sim.nodes, everyone.m, np.zeros((everyone.pos.shape[0], 0)))
     return s0 / sim.rho0
 
 
@@ -29,14 +30,14 @@ def density_stats(sim):
 
 def kinetic_energy(sim):
     """The particles' kinetic energy, sum_a m_a |u_a|^2 / 2."""
-    return float(0.5 * np.sum(sim.m * np.sum(sim.vel ** 2, axis=1)))
+    return float(0.5 * np.sum(sim.fluid.m * np.sum(sim.fluid.vel ** 2, axis=1)))
 
 
 def interpolate_velocity(sim, pts):
     """Shepard-normalised SPH interpolation (2.8) of the velocity at pts, ghosts included
     (with their no-slip velocities, so that walls are seen at their own speed)."""
-    vol = sim.nb[10] / sim.nb[8]
-    s0, s = _sums(sim, pts, vol, sim.nb[7])
+    everyone = sim.lists.all
+    s0, s = _sums(sim, pts, everyone.m / everyone.rho, everyone.vv)
     return s / np.maximum(s0, 1e-300)[:, None]
 
 
@@ -53,7 +54,7 @@ def channel_profile(sim):
     the series (6.5)) at the bin centres."""
     edges = np.arange(sim.n_side + 1) * sim.dx
     centres = 0.5 * (edges[1:] + edges[:-1])
-    ux = binned_mean(sim.vel[:, 0], sim.pos[:, 1], edges)
+    ux = binned_mean(sim.fluid.vel[:, 0], sim.fluid.pos[:, 1], edges)
     exact = sim.scene.exact(centres, sim.t, sim.nu)
     return {"y_bin": centres}, {"ux": (("y_bin",), ux), "ux_exact": (("y_bin",), exact)}
 

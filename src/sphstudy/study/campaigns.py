@@ -15,9 +15,9 @@ study (or of an earlier campaign) reuses that run's file.
 """
 import itertools
 
-from .params import DEFAULTS, ParameterError, convert, particle_side, resolve
-from .scenes import SCENES
-from .solver import METHODS
+from ..runner.params import DEFAULTS, ParameterError, convert, particle_side, resolve
+from ..flows.scenes import SCENES
+from ..methods import METHODS
 
 POINT_KEYS = ("scene", "method", "n", "variant")
 

@@ -17,7 +17,7 @@ SUSPECT = {("u", 3200, 0.4531), ("u", 10000, 0.5000), ("v", 400, 0.9063)}
 
 
 def _table(name):
-    with resources.files("sphstudy").joinpath(f"data/{name}").open() as fh:
+    with resources.files("sphstudy.flows").joinpath(f"data/{name}").open() as fh:
         return pd.read_csv(fh)
 
 

@@ -21,7 +21,8 @@ import scipy
 import scipy.fft
 
 from .diagnostics import N_LINE, STEADY_WINDOW, ghia_errors, steady_indicator
-from .io import annotate, versions
+from ..provenance import versions
+from ..runner.io import annotate
 from .reference import tabulated
 
 MAX_CELLS = 2048

@@ -103,7 +103,7 @@ def _write(ds, path):
 
 def reference(args):
     """``sphstudy reference``: the transient finite-difference cavity to one file."""
-    from .fdcavity import solve
+    from ..flows.fdcavity import solve
     if status := _check_out(args.out):
         return status
     try:
@@ -120,7 +120,7 @@ def reference(args):
 def dry_run(args, params):
     """``sphstudy run --dry-run``: the run's plan (``run.plan``) in one line; nothing run or
     written."""
-    from .run import plan
+    from .simulate import plan
     try:
         p = plan(args.scene, args.method, args.n, **params)
     except (ParameterError, ValueError) as err:
@@ -155,7 +155,7 @@ def main(argv=None):
         return _fail("--out is required (or --dry-run)")
     from . import checkpoint
     from .params import resolve
-    from .run import Interrupted, run
+    from .simulate import Interrupted, run
     ckpt = checkpoint.path_for(args.out)
     use_ckpt = args.resume or args.checkpoint_every is not None
     if use_ckpt and not args.resume and os.path.exists(ckpt):

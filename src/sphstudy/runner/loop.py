@@ -1,34 +1,96 @@
-"""The time loop both methods share: set-up, output schedule, diagnostics, guard, timing.
+"""The time loop every method shares, and what it asks of a method.
 
-The steps themselves run inside compiled ``advance`` functions (``wcsph.py``,
-``isph.py``) that take many steps per call, so Python only wakes at sample and output times.
+A method (``Method``: one module per scheme in ``sphstudy.methods``, registered there) takes
+its steps inside compiled functions that run many steps per call, so Python only wakes at
+sample and output times. ``Simulation`` holds one run: the fluid (``core.lists.Fluid``), its
+neighbour lists (``core.lists.Lists``), the constants, the method and the method's own state
+object (``method_state``, checkpointed whole); ``integrate`` drives it through the output
+schedule, the guard and the timers.
 """
 import math
 import time
+from collections import namedtuple
 
 import numpy as np
 
-from . import guard, isph, wcsph
-from .boundary import CORNER_LID, CORNER_PAPER, Domain
-from .equations import CLEARY, MORRIS, Physics
-from .lattice import lattice_laplacian
-from .verlet import rebuild, refresh
+from ..core.ghosts import CORNER_LID, CORNER_PAPER, Domain, wrap
+from ..core.lattice import lattice_laplacian
+from ..core.lists import Fluid, rebuild, refresh
+from ..core.pairs import CLEARY, MORRIS, Physics
+from . import guard, timers
 
-METHODS = {"wcsph": wcsph, "isph": isph}
-# operator -> (code, default visc_cfl). The largest decay rate of each operator on the
-# lattice (h = 2 dx, lattice.viscous_rate_max) is lambda h^2/nu = 16.7 for (3.13), whose
-# grad-div part is stiff, and 6.6 for Morris's; the mid-step viscous predictor is stable
-# for lambda dt < 1 (measured: the Couette, N = 400, KDK, completes at visc_cfl 0.055,
-# lambda dt 0.92, and diverges at 0.065, 1.09). The defaults put lambda dt at 0.50 / 0.83.
+# operator -> (code, default visc_cfl): lambda dt at 0.50 / 0.83 of the mid-step viscous
+# predictor's limit lambda dt < 1 (docs/architecture.md, "Viscous time step")
 VISCOUS = {"cleary": (CLEARY, 0.03), "morris": (MORRIS, 0.125)}
 CORNERS = {"paper": CORNER_PAPER, "lid": CORNER_LID}
 MAX_SKIN = 0.5   # the Verlet skin is at most this times h (``Simulation.verlet_skin``)
 
+Tally = namedtuple("Tally", "reflections phase_time")
+Tally.__doc__ = """What a step loop adds up for the output: the wall safety net's record
+(``guard.reflect``) and the sampled seconds per phase (``timers``)."""
+
+
+class Method:
+    """What the time loop asks of a scheme. A scheme subclasses this in a module of its own
+    and is registered in ``sphstudy.methods`` (``register``); its parameters go in
+    ``runner.params.PARAMETERS``.
+
+    The loop calls, in this order: ``setup`` once, when the run is made (it returns the
+    method's state object, kept as ``sim.method_state`` and saved and restored whole by a
+    checkpoint: everything a resumed run needs beyond the fluid and its lists); ``prime``
+    once, at t = 0, after dt and the skin are known (a resumed run skips it); then
+    ``advance`` for each interval between stopping times, and ``sample`` at each stopping
+    time; ``attributes`` when the run ends. The defaults are those of a scheme that needs
+    nothing extra.
+    """
+    name = ""                       # the --method name, set by ``methods.register``
+    phases = (timers.NEIGHBOURS, timers.INTERACTIONS, timers.OTHER)   # what its loop laps
+
+    def full_list(self, prm):
+        """Whether the run needs the full neighbour list beside the half list."""
+        return False
+
+    def signal_speed(self, sim):
+        """The speed the CFL limit adds to U (WCSPH: the sound speed)."""
+        return 0.0
+
+    def sums_at_checked_positions(self, sim):
+        """Whether every sum of a step is taken where its list was checked (then the lists
+        need no skin where the cap binds: ``Simulation.verlet_skin``)."""
+        return True
+
+    def setup(self, sim):
+        """The method's state object for a new run."""
+        return None
+
+    def prime(self, sim):
+        """Get ready to step from t = 0 (sim.dt and sim.skin are set)."""
+        sim.lists = rebuild(sim.fluid.pos, sim.fluid.vel, sim.fluid.rho, sim.fluid.p,
+                            sim.fluid.m, sim.n, sim.domain, 2.0 * sim.h + sim.skin,
+                            self.full_list(sim.prm))
+
+    def advance(self, sim, n_steps, dt):
+        """Take n_steps steps of dt in place; returns (guard status, steps taken)."""
+        raise NotImplementedError
+
+    def sample(self, sim):
+        """Method-specific values of the time series at a stopping time."""
+        return {}
+
+    def attributes(self, sim):
+        """Method-specific output attributes."""
+        return {}
+
+    def plan(self, sim):
+        """Method-specific entries of ``sphstudy.plan``."""
+        return {}
+
 
 class Simulation:
-    """State of one run: fluid arrays, ghosts and neighbour list, parameters."""
+    """One run: the fluid and its lists, the constants, the method and its state."""
 
     def __init__(self, scene, method, n_side, prm):
+        from ..methods import METHODS
         self.scene, self.method_name, self.prm = scene, method, prm
         self.method = METHODS[method]
         pos, dx = scene.lattice(n_side)
@@ -38,54 +100,50 @@ class Simulation:
         self.rho0 = prm["rho0"]
         self.nu = scene.U * scene.L / prm["Re"]
         self.eta2 = prm["eta2_factor"] * self.h ** 2
-        self.c = prm["c_factor"] * scene.U
         self.skin = min(prm["skin_factor"], MAX_SKIN) * self.h   # integrate() sets its own
         self.viscous_form, self.visc_cfl_default = VISCOUS[prm["viscous"]]
         self.visc_cfl = prm["visc_cfl"] or self.visc_cfl_default
         # optional consistency fix: scale the operator so it is exact for quadratic fields
-        # on the particle lattice (removes the fixed-h/dx and eta^2 deficit, see equations)
+        # on the particle lattice (removes the fixed-h/dx and eta^2 deficit, see pairs.py)
         self.viscous_scale = 1.0
         if prm["viscous_normalise"]:
             self.viscous_scale = 2.0 / lattice_laplacian(self.viscous_form, prm["h_factor"],
                                                         prm["eta2_factor"])
         self.nu_visc = self.nu * self.viscous_scale
-        self.corner_mode = CORNERS[prm["corner"]]
         self.lo = np.zeros(2)
         self.hi = np.array([scene.L, scene.L])
         self.periodic = scene.periodic
-        self.wall_on, self.wall_vel = scene.wall_arrays()
-        self.domain = Domain(self.lo, self.hi, self.periodic, self.wall_on, self.wall_vel,
-                             self.corner_mode)
+        wall_on, wall_vel = scene.wall_arrays()
+        self.domain = Domain(self.lo, self.hi, self.periodic, wall_on, wall_vel,
+                             CORNERS[prm["corner"]])
         self.force = np.array(scene.force(self.nu) if scene.force else (0.0, 0.0), float)
-        self.has_force = bool(np.any(self.force != 0.0))
-        self.pos = pos
-        self.vel = np.zeros((n, 2))
-        self.rho = np.full(n, self.rho0)
-        self.p = np.zeros(n)
-        self.m = np.full(n, self.rho0 * dx * dx)
-        self.uniform_mass = self.m[0]      # one mass for all (else None): no mass per pair
-        self.pid = np.arange(n)
-        self.acc_p = np.zeros((n, 2))
-        self.acc_v = np.zeros((n, 2))
-        self.drho = np.zeros(n)
-        self.pos_ref = pos.copy()
+        m = np.full(n, self.rho0 * dx * dx)
+        self.fluid = Fluid(pos=pos, vel=np.zeros((n, 2)), rho=np.full(n, self.rho0),
+                           p=np.zeros(n), m=m, pid=np.arange(n), pos_ref=pos.copy())
+        self.uniform_mass = m[0]           # one mass for all (else None): no mass per pair
         self.build_lists()
         self.nodes = pos.copy()            # as many regular nodes as particles (5.3)
-        self.ke_max = prm["ke_factor"] * 0.5 * self.m.sum() * scene.U ** 2
+        self.ke_max = prm["ke_factor"] * 0.5 * m.sum() * scene.U ** 2
         self.t = 0.0
         self.steps = 0
         self.status = "completed"
+        self.stopped_steady_at = -1.0      # the time stop_at_steady ended the run, if it did
         self.reflection_stats = np.zeros(4)   # guard.reflect: the wall safety net's record
         self.phase_time = np.zeros(4)      # sampled seconds per phase (timers.py)
         self.loop_wall = self.loop_cpu = 0.0   # wall and CPU seconds in the step loop so far
-        self.method.setup(self)
+        self.method_state = self.method.setup(self)
 
     @property
     def physics(self):
-        """The pair passes' constants (``equations.Physics``), made afresh at each call: a
+        """The pair passes' constants (``core.pairs.Physics``), made afresh at each call: a
         checkpoint or ``load_state`` may change the mass."""
         return Physics(self.h, self.nu_visc, self.eta2, self.viscous_form, self.rho0,
-                       self.force, self.has_force, self.uniform_mass)
+                       self.force, bool(np.any(self.force != 0.0)), self.uniform_mass)
+
+    @property
+    def tally(self):
+        """The arrays the step loops add their record to (``Tally``)."""
+        return Tally(self.reflection_stats, self.phase_time)
 
     def dt_source(self):
         """Where ``time_step`` takes dt from: "dt" (given), "paper" (dt_mode = paper, where
@@ -108,56 +166,59 @@ class Simulation:
 
     def verlet_skin(self, dt):
         """8 U dt within [skin_factor h, h/2]: a particle at the reference speed crosses half
-        the skin in about 4 steps, so lists are rebuilt rarely whatever dt (ISPH's paper step
-        is 100 WCSPH steps), and the lists stay within 1.56x the pairs within 2h (measured:
-        an uncapped skin made ISPH cost grow as N^1.5 at the paper's fixed dt).
+        the skin in about 4 steps, so lists are rebuilt rarely whatever dt, and the lists
+        stay within 1.56x the pairs within 2h (an uncapped skin made ISPH's cost grow as
+        N^1.5 at the paper's fixed dt).
 
         Where the cap binds (8 U dt > h/2: a list would serve fewer than ~4 steps) and the
         method takes every sum of a step at the positions the list was checked at, no skin:
-        the list is rebuilt whenever a particle has moved and is exact for the step. Its
-        extra pairs cost more in every pass than the rebuilds they save (measured, ISPH at
-        the paper's dt, ms per step with skin 0 / h/2: 63 / 93 at N = 57600, 15 / 17 at
-        14400, 3.9 / 4.2 at 3600). Speed only: every pair within 2h is listed."""
+        the list is rebuilt whenever a particle has moved and is exact for the step, and its
+        extra pairs would cost more in every pass than the rebuilds they save
+        (docs/architecture.md, "Verlet skin"). Speed only: every pair within 2h is
+        listed."""
         cap = MAX_SKIN * self.h
         if 8.0 * self.scene.U * dt > cap and self.method.sums_at_checked_positions(self):
             return 0.0
         return min(max(self.prm["skin_factor"] * self.h, 8.0 * self.scene.U * dt), cap)
 
     def cfl_time_step(self):
-        """min(cfl h / v_signal, visc_cfl h^2 / nu_eff), v_signal = c + U (WCSPH) or U (ISPH)."""
-        v = self.scene.U + (self.c if self.method_name == "wcsph" else 0.0)
+        """min(cfl h / (U + the method's signal speed), visc_cfl h^2 / nu_eff)."""
+        v = self.scene.U + self.method.signal_speed(self)
         return min(self.prm["cfl"] * self.h / v, self.visc_cfl * self.h ** 2 / self.nu_visc)
 
     def refresh_ghosts(self):
-        """Bring the value arrays of the neighbour list (fluid rows and ghost images) up to
-        the current fluid state. The step loops refresh them at the start of each step, so
+        """Bring the values of the neighbour lists (fluid rows and ghost images) up to the
+        current fluid state. The step loops refresh them at the start of each step, so
         after a step they hold the state before it; diagnostics read them."""
-        refresh(self.pos, self.vel, self.rho, self.p, self.n, self.nb, self.domain)
+        fl = self.fluid
+        refresh(fl.pos, fl.vel, fl.rho, fl.p, self.n, self.lists, self.domain)
 
     def load_state(self, pos, vel, rho, m=None):
         """Replace the fluid state by given particles (as many as this run has), e.g. a run
         file's final state or another code's output, and rebuild ghosts and lists."""
         if len(pos) != self.n:
             raise ValueError(f"load_state: {len(pos)} particles for a run of {self.n}")
-        self.pos[:] = pos
-        self.vel[:] = vel
-        self.rho[:] = rho
+        fl = self.fluid
+        fl.pos[:] = pos
+        fl.vel[:] = vel
+        fl.rho[:] = rho
         if m is not None:
-            self.m[:] = m
-            self.uniform_mass = self.m[0] if np.all(self.m == self.m[0]) else None
-        self.pos_ref[:] = self.pos
+            fl.m[:] = m
+            self.uniform_mass = fl.m[0] if np.all(fl.m == fl.m[0]) else None
+        fl.pos_ref[:] = fl.pos
         self.build_lists()
 
     def build_lists(self):
-        """Ghosts and neighbour lists of the current fluid state (``verlet.rebuild``)."""
-        self.nb = rebuild(self.pos, self.vel, self.rho, self.p, self.m, self.n, self.domain,
-                          2.0 * self.h + self.skin, self.method.full_list(self.prm))
+        """Ghosts and neighbour lists of the current fluid state (``core.lists.rebuild``)."""
+        fl = self.fluid
+        self.lists = rebuild(fl.pos, fl.vel, fl.rho, fl.p, fl.m, self.n, self.domain,
+                             2.0 * self.h + self.skin, self.method.full_list(self.prm))
 
     def fluid_state(self):
         """Fluid arrays in the original particle order."""
-        order = np.argsort(self.pid)
-        st = {k: getattr(self, k)[order] for k in ("pos", "vel", "rho", "p")}
-        guard.wrap(st["pos"], self.n, self.lo, self.hi, self.periodic)
+        order = np.argsort(self.fluid.pid)
+        st = {k: getattr(self.fluid, k)[order] for k in ("pos", "vel", "rho", "p")}
+        wrap(st["pos"], self.n, self.lo, self.hi, self.periodic)
         return st
 
 

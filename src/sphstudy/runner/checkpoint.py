@@ -1,9 +1,9 @@
 """Checkpoints: the full state of a run, written atomically, so a run can resume exactly.
 
-A checkpoint holds every array the step loop reads (fluid state, stored rates, ghost and
-neighbour lists -- their order fixes the summation order, so a resumed run is bitwise the
-run that was never stopped), the clock, counters, the time spent so far and everything
-recorded so far. It is taken between output chunks. On resume, a checkpoint of another run
+A checkpoint holds every array the step loop reads (fluid state, ghost and neighbour lists --
+their order fixes the summation order, so a resumed run is bitwise the run that was never
+stopped -- and the method's state object whole: its stored rates, grid, counters), the clock,
+counters, the time spent so far and everything recorded so far. It is taken between output chunks. On resume, a checkpoint of another run
 (other parameters), written by other source code (``sphstudy.source_digest``: a file made by
 two codes could claim neither) or unreadable is set aside with one line on stderr: the run
 starts afresh and its own checkpoints replace it.
@@ -12,14 +12,11 @@ import os
 import pickle
 import sys
 
-from . import source_digest
+from ..provenance import source_digest
 from .io import atomic
 
-STATE = ("pos", "vel", "rho", "p", "m", "uniform_mass", "pid", "acc_p", "acc_v", "drho", "pos_ref",
-         "nb", "skin", "t", "steps", "reflection_stats", "phase_time", "loop_wall", "loop_cpu",
-         "dt", "status")
-METHOD_STATE = ("pg", "last_iters", "last_res", "cap_hits", "node_cells", "integrator", "hist",
-                "ab_state")
+STATE = ("fluid", "uniform_mass", "lists", "skin", "t", "steps", "reflection_stats",
+         "phase_time", "loop_wall", "loop_cpu", "dt", "status", "method_state")
 
 
 def path_for(out):
@@ -31,7 +28,6 @@ def path_for(out):
 def save(path, sim, recorder, key, spent):
     """Write the checkpoint; spent: the run's times so far ({"cpu_time_s": .., "wall_time_s": ..})."""
     state = {k: getattr(sim, k) for k in STATE}
-    state.update({k: getattr(sim, k) for k in METHOD_STATE if hasattr(sim, k)})
     blob = {"source": source_digest(), "key": key, "spent": spent, "sim": state,
             "recorder": recorder.__getstate__()}
     with atomic(path) as tmp, open(tmp, "wb") as fh:

@@ -3,7 +3,7 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from . import diagnostics
+from ..flows import diagnostics
 
 COLUMNS = ["scene", "method", "n_particles", "status", "dt", "n_steps", "t_reached",
            "cpu_time_s", "wall_time_s", "density_rms_final", "density_mean_final",

@@ -43,6 +43,15 @@ Domain.__doc__ = """A scene's box [lo, hi], its periodic axes (two bools), its w
 wall_vel (4, 2), numbered as above: ``scenes.wall_arrays``) and the corner rule (CORNER_PAPER
 or CORNER_LID), as the compiled loops take them."""
 
+Ghosts = namedtuple("Ghosts", "src shift mirror")
+Ghosts.__doc__ = """The ghost list of ``make_ghosts``: ghost g copies fluid particle src[g],
+shifted by shift[g] (whole periods), then mirrored as mirror[g] says."""
+
+Particles = namedtuple("Particles", "pos vk vv rho p m")
+Particles.__doc__ = """The values the pair sums read, of the fluid (rows 0..n-1) and then its
+ghosts: positions, the kinematic and viscous velocities (module docstring), density,
+pressure, mass. ``update_ghosts`` fills every column but the mass."""
+
 
 @numba.njit(cache=True)
 def make_ghosts(pos, n, lo, hi, periodic, wall_on, reach):
@@ -131,12 +140,13 @@ def _grow_f(a, cap):
 
 
 @numba.njit(cache=True, parallel=True)
-def update_ghosts(pos, vel, rho, p, n, src, shift, mirror, lo, hi, wall_vel, corner_mode,
-                  pos_all, vk_all, vv_all, rho_all, p_all):
-    """Fill rows n.. of the *_all arrays with the ghosts of the fluid rows 0..n-1.
-
-    Rows 0..n-1 of the *_all arrays are the fluid itself (both velocities equal u_a).
-    """
+def update_ghosts(pos, vel, rho, p, n, ghosts, domain, out):
+    """Fill ``out`` (``Particles``) from the fluid state (pos, vel, rho, p)[:n]: rows 0..n-1
+    the fluid itself (both velocities u_a), rows n.. its ghosts (``Ghosts``), by (5.1),
+    (5.2) and ``domain.corner_mode`` (module docstring)."""
+    src, shift, mirror = ghosts.src, ghosts.shift, ghosts.mirror
+    lo, hi, wall_vel, corner_mode = domain.lo, domain.hi, domain.wall_vel, domain.corner_mode
+    pos_all, vk_all, vv_all, rho_all, p_all = out.pos, out.vk, out.vv, out.rho, out.p
     for i in numba.prange(n):
         pos_all[i, 0] = pos[i, 0]
         pos_all[i, 1] = pos[i, 1]
@@ -187,3 +197,13 @@ def update_ghosts(pos, vel, rho, p, n, src, shift, mirror, lo, hi, wall_vel, cor
         vv_all[k, 1] = vy
         rho_all[k] = rho[a]
         p_all[k] = p[a]
+
+
+@numba.njit(cache=True)
+def wrap(pos, n, lo, hi, periodic):
+    """Bring positions back into [lo, hi) along periodic axes."""
+    for ax in range(2):
+        if periodic[ax]:
+            length = hi[ax] - lo[ax]
+            for i in range(n):
+                pos[i, ax] = lo[ax] + (pos[i, ax] - lo[ax]) % length

@@ -10,9 +10,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.ticker import LogFormatterSciNotation, LogLocator, NullFormatter  # noqa: E402
 
-from .diagnostics import STEADY_WINDOW, steady_indicator  # noqa: E402
-from .reference import ghia  # noqa: E402
-from .scenes import SCENES  # noqa: E402
+from ..flows.diagnostics import STEADY_WINDOW, steady_indicator  # noqa: E402
+from ..flows.reference import ghia  # noqa: E402
+from ..flows.scenes import SCENES  # noqa: E402
 
 
 def _label(ds):

@@ -47,35 +47,38 @@ F_COMPUTE, F_STORE, F_LOAD = 0, 1, 2   # pair_rates: kernel gradients computed /
 
 
 @numba.njit(cache=True, inline="always")
-def _pair(dx, dy, r2, fij, kx, ky, vx, vy, rhoi, rhoj, pri, prj, nu, eta2, viscous_form,
-          do_continuity, do_viscous, do_pressure, diffusion):
+def _pair(geom, vel, dens, nu, eta2, viscous_form, continuity, viscous, pressure, diffusion):
     """The terms of pair (a, b) per unit mass of the partner: a gains m_b (cont + dif/rho_b)
     in d rho/dt and m_b (fx, fy) in acceleration; a fluid b gains m_a (cont - dif/rho_a)
-    and -m_a (fx, fy). (kx, ky) = u_a - u_b with the kinematic ghost velocity, (vx, vy)
-    with the no-slip one (the same for a fluid b); pri, prj = p/rho^2 of a and b. The
-    pressure and the Cleary viscosity both act along r_ab: one coefficient carries both."""
+    and -m_a (fx, fy). geom = (dx, dy, r^2, F_ab) of r_ab; vel = (kx, ky, vx, vy), u_a - u_b
+    with the kinematic ghost velocity and with the no-slip one (the same for a fluid b);
+    dens = (rho_a, rho_b, p_a/rho_a^2, p_b/rho_b^2). The pressure and the Cleary viscosity
+    both act along r_ab: one coefficient carries both."""
+    dx, dy, r2, fij = geom
+    kx, ky, vx, vy = vel
+    rhoi, rhoj, pri, prj = dens
     cont = 0.0
     dif = 0.0
-    if do_continuity:
+    if continuity:
         cont = fij * (kx * dx + ky * dy)
         if diffusion is not None:
             dif = diffusion * (rhoi - rhoj) * fij
     fx = 0.0
     fy = 0.0
     along = 0.0
-    if do_pressure:
+    if pressure:
         along = -(pri + prj)
-    if do_viscous:
+    if viscous:
         if viscous_form == CLEARY:
             visc = 16.0 * nu * (vx * dx + vy * dy) / ((rhoi + rhoj) * (r2 + eta2))
-            along = visc - (pri + prj) if do_pressure else visc
+            along = visc - (pri + prj) if pressure else visc
         else:
             c = nu * (rhoi + rhoj) * fij * r2 / (rhoi * rhoj * (r2 + eta2))
             fx = c * vx
             fy = c * vy
-    if do_pressure or (do_viscous and viscous_form == CLEARY):
+    if pressure or (viscous and viscous_form == CLEARY):
         along *= fij
-        if do_viscous and viscous_form == MORRIS:
+        if viscous and viscous_form == MORRIS:
             fx += along * dx
             fy += along * dy
         else:
@@ -85,11 +88,15 @@ def _pair(dx, dy, r2, fij, kx, ky, vx, vy, rhoi, rhoj, pri, prj, nu, eta2, visco
 
 
 @numba.njit(cache=True, inline="always")
-def _partner(k, j, ghost, pos, vk, vv, rho, pr, m, fk, xi, yi, vix, viy, rhoi, pri, h, nu,
-             eta2, viscous_form, do_continuity, do_viscous, do_pressure, diffusion, f_mode,
-             uniform_mass):
-    """Pair (i, j = idx[k]) of ``pair_rates``: i's gains (d rho/dt, a_x, a_y), mass
-    included, and j's per unit mass of i (d rho/dt, -a_x, -a_y)."""
+def _partner(k, j, values, mine, consts, f_mode, continuity, viscous, pressure, diffusion,
+             uniform_mass, ghost):
+    """Pair (i, j = idx[k]) of ``pair_rates``, j a ghost or not: i's gains (d rho/dt, a_x,
+    a_y), mass included, and j's per unit mass of i (d rho/dt, -a_x, -a_y). values = the
+    list's (pos, vk, vv, rho, p/rho^2, m, F per pair); mine = i's (x, y, u_x, u_y, rho,
+    p/rho^2); consts = (h, nu, eta2, viscous_form)."""
+    xi, yi, vix, viy, rhoi, pri = mine
+    pos, vk, vv, rho, pr, m, fk = values
+    h, nu, eta2, viscous_form = consts
     dx = xi - pos[j, 0]
     dy = yi - pos[j, 1]
     r2 = dx * dx + dy * dy
@@ -104,12 +111,12 @@ def _partner(k, j, ghost, pos, vk, vv, rho, pr, m, fk, xi, yi, vix, viy, rhoi, p
     vy = viy - vv[j, 1]
     kx = vix - vk[j, 0] if ghost else vx
     ky = viy - vk[j, 1] if ghost else vy
-    cont, dif, fx, fy = _pair(dx, dy, r2, fij, kx, ky, vx, vy, rhoi, rhoj, pri, pr[j], nu,
-                              eta2, viscous_form, do_continuity, do_viscous, do_pressure,
-                              diffusion)
+    cont, dif, fx, fy = _pair((dx, dy, r2, fij), (kx, ky, vx, vy),
+                              (rhoi, rhoj, pri, pr[j]), nu, eta2, viscous_form, continuity,
+                              viscous, pressure, diffusion)
     mj = 1.0 if uniform_mass is not None else m[j]
     dsi = 0.0
-    if do_continuity:
+    if continuity:
         dsi = mj * cont
         if diffusion is not None:
             dsi += mj * dif / rhoj
@@ -123,73 +130,76 @@ def pair_buffer(n, chunks=4):
 
 
 @numba.njit(cache=True, parallel=True)
-def pair_rates(nb, n, h, nu, eta2, viscous_form, do_continuity, do_viscous, do_pressure,
-               diffusion, drho, acc, buf, f_mode, uniform_mass):
-    """Fill drho[:n] (if do_continuity) and acc[:n] with the selected terms of the module
-    docstring, from the neighbour list nb (``verlet.rebuild``); ``diffusion`` is the
-    delta-SPH coefficient 2 delta h c, or None (off).
+def pair_rates(lists, n, phys, drho, acc, buf, f_mode, continuity, viscous, pressure,
+               diffusion, uniform_mass):
+    """Fill drho[:n] (if ``continuity``) and acc[:n] with the selected terms of the module
+    docstring, from ``lists`` (``lists.rebuild``) and the constants ``phys`` (``Physics``);
+    ``diffusion`` is the delta-SPH coefficient 2 delta h c, or None (off).
 
-    The loop runs over the half list (``verlet.half_list``: each fluid pair once, every
+    The loop runs over the half list (``lists.half_list``: each fluid pair once, every
     fluid-ghost pair; in each row the fluid partners first) and adds the pair terms to both
     partners: half the kernel evaluations of a gather over full lists (tests/reference_sums.py
     is that gather, in numpy, for the tests). A row's fluid partners take one velocity for
     both ghost kinds and are updated in turn; its ghosts are not.
 
-    ``f_mode``: F_COMPUTE evaluates F_ab; F_STORE also keeps it in nb's per-pair scratch;
+    ``f_mode``: F_COMPUTE evaluates F_ab; F_STORE also keeps it in ``lists.f_pair``;
     F_LOAD reads it back instead, for a second pass at the same positions (an ISPH step:
     the sqrt and kernel are 45 % of a pressure pass), bitwise the same sums.
-    ``uniform_mass``: the mass of every particle, or None (the masses m of nb): with one
-    mass the sums are taken per unit mass and scaled once per particle.
+    ``uniform_mass``: ``phys.uniform_mass``, the mass of every particle, or None (the masses
+    of the list): with one mass the sums are taken per unit mass and scaled once per
+    particle.
 
-    The three term flags and f_mode must be constants (the loop is compiled for each
+    Callers name every selection by keyword (``continuity=True, viscous=False, ...``). The
+    three term flags and f_mode must be constants (the loop is compiled for each
     combination); diffusion and uniform_mass select a variant by their type (None or a
-    float), which numba compiles separately: a runtime test in the loop cost 14 % of the
-    pass. The fluid is cut into buf.shape[0] fixed chunks, each adding into its own rows of
-    buf; the rows are then summed in chunk order. The chunks do not depend on the thread
-    count, so neither do the results (bitwise).
+    float), which numba does only for an argument of its own (so they are not read from
+    ``phys``): a runtime test in the loop cost 14 % of the pass. The fluid is cut into
+    buf.shape[0] fixed chunks, each adding into its own rows of buf; the rows are then
+    summed in chunk order. The chunks do not depend on the thread count, so neither do the
+    results (bitwise).
     """
-    numba.literally(do_continuity)
-    numba.literally(do_viscous)
-    numba.literally(do_pressure)
+    numba.literally(continuity)
+    numba.literally(viscous)
+    numba.literally(pressure)
     numba.literally(f_mode)
-    pos, vk, vv, rho, p, m = nb[5], nb[6], nb[7], nb[8], nb[9], nb[10]
-    start, idx, pr, fk, mid = nb[11], nb[12], nb[13], nb[14], nb[15]
-    if do_pressure:
+    # a parallel loop takes arrays and numbers, not tuples that hold arrays: unpacked here
+    pos, vk, vv, rho, p, m = (lists.all.pos, lists.all.vk, lists.all.vv, lists.all.rho,
+                              lists.all.p, lists.all.m)
+    start, idx, mid = lists.half.start, lists.half.idx, lists.half.mid
+    pr, fk = lists.p_rho2, lists.f_pair
+    h, nu, eta2, viscous_form = phys.h, phys.nu, phys.eta2, phys.viscous_form
+    if pressure:
         for j in numba.prange(pos.shape[0]):
             pr[j] = p[j] / (rho[j] * rho[j])
     nchunk = buf.shape[0]
     for c in numba.prange(nchunk):
         b = buf[c]
         b[:n] = 0.0
+        values = (pos, vk, vv, rho, pr, m, fk)
+        consts = (h, nu, eta2, viscous_form)
         for i in range(c * n // nchunk, (c + 1) * n // nchunk):
-            xi = pos[i, 0]
-            yi = pos[i, 1]
-            vix = vv[i, 0]
-            viy = vv[i, 1]
             rhoi = rho[i]
+            mine = (pos[i, 0], pos[i, 1], vv[i, 0], vv[i, 1], rhoi, pr[i])
             mi = 1.0 if uniform_mass is not None else m[i]
-            pri = pr[i]
             sd = 0.0
             ax = 0.0
             ay = 0.0
             for k in range(start[i], mid[i]):          # fluid partners: both gain
                 j = idx[k]
                 dsi, axi, ayi, cj, fx, fy = _partner(
-                    k, j, False, pos, vk, vv, rho, pr, m, fk, xi, yi, vix, viy, rhoi, pri, h,
-                    nu, eta2, viscous_form, do_continuity, do_viscous, do_pressure, diffusion,
-                    f_mode, uniform_mass)
+                    k, j, values, mine, consts, f_mode, continuity, viscous, pressure,
+                    diffusion, uniform_mass, ghost=False)
                 sd += dsi
                 ax += axi
                 ay += ayi
-                if do_continuity:
+                if continuity:
                     b[j, 0] += mi * cj
                 b[j, 1] -= mi * fx
                 b[j, 2] -= mi * fy
             for k in range(mid[i], start[i + 1]):      # ghosts: only i gains
                 dsi, axi, ayi, _, _, _ = _partner(
-                    k, idx[k], True, pos, vk, vv, rho, pr, m, fk, xi, yi, vix, viy, rhoi, pri,
-                    h, nu, eta2, viscous_form, do_continuity, do_viscous, do_pressure,
-                    diffusion, f_mode, uniform_mass)
+                    k, idx[k], values, mine, consts, f_mode, continuity, viscous,
+                    pressure, diffusion, uniform_mass, ghost=True)
                 sd += dsi
                 ax += axi
                 ay += ayi
@@ -207,7 +217,7 @@ def pair_rates(nb, n, h, nu, eta2, viscous_form, do_continuity, do_viscous, do_p
             sd += buf[c, i, 0]
             ax += buf[c, i, 1]
             ay += buf[c, i, 2]
-        if do_continuity:
+        if continuity:
             drho[i] = scale * sd
         acc[i, 0] = scale * ax
         acc[i, 1] = scale * ay
@@ -251,9 +261,12 @@ def kernel_sums(qpos, nq, start, idx, pos, weight, values, h):
 
 
 @numba.njit(cache=True, parallel=True)
-def concentration_gradient(pos, m, rho, n, start, idx, h, out):
-    """grad C_a = sum_b (m_b/rho_b) grad_a W_ab over fluid and ghosts (zero on a perfect,
-    complete lattice); particle shifting moves particles down this gradient."""
+def concentration_gradient(lists, n, h, out):
+    """grad C_a = sum_b (m_b/rho_b) grad_a W_ab over fluid and ghosts, from the full list
+    (zero on a perfect, complete lattice); particle shifting moves particles down this
+    gradient."""
+    pos, m, rho = lists.all.pos, lists.all.m, lists.all.rho
+    start, idx = lists.full.start, lists.full.idx
     for i in numba.prange(n):
         gx = 0.0
         gy = 0.0

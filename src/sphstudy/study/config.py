@@ -7,7 +7,7 @@ import itertools
 import jsonschema
 import yaml
 
-from .params import ParameterError, particle_side
+from ..runner.params import ParameterError, particle_side
 
 TOP_LEVEL_ONLY = ("t_end", "t_out", "dt", "dt_mode", "threads", "poisson_solver")
 

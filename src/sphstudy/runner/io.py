@@ -1,7 +1,6 @@
 """Dataset assembly (every variable with units and long_name) and atomic file writes."""
 import contextlib
 import os
-import platform
 import tempfile
 
 import numpy as np
@@ -32,18 +31,6 @@ VARIABLES = {
     "rho": ("particle density / rho0", "1"),
     "p": ("particle pressure", "rho0 U^2"),
 }
-
-
-def versions():
-    """What every output file records of the code that made it: sphstudy's version and
-    source digest (``sphstudy.source_digest``), NumPy, SciPy, numba and Python."""
-    import numba
-    import scipy
-
-    from . import __version__, source_digest
-    return {"sphstudy_version": __version__, "sphstudy_source": source_digest(),
-            "numpy_version": np.__version__, "scipy_version": scipy.__version__,
-            "numba_version": numba.__version__, "python_version": platform.python_version()}
 
 
 def annotate(ds):

@@ -4,8 +4,9 @@ import difflib
 import math
 import operator
 
-from .scenes import SCENES
-from .solver import CORNERS, MAX_SKIN, METHODS, VISCOUS
+from ..flows.scenes import SCENES
+from ..methods import METHODS
+from .loop import CORNERS, MAX_SKIN, VISCOUS
 
 # Every parameter: (default, meaning). The defaults are the paper's scheme. h/dx is not
 # stated in the paper; 2.0 reproduces its Couette density RMS (~0.7 permil, Fig. 5) -- see

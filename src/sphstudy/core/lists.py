@@ -1,29 +1,44 @@
-"""Verlet-list bookkeeping shared by both methods: when to rebuild, and the rebuild itself.
+"""Neighbour lists with a Verlet skin, shared by every method: when to rebuild, and the rebuild.
 
 A rebuild sorts the fluid by cell (cache locality), lists the ghosts of every particle within
 rc = 2h + skin of the box edges, and builds the fluid neighbour list of radius rc as a half
 list (each pair once, for the symmetric pair loop) and, where an option needs it, in full (every
 partner of each particle: summation density, shifting). Between
 rebuilds the same ghosts and pairs are reused; only their values are refreshed
-(``boundary.update_ghosts``). A rebuild is due when some particle has moved more than skin/2
+(``ghosts.update_ghosts``). A rebuild is due when some particle has moved more than skin/2
 since the last one, so no pair closer than 2h at the checked positions is missed. KDK sums
 also at x_h and x^(n+1), up to dt |u| farther on, where a pair within 2 dt |u| of 2h can go
 unlisted: its F is ~(2 dt |u| / h)^4 of a pair's at r ~ h (~1e-9 at the paper's Couette dt, N = 400).
 """
+from collections import namedtuple
+
 import numba
 import numpy as np
 
-from . import guard
-from .boundary import make_ghosts, update_ghosts
-from .neighbours import FULL, HALF, cell_order, neighbour_list
+from .cells import FULL, HALF, cell_order, neighbour_list
+from .ghosts import Ghosts, Particles, make_ghosts, update_ghosts, wrap
+
+Fluid = namedtuple("Fluid", "pos vel rho p m pid pos_ref")
+Fluid.__doc__ = """The fluid particles' state, n rows each: position, velocity, density,
+pressure, mass, the particle's original index (rows are re-sorted by cell at each rebuild)
+and its position at the last rebuild (the Verlet test)."""
+
+Pairs = namedtuple("Pairs", "start idx mid")
+Pairs.__doc__ = """A neighbour list in compressed rows: the partners of fluid particle i are
+idx[start[i]:start[i+1]], its fluid partners first, its ghosts from mid[i]."""
+
+Lists = namedtuple("Lists", "ghosts all half full p_rho2 f_pair")
+Lists.__doc__ = """What a rebuild makes: the ``Ghosts``, the ``Particles`` (fluid rows, then
+ghosts) the sums read, the half list (each fluid pair once, every fluid-ghost pair), the full
+list (every partner of each particle; empty unless asked for), and the scratch of
+``pairs.pair_rates``: p/rho^2 of every particle and F_ab of every listed pair."""
 
 
 @numba.njit(cache=True)
-def refresh(pos, vel, rho, p, n, nb, domain):
-    """Refresh the value arrays of the list nb (fluid rows and ghost images) from the fluid
-    state (pos, vel, rho, p), keeping its ghosts and pairs (domain: ``boundary.Domain``)."""
-    update_ghosts(pos, vel, rho, p, n, nb[0], nb[1], nb[2], domain.lo, domain.hi,
-                  domain.wall_vel, domain.corner_mode, nb[5], nb[6], nb[7], nb[8], nb[9])
+def refresh(pos, vel, rho, p, n, lists, domain):
+    """Refresh the values of ``lists`` (fluid rows and ghost images) from the fluid state
+    (pos, vel, rho, p), keeping its ghosts and pairs (domain: ``ghosts.Domain``)."""
+    update_ghosts(pos, vel, rho, p, n, lists.ghosts, domain, lists.all)
 
 
 @numba.njit(cache=True)
@@ -39,22 +54,23 @@ def moved_too_far(pos, pos_ref, n, half_skin):
 
 
 @numba.njit(cache=True)
-def maybe_rebuild(force_rebuild, pos, vel, rho, p, m, pid, more2, more1, pos_ref, nb, n,
-                  domain, h, skin, full):
-    """(nb, rebuilt): a fresh ``rebuild`` when forced or due, with the fluid sorted by cell
-    first (pos, vel, rho, p, m, pid and the method's per-particle arrays more2 (n, 2) and
-    more1 (n,) permuted alike); else nb as it was."""
+def maybe_rebuild(force_rebuild, fluid, more2, more1, lists, domain, h, skin, full):
+    """(lists, rebuilt): a fresh ``rebuild`` when forced or due, with the fluid sorted by
+    cell first (``fluid`` and the method's per-particle arrays more2 (n, 2) and more1 (n,)
+    permuted alike); else ``lists`` as it was."""
+    pos = fluid.pos
+    n = pos.shape[0]
     rc = 2.0 * h + skin
-    if not (force_rebuild or moved_too_far(pos, pos_ref, n, 0.5 * skin)):
-        return nb, False
+    if not (force_rebuild or moved_too_far(pos, fluid.pos_ref, n, 0.5 * skin)):
+        return lists, False
     # Positions are wrapped into the box only here: between rebuilds a particle may sit
     # just past a periodic edge, where its copies (built with fixed shifts) still match.
-    guard.wrap(pos, n, domain.lo, domain.hi, domain.periodic)
-    sort_by_cell((pos, vel) + more2, (rho, p, m) + more1, pid, n, domain.lo, domain.hi,
-                 rc)  # pos_ref: reset below
-    nb = rebuild(pos, vel, rho, p, m, n, domain, rc, full)
-    pos_ref[:n] = pos[:n]
-    return nb, True
+    wrap(pos, n, domain.lo, domain.hi, domain.periodic)
+    sort_by_cell((pos, fluid.vel) + more2, (fluid.rho, fluid.p, fluid.m) + more1, fluid.pid,
+                 n, domain.lo, domain.hi, rc)  # pos_ref: reset below
+    lists = rebuild(pos, fluid.vel, fluid.rho, fluid.p, fluid.m, n, domain, rc, full)
+    fluid.pos_ref[:n] = pos[:n]
+    return lists, True
 
 
 @numba.njit(cache=True)
@@ -74,35 +90,30 @@ def sort_by_cell(arrays2, arrays1, iarr, n, lo, hi, rc):
 
 @numba.njit(cache=True)
 def rebuild(pos, vel, rho, p, m, n, domain, rc, full):
-    """Ghost list, value arrays for fluid + ghosts (domain: ``boundary.Domain``), and the
-    fluid neighbour lists:
-    (src, shift, mirror, start, idx, pos_all, vk_all, vv_all, rho_all, p_all, m_all,
-    hstart, hidx, pr, fk, hmid); the full list (start, idx) is empty unless ``full``; the
-    half list's rows hold the fluid partners first, its ghosts from hmid[i]; pr (fluid +
-    ghosts) and fk (one per listed pair) are scratch of ``equations.pair_rates``."""
+    """The ``Lists`` of the fluid state (pos, vel, rho, p, m)[:n] (domain:
+    ``ghosts.Domain``): the ghosts within rc of the box, their values, and the neighbour
+    lists of radius rc; the full list only if ``full``."""
     lo, hi = domain.lo, domain.hi
     src, shift, mirror = make_ghosts(pos, n, lo, hi, domain.periodic, domain.wall_on, rc)
+    ghosts = Ghosts(src, shift, mirror)
     ntot = n + src.shape[0]
-    pos_all = np.empty((ntot, 2))
-    vk_all = np.empty((ntot, 2))
-    vv_all = np.empty((ntot, 2))
-    rho_all = np.empty(ntot)
-    p_all = np.empty(ntot)
     m_all = np.empty(ntot)
     m_all[:n] = m[:n]
     for g in range(src.shape[0]):
         m_all[n + g] = m[src[g]]
-    update_ghosts(pos, vel, rho, p, n, src, shift, mirror, lo, hi, domain.wall_vel,
-                  domain.corner_mode, pos_all, vk_all, vv_all, rho_all, p_all)
+    everyone = Particles(np.empty((ntot, 2)), np.empty((ntot, 2)), np.empty((ntot, 2)),
+                         np.empty(ntot), np.empty(ntot), m_all)
+    update_ghosts(pos, vel, rho, p, n, ghosts, domain, everyone)
+    pos_all = everyone.pos
     box = (lo[0] - rc, lo[1] - rc, hi[0] + rc, hi[1] + rc)
     if full:
         start, idx, mid = neighbour_list(pos_all, n, pos_all, ntot, *box, rc, FULL)
         hstart, hidx, hmid = half_list(start, idx, mid, n)
     else:
-        start, idx = np.zeros(0, np.int64), np.zeros(0, np.int64)
+        start, idx, mid = np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0, np.int64)
         hstart, hidx, hmid = neighbour_list(pos_all, n, pos_all, ntot, *box, rc, HALF)
-    return (src, shift, mirror, start, idx, pos_all, vk_all, vv_all, rho_all, p_all, m_all,
-            hstart, hidx, np.empty(ntot), np.empty(hidx.shape[0]), hmid)
+    return Lists(ghosts, everyone, Pairs(hstart, hidx, hmid), Pairs(start, idx, mid),
+                 np.empty(ntot), np.empty(hidx.shape[0]))
 
 
 @numba.njit(cache=True)

@@ -1,16 +1,18 @@
-"""The public entry point ``run()``: one simulation (parameters checked by ``params``), its
-Dataset; ``plan()``, what a run would take."""
+"""The public entry points: ``run()``, one simulation (parameters checked by ``params``) and
+its Dataset; ``plan()``, what a run would take."""
 import time
 
 import numba
-import numpy as np
 import xarray as xr
 
-from . import diagnostics, timers
+from ..flows import diagnostics
+from ..provenance import versions
 from . import checkpoint as ckpt
-from .io import annotate, attr_value, versions
+from . import guard, timers
+from .io import annotate, attr_value
+from .loop import Simulation, integrate, schedule, steps_between
 from .params import ParameterError, resolve
-from .solver import Simulation, integrate, schedule, steps_between
+from .recorder import Recorder
 
 MAX_STEPS = 10 ** 10
 
@@ -41,8 +43,7 @@ def plan(scene="couette", method="wcsph", n=1600, **params):
     sim.dt, steps = planned_steps(sim)
     out = {"scene": sc.name, "method": method, "n_particles": sim.n, "dt": sim.dt,
            "n_steps": steps, "t_end": prm["t_end"], "h": sim.h, "nu": sim.nu}
-    if method == "wcsph":
-        out.update(c=sim.c, integrator=sim.method.choose_integrator(sim))
+    out.update(sim.method.plan(sim))
     return out
 
 
@@ -108,13 +109,12 @@ def run(scene="couette", method="wcsph", n=1600, progress=False, checkpoint=None
         **spent(), "loop_wall_time_s": loop_s, "status": sim.status, **versions(),
         "threads": numba.get_num_threads(),
         "description": sc.description, "resumed": str(resumed),
-        "stopped_at_steady": getattr(sim, "stopped_steady_at", -1.0),
+        "stopped_at_steady": sim.stopped_steady_at,
         "variant": prm["variant"],
+        **guard.reflection_attributes(sim.reflection_stats, sim.dx, sc.U),
     }
-    if method == "wcsph":
-        attrs["c"] = sim.c
     attrs.update(sim.method.attributes(sim))
-    attrs.update(timers.split(sim.phase_time, sim.loop_cpu, sim.method.PHASES))
+    attrs.update(timers.split(sim.phase_time, sim.loop_cpu, sim.method.phases))
     attrs.update({f"param_{k}": attr_value(v) for k, v in prm.items()})
     ds.attrs.update(attrs)
     if sc.summary is not None and sim.status == "completed":
@@ -150,77 +150,3 @@ def _checkpointer(path, every, sim, rec, key, spent):
             signal.signal(s, h)
 
     return on_chunk, stop
-
-
-class Recorder:
-    """Collects the time series at every sample and the scene's profiles at output times."""
-
-    def steady_test(self, tol):
-        """None, or a test of sim at a sample time, before it is recorded: the
-        steady-state indicator (its window, STEADY_WINDOW of t_end, filled) has stayed
-        below tol at every sample for one window. A single sample below tol is not enough:
-        the indicator of a particle run scatters (docs/architecture.md), and a dip stopped
-        an ISPH cavity at Re = 100 at t = 9 with E still 6.6 % short of its steady value.
-        The time it went below (``steady_since``) is kept with the recorder, so a resumed
-        run stops where the uninterrupted one does."""
-        if not tol:
-            return None
-        t, e = self.series["time"], self.series["kinetic_energy"]
-
-        def is_steady(sim):
-            if sim.t < self.steady_window:
-                return False
-            rate = diagnostics.steady_rate(t + [sim.t], e + [diagnostics.kinetic_energy(sim)],
-                                           self.steady_window)
-            if not rate < tol:
-                self.steady_since = None
-                return False
-            if self.steady_since is None:
-                self.steady_since = sim.t
-            return sim.t - self.steady_since >= self.steady_window - 1e-12
-        return is_steady
-
-    def __getstate__(self):
-        return {k: v for k, v in self.__dict__.items() if k != "sim"}
-
-    def __setstate__(self, state):
-        self.__dict__.update(state)
-
-    def __init__(self, sim):
-        self.sim = sim
-        self.steady_window = diagnostics.STEADY_WINDOW * sim.prm["t_end"]
-        self.steady_since = None        # since when the indicator has been below stop_at_steady
-        self.series = {"time": [], "density_mean": [], "density_rms": [], "kinetic_energy": []}
-        self.extra = {}
-        self.out_t, self.profiles, self.coords = [], [], {}
-
-    def __call__(self, sim, is_output):
-        sim.refresh_ghosts()
-        mean, rms = diagnostics.density_stats(sim)
-        for k, v in (("time", sim.t), ("density_mean", mean), ("density_rms", rms),
-                     ("kinetic_energy", diagnostics.kinetic_energy(sim))):
-            self.series[k].append(v)
-        for k, v in sim.method.sample(sim).items():
-            self.extra.setdefault(k, []).append(v)
-        if is_output and sim.scene.profile is not None:
-            self.coords, prof = sim.scene.profile(sim)
-            self.out_t.append(sim.t)
-            self.profiles.append(prof)
-
-    def dataset(self):
-        sim = self.sim
-        t = np.array(self.series["time"])
-        data = {k: (("time",), np.array(v)) for k, v in self.series.items() if k != "time"}
-        data.update({k: (("time",), np.array(v)) for k, v in self.extra.items()})
-        coords = {"time": t, "particle": np.arange(sim.n)}
-        if self.profiles:
-            coords["t_out"] = np.array(self.out_t)
-            coords.update(self.coords)
-            for name, (dims, _) in self.profiles[0].items():
-                data[name] = (("t_out",) + dims, np.stack([p[name][1] for p in self.profiles]))
-        st = sim.fluid_state()
-        for name, values in (("x", st["pos"][:, 0]), ("y", st["pos"][:, 1]),
-                             ("u", st["vel"][:, 0]), ("v", st["vel"][:, 1]),
-                             ("rho", st["rho"] / sim.rho0), ("p", st["p"])):
-            data[name] = (("particle",), values)
-        return xr.Dataset(data, coords=coords)

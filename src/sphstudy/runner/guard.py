@@ -30,16 +30,6 @@ def check(pos, vel, rho, m, n, lo, hi, periodic, rho0, rho_dev_max, ke_max):
     return OK
 
 
-@numba.njit(cache=True)
-def wrap(pos, n, lo, hi, periodic):
-    """Bring positions back into [lo, hi) along periodic axes."""
-    for ax in range(2):
-        if periodic[ax]:
-            length = hi[ax] - lo[ax]
-            for i in range(n):
-                pos[i, ax] = lo[ax] + (pos[i, ax] - lo[ax]) % length
-
-
 COUNT, SPEED_SUM, SPEED_MAX, DEPTH_MAX = 0, 1, 2, 3   # the entries of reflection stats
 
 

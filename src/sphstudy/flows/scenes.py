@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import diagnostics
-from .boundary import BOTTOM, LEFT, RIGHT, TOP
+from ..core.ghosts import BOTTOM, LEFT, RIGHT, TOP
 
 SIDES = {"left": LEFT, "right": RIGHT, "bottom": BOTTOM, "top": TOP}
 

@@ -1,15 +1,21 @@
 """Cell-linked neighbour lists (O(N)), stored as compressed rows (CSR).
 
 All particles -- fluid, periodic copies and wall images -- live in one flat array, so the
-search itself never wraps: periodicity is carried by the copies (see ``boundary.py``).
+search itself never wraps: periodicity is carried by the copies (see ``ghosts.py``).
 Particles are binned into square cells of side rc/SUB by a counting sort; a query point
 scans the (2 SUB + 1)^2 block of cells around it. The list is built with a radius
 rc = 2h + skin and reused until some particle has moved more than skin/2 (a Verlet list),
 which keeps in the list every pair with r < 2h at the positions checked (``verlet.py``).
 """
+from collections import namedtuple
+
 import numba
 import numpy as np
 
+
+Rows = namedtuple("Rows", "start members")
+Rows.__doc__ = """Particles by row of cells (``row_members``): row r's particles are
+members[start[r]:start[r+1]], in index order."""
 
 SUB = 2   # cells per rc: a query scans the (2 SUB + 1)^2 cells around its own
 
@@ -100,10 +106,12 @@ def _sorted_by_cell(pos, n, lo_x, lo_y, inv, ncx, ncy):
 
 
 @numba.njit(cache=True, inline="always")
-def _append_within(xi, yi, i, xs, ys, order, offset, first, last, rc2, mode, scratch, k):
-    """Append to scratch[k:] the candidates s in first..last of one bin (positions xs, ys
-    in bin order, particle offset + order[s]) within rc of query i at (xi, yi), without a
-    branch: each is written, and k advances by the test's outcome. Returns the new k."""
+def _append_within(xi, yi, i, bin_, first, last, rc2, mode, scratch, k):
+    """Append to scratch[k:] the candidates s in first..last of one bin (bin_ = (xs, ys,
+    order, offset): positions in bin order, particle offset + order[s]) within rc of query i
+    at (xi, yi), without a branch: each is written, and k advances by the test's outcome.
+    Returns the new k."""
+    xs, ys, order, offset = bin_
     for s in range(first, last):
         j = offset + order[s]
         dx = xi - xs[s]
@@ -193,11 +201,11 @@ def neighbour_list(qpos, nq, pos, npart, lo_x, lo_y, hi_x, hi_y, rc, mode):
                     k = _append_sorted(xi, yi, x1, y1, max(first, i + 1), last, rc2, scratch,
                                        k)
                 else:
-                    k = _append_within(xi, yi, i, x1, y1, order1, 0, first, last, rc2, mode,
-                                       scratch, k)
+                    k = _append_within(xi, yi, i, (x1, y1, order1, 0), first, last, rc2,
+                                       mode, scratch, k)
             n_first[i] = k - k0
             for ny in range(max(cy - SUB, 0), min(cy + SUB + 1, ncy)):
-                k = _append_within(xi, yi, i, x2, y2, order2, n1,
+                k = _append_within(xi, yi, i, (x2, y2, order2, n1),
                                    start2[max(cx - SUB, 0) + ncx * ny],
                                    start2[min(cx + SUB + 1, ncx) + ncx * ny], rc2, mode,
                                    scratch, k)
@@ -223,9 +231,9 @@ def cell_order(pos, n, lo_x, lo_y, hi_x, hi_y, rc):
 @numba.njit(cache=True)
 def row_members(pos, npart, lo_x, lo_y, hi_x, hi_y, rc):
     """The particles pos[:npart] by row of cells (side rc/SUB, rows of the box counted as in
-    ``cell_order``): (rows, members) with row r's particles at members[rows[r]:rows[r+1]]
-    in index order (a stable counting sort), so rows r0..r1 are the one contiguous run
-    members[rows[r0]:rows[r1 + 1]]."""
+    ``cell_order``): ``Rows`` with row r's particles at members[start[r]:start[r+1]] in
+    index order (a stable counting sort), so rows r0..r1 are the one contiguous run
+    members[start[r0]:start[r1 + 1]]."""
     inv, _, ncy = _cells(lo_x, lo_y, hi_x, hi_y, rc)
     members, rows = bin_particles(pos, npart, lo_x, lo_y, inv, 1, ncy)
-    return rows, members
+    return Rows(rows, members)

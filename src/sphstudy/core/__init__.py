@@ -1,0 +1,2 @@
+"""The numerical core: kernel, equation of state, pair sums, cells, neighbour lists, ghosts
+and the lattice analyses; compiled, and free of any notion of a run."""

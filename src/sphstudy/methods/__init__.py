@@ -1,0 +1,20 @@
+"""The schemes, one module each, behind ``runner.loop.Method``; ``METHODS`` is the registry
+``--method`` chooses from. Adding a scheme: its module, one ``register`` line below, its
+parameters in ``runner.params.PARAMETERS``."""
+from .isph import ISPH
+from .wcsph import WCSPH
+
+METHODS = {}
+
+
+def register(name, method):
+    """Make ``method`` (a ``runner.loop.Method``) the scheme ``--method name`` runs."""
+    if not name.replace("_", "").isalnum():
+        raise ValueError(f"a method name is letters, digits and _, got {name!r}")
+    method.name = name
+    METHODS[name] = method
+    return method
+
+
+register("wcsph", WCSPH())
+register("isph", ISPH())

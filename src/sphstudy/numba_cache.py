@@ -1,0 +1,46 @@
+"""The one import side effect of the package: numba's cache folder, keyed by the source.
+
+numba checks only the timestamp of the file that defines a cached function, so a function
+compiled against an older version of a callee in another module would keep running the old
+callee. Each source digest therefore gets its own folder; the folders of older sources are
+pruned. Imported by ``sphstudy/__init__.py`` before any compiled module (numba fixes a
+function's cache folder when it is decorated).
+"""
+import os
+import shutil
+import time
+from pathlib import Path
+
+import numba
+
+from .provenance import PACKAGE, source_digest
+
+
+def cache_dir():
+    """The numba cache folder of this source: ``__pycache__/numba-<digest>`` in the package."""
+    return str(PACKAGE / "__pycache__" / f"numba-{source_digest()}")
+
+
+def prune(current, keep=2, age_s=86400.0):
+    """Remove the cache folders of older sources (~11 MB each), except the ``keep`` most
+    recent and any used within ``age_s``: a job still running an older version may yet
+    write to its own."""
+    others = [d for d in Path(current).parent.glob("numba-*") if str(d) != current]
+    others.sort(key=lambda d: d.stat().st_mtime, reverse=True)
+    for d in others[keep:]:
+        if time.time() - d.stat().st_mtime > age_s:
+            shutil.rmtree(d, ignore_errors=True)
+
+
+def configure():
+    """Point numba at this source's cache folder (unless NUMBA_CACHE_DIR is set) and prune."""
+    if "NUMBA_CACHE_DIR" in os.environ:
+        return
+    numba.config.CACHE_DIR = cache_dir()
+    try:
+        prune(numba.config.CACHE_DIR)
+    except OSError:     # a read-only or concurrently pruned install: leave it
+        pass
+
+
+configure()
