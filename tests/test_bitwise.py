@@ -1,0 +1,155 @@
+"""Bitwise regression: every result of the cases of ``bitwise_cases`` is the same, to the
+last bit, as the code of commit 9854531 gave. Guards refactors that promise "every result
+stays bitwise the same": no tolerance anywhere.
+
+Each case of ``CASES`` (a short WCSPH / ISPH run of one option: integrators, density
+forms, delta-SPH, shifting, density correction, the isph_best set, the grid divergence,
+background pressure, SOR, corners, Morris viscosity, CFL time steps, a guard stop, a stop
+at steady state; Couette, Poiseuille and cavity) is run in-process and every recorded data
+variable, coordinate and attribute compared: arrays with ``np.array_equal(...,
+equal_nan=True)`` and the same dtype, attributes with ``==``. A recorded variable or
+attribute that the new code no longer gives fails; new ones may be added. The cases of
+``RESUME_CASES`` run through ``sphstudy run`` (WCSPH AB3 and ISPH cavity), are killed with
+SIGKILL after their first checkpoint, resumed with ``--resume``, and must give the
+recorded values of the uninterrupted run.
+
+The values (tests/data/bitwise_9854531.npz) were recorded from commit 9854531 (the
+worktree /work/base) on numba 0.68.1 (llvmlite 0.50.0, NumPy 2.4.6, SciPy 1.17.1,
+Python 3.11.7, glibc 2.36, x86-64), from the folder tests/, with
+
+    PYTHONPATH=/work/base/src python -c "from bitwise_cases import record; record('data/bitwise_9854531.npz')"
+
+They are machine-specific only to the extent that the libm is: the step loop is numba
+code without fastmath (no reassociation, no fused multiply-add), its sums are in a fixed
+order on any number of threads (run.py), and the solver avoids BLAS (the spectral Poisson
+solve has its own fixed-order matrix product, poisson._matmul; BLAS is used only in
+lattice.py's stability estimates, which choose integrator=auto with a margin of 2). What
+can differ is how exp / pow / sin / cos are rounded by the C library (and by NumPy's own
+vectorised loops, in the exact Couette / Poiseuille solutions, ux_exact and max_error).
+If this test fails on a fresh machine with the recorded code itself, suspect the libm (or
+a numba / NumPy upgrade): rerecord there with the command above from a checkout of the
+recorded commit, never from the code under test.
+
+Takes about 20 s with a warm numba cache (the kill-and-resume cases 11 s of it); the
+first run on a cold cache compiles for minutes.
+"""
+import os
+import pickle
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from bitwise_cases import CASES, DATA, RESUME_CASES, cli_args, load, run_case, values
+
+pytestmark = pytest.mark.slow
+
+
+@pytest.fixture(scope="module")
+def recorded():
+    assert os.path.exists(DATA), f"no recorded values {DATA} (see this module's docstring)"
+    return load(DATA)
+
+
+def _describe(a, b):
+    """How two arrays differ, in one line."""
+    if a.shape != b.shape:
+        return f"shape {a.shape} recorded, {b.shape} now"
+    if a.dtype.kind in "fc" and b.dtype.kind in "fc" and a.size:
+        bad = ~((a == b) | (np.isnan(a) & np.isnan(b)))
+        diff = np.abs(a - b)[bad]
+        return (f"{int(bad.sum())} of {a.size} values differ, max |diff| "
+                f"{np.nanmax(diff) if diff.size else float('nan'):.3g}")
+    if a.size == 1:
+        return f"{a.item()!r} recorded, {b.item()!r} now"
+    return f"{int(np.sum(a != b))} of {a.size} values differ"
+
+
+def _same(a, b):
+    numeric = a.dtype.kind in "biufc" and b.dtype.kind in "biufc"
+    if numeric:
+        return np.array_equal(a, b, equal_nan=a.dtype.kind in "fc" or b.dtype.kind in "fc")
+    return a.dtype.kind == b.dtype.kind and np.array_equal(a, b)
+
+
+def compare(case, recorded, ds, skip=()):
+    """Assert every recorded value of case equals the Dataset's, naming what differs."""
+    old = recorded[case]
+    new = values(ds)
+    missing = sorted(set(old) - set(new) - set(skip))
+    assert not missing, f"{case}: recorded but no longer given: {', '.join(missing)}"
+    wrong = []
+    for name in sorted(set(old) - set(skip)):
+        a, b = old[name], new[name]
+        if name.startswith("attrs/"):
+            ok = _same(a, b)      # ==, with NaN equal to NaN and 1 == 1.0 (netCDF ints)
+        elif a.dtype != b.dtype:
+            wrong.append(f"{name}: dtype {a.dtype} recorded, {b.dtype} now")
+            continue
+        else:
+            ok = np.array_equal(a, b, equal_nan=a.dtype.kind in "fc")
+        if not ok:
+            wrong.append(f"{name}: {_describe(a, b)}")
+    assert not wrong, f"{case}: not bitwise the recorded values:\n  " + "\n  ".join(wrong)
+
+
+def test_every_case_is_recorded(recorded):
+    names = [c["name"] for c in CASES + RESUME_CASES]
+    assert len(names) == len(set(names))
+    assert set(recorded) == set(names), "rerecord (see the docstring)"
+
+
+@pytest.mark.parametrize("case", CASES, ids=[c["name"] for c in CASES])
+def test_bitwise(case, recorded):
+    compare(case["name"], recorded, run_case(case))
+
+
+def _wait_for(path, proc, timeout=600):     # generous: only a hung run takes this long
+    t0 = time.time()
+    while not path.exists():
+        assert proc.poll() is None, proc.communicate()
+        assert time.time() - t0 < timeout
+        time.sleep(0.05)
+
+
+def _checkpoint_time(path):
+    """The checkpoint's clock, or None if its layout is not the one of 9854531."""
+    try:
+        with open(path, "rb") as fh:
+            return float(pickle.load(fh)["sim"]["t"])
+    except Exception:
+        return None
+
+
+@pytest.mark.parametrize("case", RESUME_CASES, ids=[c["name"] for c in RESUME_CASES])
+def test_sigkill_then_resume_is_bitwise_the_recorded_run(case, recorded, tmp_path):
+    import sphstudy
+    env = dict(os.environ)     # the child runs the code this process imported
+    src = os.path.dirname(os.path.dirname(os.path.abspath(sphstudy.__file__)))
+    env["PYTHONPATH"] = os.pathsep.join([src, *filter(None, [env.get("PYTHONPATH")])])
+    out = tmp_path / f"{case['name']}.nc"
+    ckpt = tmp_path / f".{out.name}.checkpoint"
+    cmd = [sys.executable, "-m", "sphstudy.cli", "run", *cli_args(case), "--quiet",
+           "--checkpoint-every", "0.3", "--out", str(out)]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                            text=True, env=env)
+    try:
+        _wait_for(ckpt, proc)                       # the first checkpoint: then kill
+    finally:
+        proc.kill()
+        proc.communicate()
+    t_ckpt = _checkpoint_time(ckpt)
+    if t_ckpt is not None:
+        assert 0 < t_ckpt < case["t_end"]           # the kill came mid-run
+    assert not out.exists()                         # a killed run leaves no result
+    r = subprocess.run([*cmd[:-2], "--resume", "--out", str(out)], capture_output=True,
+                       text=True, env=env, timeout=600)
+    assert r.returncode == 0, r.stderr
+    assert "set aside" not in r.stderr, r.stderr    # it resumed, not started afresh
+    ds = xr.load_dataset(out)
+    assert ds.attrs["resumed"] == "True"
+    compare(case["name"], recorded, ds, skip={"attrs/resumed"})
+    assert not ckpt.exists()                        # removed once complete
