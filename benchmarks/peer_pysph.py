@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from sphstudy.io import atomic
+from sphstudy.runner.io import atomic
 
 ROOT = Path(__file__).resolve().parents[1]
 VENV = ROOT / "benchmarks" / ".peer-venv"
@@ -78,9 +78,9 @@ def particle_ghia_errors(d):
     the particles are put into a cavity Simulation, ghosts and all, as if it were ours."""
     import xarray as xr
 
-    from sphstudy import diagnostics
-    from sphstudy.params import resolve
-    from sphstudy.solver import Simulation
+    from sphstudy.flows import diagnostics
+    from sphstudy.runner.params import resolve
+    from sphstudy.runner.loop import Simulation
 
     n = len(d["x"])
     sc, side, prm = resolve("cavity", "wcsph", n, {})
@@ -97,7 +97,7 @@ def particle_ghia_errors(d):
 def parse_ours(spec, tf):
     """(method, N, parameters) of an --ours entry, checked as ``sphstudy run`` checks them
     (ParameterError naming the fault) before any run, PySPH's included, starts."""
-    from sphstudy.params import ParameterError, resolve
+    from sphstudy.runner.params import ParameterError, resolve
     words = spec.split()
     if len(words) < 2 or any("=" not in s for s in words[2:]):
         raise ParameterError(f"--ours {spec!r}: expected 'method N key=value ...'")
@@ -139,7 +139,7 @@ def main():
     # (the study's most accurate cavity)
     best = "isph_gradient=grid shifting=2 h_factor=1.5 viscous=morris viscous_normalise=true"
     ours = args.ours or [f"isph 1600 {best} dt_mode=cfl", f"isph 3600 {best}"]
-    from sphstudy.params import ParameterError
+    from sphstudy.runner.params import ParameterError
     for spec in ours:
         try:
             parse_ours(spec, args.tf)

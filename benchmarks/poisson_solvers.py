@@ -9,8 +9,8 @@ import numpy as np
 import pandas as pd
 
 import sphstudy
-from sphstudy.io import atomic
-from sphstudy.params import ParameterError, particle_side
+from sphstudy.runner.io import atomic
+from sphstudy.runner.params import ParameterError, particle_side
 
 _cli = argparse.ArgumentParser(description=__doc__.split("Usage")[0].strip())
 _cli.add_argument("n", nargs="?", type=int, default=3600, help="particles (default 3600)")
@@ -43,7 +43,8 @@ for name, ds in cases.items():
     phases = sum(a[k] for k in ("cpu_neighbours_s", "cpu_interactions_s", "cpu_poisson_s",
                                 "cpu_other_s"))
     dv = max(float(np.abs(ds["u"] - ref["u"]).max()), float(np.abs(ds["v"] - ref["v"]).max()))
-    rows.append({"solver": name, "N": N, "steps": a["n_steps"], "loop_wall_s": a["loop_wall_time_s"],
+    rows.append({"solver": name, "N": N, "steps": a["n_steps"],
+                 "loop_wall_s": a["loop_wall_time_s"],
                  "cpu_poisson_s": a["cpu_poisson_s"], "poisson_share": a["cpu_poisson_s"] / phases,
                  "max_velocity_diff_vs_spectral": dv,
                  "last_iterations": int(ds["poisson_iterations"].values[-1])})

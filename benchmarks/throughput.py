@@ -24,9 +24,9 @@ import numpy as np
 import pandas as pd
 
 import sphstudy
-from sphstudy.io import atomic
-from sphstudy.params import resolve
-from sphstudy.solver import Simulation
+from sphstudy.runner.io import atomic
+from sphstudy.runner.params import resolve
+from sphstudy.runner.loop import Simulation
 
 _cli = argparse.ArgumentParser(description="Throughput of the cavity step loops.")
 _cli.add_argument("threads", nargs="*", type=int, default=[1, 2])
@@ -42,8 +42,8 @@ THREADS, REPEATS = ARGS.threads, ARGS.repeats
 CAVITY_STEPS = """
 import sys, time
 import sphstudy
-from sphstudy.params import resolve
-from sphstudy.solver import Simulation
+from sphstudy.runner.params import resolve
+from sphstudy.runner.loop import Simulation
 sc, side, prm = resolve("cavity", "wcsph", 3600, {})
 sim = Simulation(sc, "wcsph", side, prm)
 sim.dt = sim.time_step()
@@ -52,7 +52,7 @@ sim.method.prime(sim)
 sim.method.advance(sim, int(sys.argv[1]), sim.dt)
 t = time.perf_counter()
 sim.method.advance(sim, int(sys.argv[2]), sim.dt)
-print(time.perf_counter() - t, sim.integrator)
+print(time.perf_counter() - t, sim.method_state.integrator)
 """
 
 
@@ -98,7 +98,7 @@ CASES = [("wcsph", {}), ("wcsph", {"integrator": "kdk"}), ("isph", {})]
 
 def from_rest(method, opts, mode, n, threads):
     """One timed loop of STEPS[method] steps from rest: its row."""
-    dt = sphstudy.scenes.CAVITY.paper_dt[method] if mode == "paper" else cfl_dt(method, n)
+    dt = sphstudy.flows.scenes.CAVITY.paper_dt[method] if mode == "paper" else cfl_dt(method, n)
     a = sphstudy.run("cavity", method, n, dt=dt, t_end=STEPS[method] * dt, n_samples=1,
                      threads=threads, **opts).attrs
     row = {"method": method, "integrator": a.get("integrator", ""), "dt_mode": mode, "dt": dt,
@@ -128,7 +128,7 @@ def developed(method, threads, steps):
     t = time.perf_counter()
     sim.method.advance(sim, steps, sim.dt)
     wall = time.perf_counter() - t
-    return 1e3 * wall / steps, sim.n * steps / wall, getattr(sim, "integrator", "")
+    return 1e3 * wall / steps, sim.n * steps / wall, getattr(sim.method_state, "integrator", "")
 
 
 def sweep():
@@ -144,7 +144,7 @@ def sweep():
                 ms, ups, integrator = developed(method, threads, STEPS[method])
                 out.append({"method": method, "integrator": integrator,
                             "dt_mode": "paper, developed (t = 55)",
-                            "dt": sphstudy.scenes.CAVITY.paper_dt[method], "N": 3600,
+                            "dt": sphstudy.flows.scenes.CAVITY.paper_dt[method], "N": 3600,
                             "threads": threads, "steps": STEPS[method], "ms_per_step": ms,
                             "updates_per_s": ups})
     for jobs in THREADS:

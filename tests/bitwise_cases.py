@@ -8,10 +8,11 @@ are runs of the same form that ``test_bitwise.py`` drives through the command li
 with SIGKILL after their first checkpoint and resumed: long enough (about 2 s of stepping)
 for the kill to land mid-run. Their recorded values come from uninterrupted runs.
 
-The values are recorded with the code of the commit they guard (COMMIT; its worktree at
-/work/base), never with the code under test. From this folder::
+The values are recorded with the code of the commit they guard (COMMIT), never with the code
+under test. From this folder::
 
-    PYTHONPATH=/work/base/src python -c "from bitwise_cases import record; record('data/bitwise_9854531.npz')"
+    PYTHONPATH=<a checkout of 9854531>/src python -c \
+        "from bitwise_cases import record; record('data/bitwise_9854531.npz')"
 
 Keys of the file: ``<case>/<variable>`` for every data variable and coordinate of the
 returned Dataset, and ``<case>/attrs``: one structured array, a field of its own dtype per

@@ -1,10 +1,10 @@
-"""Plain numpy versions of the SPH pair sums (equations.py docstring), written from the
+"""Plain numpy versions of the SPH pair sums (``core/pairs.py`` docstring), written from the
 formulas and independent of the solver's loops: the fast kernels are tested against these."""
 import numba
 import numpy as np
 
-from sphstudy.equations import F_COMPUTE, pair_rates
-from sphstudy.kernel import SIGMA
+from sphstudy.core.pairs import F_COMPUTE, Physics, pair_rates
+from sphstudy.core.kernel import SIGMA
 
 
 def grad_factor(r, h):
@@ -13,11 +13,11 @@ def grad_factor(r, h):
     return np.where(q < 2.0, -5.0 * SIGMA / h ** 4 * np.clip(1.0 - 0.5 * q, 0, None) ** 3, 0.0)
 
 
-def rates(nb, n, h, nu, eta2, cleary, diffusion):
+def rates(lists, n, h, nu, eta2, cleary, diffusion):
     """(d rho/dt, pressure acceleration, viscous acceleration) of the fluid particles by
-    gather over the full neighbour list nb[3], nb[4] (fluid and ghosts)."""
-    pos, vk, vv, rho, p, m = nb[5], nb[6], nb[7], nb[8], nb[9], nb[10]
-    start, idx = nb[3], nb[4]
+    gather over the full neighbour list (fluid and ghosts) of ``lists``."""
+    pos, vk, vv, rho, p, m = lists.all
+    start, idx = lists.full.start, lists.full.idx
     i = np.repeat(np.arange(n), np.diff(start[:n + 1]))
     j = idx[:start[n]]
     r = pos[i] - pos[j]
@@ -44,15 +44,16 @@ def rates(nb, n, h, nu, eta2, cleary, diffusion):
 
 
 @numba.njit
-def fast_rates(nb, n, h, nu, eta2, form, diffusion, uniform_mass):
-    """The solver's kernel (equations.pair_rates), term by term, in the same layout
+def fast_rates(lists, n, h, nu, eta2, form, diffusion, uniform_mass):
+    """The solver's kernel (``core.pairs.pair_rates``), term by term, in the same layout
     (diffusion and uniform_mass: None or a value, as there)."""
     buf = np.zeros((4, n, 3))
     drho, pres, visc, unused = np.zeros(n), np.zeros((n, 2)), np.zeros((n, 2)), np.zeros(n)
-    pair_rates(nb, n, h, nu, eta2, form, True, False, False, diffusion, drho, np.zeros((n, 2)),
-               buf, F_COMPUTE, uniform_mass)
-    pair_rates(nb, n, h, nu, eta2, form, False, False, True, None, unused, pres, buf, F_COMPUTE,
-               uniform_mass)
-    pair_rates(nb, n, h, nu, eta2, form, False, True, False, None, unused, visc, buf, F_COMPUTE,
-               uniform_mass)
+    phys = Physics(h, nu, eta2, form, 1.0, np.zeros(2), False, uniform_mass)
+    pair_rates(lists, n, phys, drho, np.zeros((n, 2)), buf, f_mode=F_COMPUTE, continuity=True,
+               viscous=False, pressure=False, diffusion=diffusion, uniform_mass=uniform_mass)
+    pair_rates(lists, n, phys, unused, pres, buf, f_mode=F_COMPUTE, continuity=False,
+               viscous=False, pressure=True, diffusion=None, uniform_mass=uniform_mass)
+    pair_rates(lists, n, phys, unused, visc, buf, f_mode=F_COMPUTE, continuity=False,
+               viscous=True, pressure=False, diffusion=None, uniform_mass=uniform_mass)
     return drho, pres, visc

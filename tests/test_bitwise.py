@@ -13,11 +13,12 @@ attribute that the new code no longer gives fails; new ones may be added. The ca
 SIGKILL after their first checkpoint, resumed with ``--resume``, and must give the
 recorded values of the uninterrupted run.
 
-The values (tests/data/bitwise_9854531.npz) were recorded from commit 9854531 (the
-worktree /work/base) on numba 0.68.1 (llvmlite 0.50.0, NumPy 2.4.6, SciPy 1.17.1,
-Python 3.11.7, glibc 2.36, x86-64), from the folder tests/, with
+The values (tests/data/bitwise_9854531.npz) were recorded from commit 9854531 on numba
+0.68.1 (llvmlite 0.50.0, NumPy 2.4.6, SciPy 1.17.1, Python 3.11.7, glibc 2.36, x86-64), from
+the folder tests/, with
 
-    PYTHONPATH=/work/base/src python -c "from bitwise_cases import record; record('data/bitwise_9854531.npz')"
+    PYTHONPATH=<a checkout of 9854531>/src python -c \
+        "from bitwise_cases import record; record('data/bitwise_9854531.npz')"
 
 They are machine-specific only to the extent that the libm is: the step loop is numba
 code without fastmath (no reassociation, no fused multiply-add), its sums are in a fixed
@@ -132,7 +133,7 @@ def test_sigkill_then_resume_is_bitwise_the_recorded_run(case, recorded, tmp_pat
     env["PYTHONPATH"] = os.pathsep.join([src, *filter(None, [env.get("PYTHONPATH")])])
     out = tmp_path / f"{case['name']}.nc"
     ckpt = tmp_path / f".{out.name}.checkpoint"
-    cmd = [sys.executable, "-m", "sphstudy.cli", "run", *cli_args(case), "--quiet",
+    cmd = [sys.executable, "-m", "sphstudy", "run", *cli_args(case), "--quiet",
            "--checkpoint-every", "0.3", "--out", str(out)]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
                             text=True, env=env)

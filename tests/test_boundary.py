@@ -1,7 +1,8 @@
 """Ghost images obey (5.1) and (5.2); corner images and no-slip."""
 import numpy as np
 
-from sphstudy.boundary import CORNER_LID, CORNER_PAPER, TOP, make_ghosts, update_ghosts
+from sphstudy.core.ghosts import (CORNER_LID, CORNER_PAPER, TOP, Domain, Ghosts, Particles,
+                                  make_ghosts, update_ghosts)
 
 LO, HI = np.zeros(2), np.ones(2)
 
@@ -15,7 +16,9 @@ def ghosts(pos, vel, wall_on, wall_vel, periodic=(False, False), corner=CORNER_P
     tot = n + len(src)
     arrs = [np.zeros((tot, 2)), np.zeros((tot, 2)), np.zeros((tot, 2)), np.zeros(tot),
             np.zeros(tot)]
-    update_ghosts(pos, vel, rho, p, n, src, shift, mirror, LO, HI, wall_vel, corner, *arrs)
+    domain = Domain(LO, HI, np.array(periodic), wall_on, wall_vel, corner)
+    update_ghosts(pos, vel, rho, p, n, Ghosts(src, shift, mirror), domain,
+                  Particles(*arrs, np.zeros(tot)))
     return src, arrs, rho, p
 
 
@@ -89,7 +92,7 @@ def test_reflection_safety_net_mirrors_and_records_how_hard_it_acted():
     """guard.reflect: a particle past a wall comes back mirrored with its normal velocity
     reversed; the stats count it and keep the normal speeds and the depth past the wall;
     a particle inside, or past an open (periodic) side, is left alone."""
-    from sphstudy.guard import reflect, reflection_attributes
+    from sphstudy.runner.guard import reflect, reflection_attributes
     lo, hi = np.zeros(2), np.ones(2)
     pos = np.array([[-0.01, 0.5], [0.5, 1.03], [0.5, 0.5], [1.2, 0.5]])
     vel = np.array([[-0.4, 0.1], [0.2, 0.8], [0.3, 0.3], [0.5, 0.0]])

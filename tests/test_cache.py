@@ -6,34 +6,35 @@ import time
 from pathlib import Path
 
 import sphstudy
+from sphstudy import numba_cache
 
 PKG = Path(sphstudy.__file__).parent
 
 
 def digest_of(directory):
-    """The recipe, reimplemented: SHA-1 over the sorted *.py of a directory, each file's
-    name (encoded) then its bytes; the first 12 hex digits."""
+    """The recipe, reimplemented: SHA-1 over the sorted *.py of a directory tree, each
+    file's path relative to it (encoded, / separated) then its bytes; the first 12 hex
+    digits."""
     sha = hashlib.sha1()
-    for path in sorted(Path(directory).glob("*.py")):
-        sha.update(path.name.encode())
+    root = Path(directory)
+    for path in sorted(root.rglob("*.py")):
+        sha.update(path.relative_to(root).as_posix().encode())
         sha.update(path.read_bytes())
     return sha.hexdigest()[:12]
 
 
 def test_cache_dir_is_keyed_by_the_package_source(tmp_path):
-    d = sphstudy._numba_cache_dir()
-    assert d == sphstudy._numba_cache_dir()
+    d = numba_cache.cache_dir()
+    assert d == numba_cache.cache_dir()
     expect = digest_of(PKG)
     assert sphstudy.source_digest() == expect
     assert os.path.basename(d) == "numba-" + expect
     assert Path(d).parent == PKG / "__pycache__"
     # one changed byte in any source file gives another key (so another cache dir)
     copy = tmp_path / "pkg"
-    copy.mkdir()
-    for path in PKG.glob("*.py"):
-        shutil.copy(path, copy / path.name)
+    shutil.copytree(PKG, copy, ignore=shutil.ignore_patterns("__pycache__"))
     assert digest_of(copy) == expect
-    target = copy / "kernel.py"
+    target = copy / "core" / "kernel.py"
     data = bytearray(target.read_bytes())
     data[-1] ^= 1
     target.write_bytes(bytes(data))
@@ -50,8 +51,8 @@ def test_prune_keeps_current_recent_and_newest(tmp_path):
         p.mkdir()
         (p / "f.nbi").write_text("x")
         os.utime(p, (now - age, now - age))
-    sphstudy._prune_numba_caches(str(tmp_path / "numba-cur"))
+    numba_cache.prune(str(tmp_path / "numba-cur"))
     left = sorted(p.name[6:] for p in tmp_path.iterdir())
     assert left == ["a", "cur", "young"]
-    sphstudy._prune_numba_caches(str(tmp_path / "numba-cur"), keep=0)
+    numba_cache.prune(str(tmp_path / "numba-cur"), keep=0)
     assert sorted(p.name[6:] for p in tmp_path.iterdir()) == ["cur", "young"]

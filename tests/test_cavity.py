@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 import sphstudy
-from sphstudy.reference import ghia
+from sphstudy.flows.reference import ghia
 
 
 def test_ghia_loader_returns_published_values():
@@ -48,7 +48,7 @@ def test_isph_sph_gradient_keeps_particles_ordered():
 
 
 def test_steady_indicator_measures_drift_not_noise():
-    from sphstudy.diagnostics import steady_indicator
+    from sphstudy.flows.diagnostics import steady_indicator
     t = np.linspace(0.0, 55.0, 101)
     rng = np.random.default_rng(1)
     e = 0.03 * (1.0 + 2e-4 * t) * (1.0 + 0.01 * rng.standard_normal(t.size))
@@ -82,8 +82,8 @@ def test_stop_at_steady_ends_the_run_once_the_flow_is_steady_and_says_so():
 def test_load_state_reproduces_the_runs_final_profiles():
     """A run file's final particles loaded into a new Simulation (how the benchmarks load
     developed flows and foreign particle sets) give the run's own final centrelines."""
-    from sphstudy.params import resolve
-    from sphstudy.solver import Simulation
+    from sphstudy.runner.params import resolve
+    from sphstudy.runner.loop import Simulation
     ds = sphstudy.run("cavity", "wcsph", 400, t_end=0.5, dt_mode="cfl", n_samples=2)
     sc, side, prm = resolve("cavity", "wcsph", 400, {})
     sim = Simulation(sc, "wcsph", side, prm)

@@ -36,7 +36,7 @@ BAD = [
 @pytest.mark.parametrize("args,name", BAD)
 def test_bad_input(tmp_path, args, name):
     out = tmp_path / "run.nc"
-    r = subprocess.run([sys.executable, "-m", "sphstudy.cli", "run", "--quiet",
+    r = subprocess.run([sys.executable, "-m", "sphstudy", "run", "--quiet",
                         "--out", str(out), *args], capture_output=True, text=True)
     assert r.returncode == 2
     lines = r.stderr.strip().splitlines()
@@ -47,7 +47,7 @@ def test_bad_input(tmp_path, args, name):
 def test_every_numeric_parameter_has_its_range():
     """No number goes unchecked: RANGES covers every numeric parameter, and its edges hold
     (eta2 = 0 divides by zero at a wall, SOR diverges for omega >= 2)."""
-    from sphstudy.params import BOOLEAN, CHOICES, DEFAULTS, RANGES, ParameterError, convert
+    from sphstudy.runner.params import BOOLEAN, CHOICES, DEFAULTS, RANGES, ParameterError, convert
     numeric = set(DEFAULTS) - set(CHOICES) - BOOLEAN - {"t_out", "variant"}
     assert numeric == set(RANGES)
     for key, value in [("eta2_factor", 0), ("sor_omega", 2), ("sor_omega", -0.1),
@@ -61,8 +61,8 @@ def test_every_numeric_parameter_has_its_range():
 def test_params_lists_every_parameter_as_set_takes_it():
     """`sphstudy params` names every parameter once, with a meaning, and its default in the
     form --set takes back unchanged."""
-    from sphstudy.params import DEFAULTS, convert
-    r = subprocess.run([sys.executable, "-m", "sphstudy.cli", "params"], capture_output=True,
+    from sphstudy.runner.params import DEFAULTS, convert
+    r = subprocess.run([sys.executable, "-m", "sphstudy", "params"], capture_output=True,
                        text=True)
     assert r.returncode == 0 and r.stderr == ""
     lines = r.stdout.splitlines()
@@ -84,7 +84,7 @@ def test_unwritable_out_is_refused_before_any_work(tmp_path, command):
     folder = tmp_path / "folder.nc"
     folder.mkdir()
     for out in (folder, blocker / "run.nc", tmp_path / "run.txt"):
-        r = subprocess.run([sys.executable, "-m", "sphstudy.cli", command, "--out", str(out),
+        r = subprocess.run([sys.executable, "-m", "sphstudy", command, "--out", str(out),
                             "--t-end", "1e-3", *(["--quiet"] if command == "run" else [])],
                            capture_output=True, text=True)
         lines = r.stderr.strip().splitlines()
@@ -97,7 +97,7 @@ def test_unwritable_out_is_refused_before_any_work(tmp_path, command):
 def test_good_run_writes_annotated_netcdf(tmp_path):
     import xarray as xr
     out = tmp_path / "c.nc"
-    r = subprocess.run([sys.executable, "-m", "sphstudy.cli", "run", "--quiet", "--n", "256",
+    r = subprocess.run([sys.executable, "-m", "sphstudy", "run", "--quiet", "--n", "256",
                         "--t-end", "0.02", "--out", str(out)], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     ds = xr.open_dataset(out)
@@ -110,7 +110,7 @@ def test_good_run_writes_annotated_netcdf(tmp_path):
     # the one line it prints ends with the scene's headline result, as written
     assert r.stdout.strip().endswith(f"max_error {ds.attrs['max_error']:.3g}"), r.stdout
     # --dry-run foretells the step count and dt, writes nothing, and needs no --out
-    args = [sys.executable, "-m", "sphstudy.cli", "run", "--n", "256", "--t-end", "0.02"]
+    args = [sys.executable, "-m", "sphstudy", "run", "--n", "256", "--t-end", "0.02"]
     plan = subprocess.run([*args, "--dry-run"], capture_output=True, text=True, cwd=tmp_path)
     assert plan.returncode == 0, plan.stderr
     assert f"dt {ds.attrs['dt']:.4g}, {ds.attrs['n_steps']} steps to t = 0.02" in plan.stdout
@@ -128,7 +128,7 @@ def test_good_run_writes_annotated_netcdf(tmp_path):
 def test_plan_counts_the_steps_the_run_takes(method):
     """run.plan (sphstudy run --dry-run) takes the run's dt and splits uneven intervals
     between stopping times (samples every 0.02/7, an output at 0.0137) as the run does."""
-    from sphstudy.run import plan, run
+    from sphstudy import plan, run
     kw = dict(t_end=0.02, t_out=(0.0137,), n_samples=7)
     p = plan("couette", method, 256, **kw)
     ds = run("couette", method, 256, **kw)

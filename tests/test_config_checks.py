@@ -129,10 +129,10 @@ def test_quick_variants_mean_what_they_say():
 
 
 def test_variants_figure_takes_pysph_from_peer_csv(tmp_path):
-    from sphstudy import plots
+    from sphstudy.study import plots
     df = pd.DataFrame(columns=["name", "scene", "Re", "n_particles", "method", "variant",
                                "ghia_u_rms", "ghia_v_rms", "density_rms_final"])
-    lines = lambda fig: [l.get_label() for l in fig.axes[2].get_lines()]   # noqa: E731
+    lines = lambda fig: [ln.get_label() for ln in fig.axes[2].get_lines()]   # noqa: E731
     peer = pd.read_csv(PEER)
     pysph = peer[peer["code"].str.startswith("PySPH")]
     assert len(pysph) == 1
@@ -153,7 +153,7 @@ def test_output_times_reach_the_runs_with_every_digit():
     """The study's and the campaigns' t_out reach `sphstudy run` exactly: short where that
     is exact (the default's command lines), every digit where not (0.1000001 was sent as
     0.1)."""
-    from sphstudy.campaigns import study_params, times_arg
+    from sphstudy.study.campaigns import study_params, times_arg
     assert times_arg([5.0, 10, 0.25]) == "5,10,0.25"
     cfg = yaml.safe_load((ROOT / "config.yaml").read_text())
     cfg["scenes"]["couette"]["t_out"] = [0.1000001, 0.25]

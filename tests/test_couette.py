@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 import sphstudy
-from sphstudy.scenes import couette_exact
+from sphstudy.flows.scenes import couette_exact
 
 # the Couette bounds of the solver-core issue
 BOUNDS = {0.02: 1e-2, 0.05: 1e-2, 0.25: 2e-3}
@@ -62,7 +62,7 @@ def test_couette_density_rms_paper_defaults(method):
 
 def test_paper_operator_has_the_fixed_h_deficit():
     """(3.13) on the lattice at h = 2dx is a few percent low: measurable, not hidden."""
-    from sphstudy.equations import CLEARY, MORRIS
-    from sphstudy.lattice import lattice_laplacian
+    from sphstudy.core.pairs import CLEARY, MORRIS
+    from sphstudy.core.lattice import lattice_laplacian
     assert 1.85 < lattice_laplacian(CLEARY, 2.0, 0.01) < 1.95
     assert abs(lattice_laplacian(MORRIS, 2.0, 0.0) - 2.0) < 0.005

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from sphstudy.fdcavity import CavityFD, solve
+from sphstudy.flows.fdcavity import CavityFD, solve
 
 
 def test_stream_function_inverts_the_five_point_laplacian_exactly():
@@ -45,7 +45,7 @@ def test_re1000_is_steady_by_t55_at_ghias_distance_of_a_coarse_grid():
 
 def test_reference_cli(tmp_path):
     out = tmp_path / "fd.nc"
-    cmd = [sys.executable, "-m", "sphstudy.cli", "reference", "--cells", "16", "--re", "100",
+    cmd = [sys.executable, "-m", "sphstudy", "reference", "--cells", "16", "--re", "100",
            "--t-end", "1", "--out", str(out)]
     r = subprocess.run(cmd, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
@@ -68,7 +68,7 @@ def test_reference_errors_measure_profiles_and_energy_at_the_same_time_and_re():
     """diagnostics.reference_errors against a run whose final lines are the reference's
     shifted by 0.01 and whose energy is 10 % above it: exactly those errors; none at
     another Re or at a time the reference has no profile for."""
-    from sphstudy.diagnostics import reference_errors
+    from sphstudy.flows.diagnostics import reference_errors
     ref = solve(16, 100.0, 5.0, out_every=5.0)
     run = xr.Dataset(
         {"u_vertical": (("t_out", "y_line"), ref["u_vertical"].values + 0.01),

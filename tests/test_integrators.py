@@ -3,9 +3,9 @@ import numpy as np
 import pytest
 
 import sphstudy
-from sphstudy.lattice import acoustic_dt_limit
-from sphstudy.params import ParameterError
-from sphstudy.wcsph import AB3_IMAG_LIMIT, AB3_REAL_LIMIT, ab_weights
+from sphstudy.core.lattice import acoustic_dt_limit
+from sphstudy.runner.params import ParameterError
+from sphstudy.methods.wcsph import AB3_IMAG_LIMIT, AB3_REAL_LIMIT, ab_weights
 
 
 @pytest.mark.parametrize("levels, degree", [(0, 0), (1, 1), (2, 2)])

@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from sphstudy.kernel import f, w
+from sphstudy.core.kernel import f, w
 
 
 def lattice(h_factor, shift=(0.0, 0.0), reach=8):

@@ -6,12 +6,12 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from sphstudy.equations import F_COMPUTE, F_LOAD, F_STORE, kernel_sums, pair_rates
-from sphstudy.kernel import SIGMA
-from sphstudy.neighbours import FULL, HALF, POINTS, cell_order, neighbour_list, row_members
-from sphstudy.poisson import grid_sums
-from sphstudy.params import resolve
-from sphstudy.solver import Simulation
+from sphstudy.core.pairs import F_COMPUTE, F_LOAD, F_STORE, kernel_sums, pair_rates
+from sphstudy.core.kernel import SIGMA
+from sphstudy.core.cells import FULL, HALF, POINTS, cell_order, neighbour_list, row_members
+from sphstudy.methods.poisson import grid_sums
+from sphstudy.runner.params import resolve
+from sphstudy.runner.loop import Simulation
 
 LISTS = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
@@ -77,7 +77,7 @@ def test_grid_sums_are_the_node_gather(n, seed, ng, moved):
     fluid = fluid[cell_order(fluid, n, *box, rc)]
     ghosts = rng.uniform(-rc, 1 + rc, (rng.integers(0, 30), 2))
     pos = np.vstack([fluid, ghosts])
-    rows, members = row_members(pos, len(pos), *box, rc)
+    cells = row_members(pos, len(pos), *box, rc)
     if moved:
         step = rng.normal(size=pos.shape)
         pos += step * (0.49 * (rc - 2 * h) / np.linalg.norm(step, axis=1))[:, None]
@@ -90,20 +90,21 @@ def test_grid_sums_are_the_node_gather(n, seed, ng, moved):
     fluid_only = weight.copy()
     fluid_only[n:] = 0.0
     ref0, ref = kernel_sums(nodes, len(nodes), start, idx, pos, fluid_only, values, h)
-    s0, s, _ = grid_sums(nodes, ng, ng, pos, rows, members, box[1], rc, fluid_only, values,
-                         h, False)
+    s0, s, _ = grid_sums(nodes, ng, ng, pos, cells, box[1], rc, fluid_only, values,
+                         h, moments=False)
     if moved:
         assert np.allclose(s0, ref0, rtol=1e-13, atol=1e-13 * ref0.max())
         assert np.allclose(s, ref, rtol=1e-13, atol=1e-13 * np.abs(ref).max())
     else:
         assert np.array_equal(s0, ref0) and np.array_equal(s, ref)
     all0, _ = kernel_sums(nodes, len(nodes), start, idx, pos, weight, values, h)
-    s0, _, mom = grid_sums(nodes, ng, ng, pos, rows, members, box[1], rc, weight, values, h,
-                           True)
+    s0, _, mom = grid_sums(nodes, ng, ng, pos, cells, box[1], rc, weight, values, h,
+                           moments=True)
     assert np.allclose(s0, all0, rtol=1e-13, atol=1e-13 * all0.max())
     d = nodes[:, None, :] - pos[None, :, :]                 # r_qb
     r = np.linalg.norm(d, axis=2)
-    fw = weight * np.where(r < 2 * h, -5 * SIGMA / h ** 4 * np.clip(1 - r / (2 * h), 0, None) ** 3, 0)
+    fw = weight * np.where(r < 2 * h,
+                           -5 * SIGMA / h ** 4 * np.clip(1 - r / (2 * h), 0, None) ** 3, 0)
     brute = np.stack([(fw * np.einsum("qbc,bc->qb", d, values)).sum(1),
                       (fw * d[..., 0]).sum(1), (fw * d[..., 1]).sum(1)], axis=1)
     assert np.allclose(mom, brute, rtol=1e-11, atol=1e-11 * np.abs(brute).max())
@@ -114,20 +115,29 @@ def test_kept_kernel_gradients_give_the_same_sums():
     F_LOAD, as an ISPH step does at fixed positions) adds up bitwise what computing them
     gives; without the kept values it would read NaN."""
     sim = _sim("isph", {}, steps=30)
-    nb, n = sim.nb, sim.n
-    nb[9][:] = np.random.default_rng(1).random(len(nb[9]))    # pressures to sum
+    lists, n = sim.lists, sim.n
+    lists.all.p[:] = np.random.default_rng(1).random(len(lists.all.p))    # pressures to sum
+    buf = sim.method_state.work.buf
 
-    def rates(do_viscous, f_mode):
+    def viscous(f_mode):
         acc = np.zeros((n, 2))
-        pair_rates(nb, n, sim.h, sim.nu_visc, sim.eta2, sim.viscous_form, False, do_viscous,
-                   not do_viscous, None, np.zeros(0), acc, sim.buf, f_mode, sim.uniform_mass)
+        pair_rates(lists, n, sim.physics, np.zeros(0), acc, buf, f_mode=f_mode,
+                   continuity=False, viscous=True, pressure=False, diffusion=None,
+                   uniform_mass=sim.uniform_mass)
         return acc
 
-    nb[14][:] = np.nan
-    assert np.array_equal(rates(True, F_STORE), rates(True, F_COMPUTE))
-    pressure = rates(False, F_COMPUTE)
-    assert np.abs(pressure).max() > 0
-    assert np.array_equal(rates(False, F_LOAD), pressure)
+    def pressure(f_mode):
+        acc = np.zeros((n, 2))
+        pair_rates(lists, n, sim.physics, np.zeros(0), acc, buf, f_mode=f_mode,
+                   continuity=False, viscous=False, pressure=True, diffusion=None,
+                   uniform_mass=sim.uniform_mass)
+        return acc
+
+    lists.f_pair[:] = np.nan
+    assert np.array_equal(viscous(F_STORE), viscous(F_COMPUTE))
+    computed = pressure(F_COMPUTE)
+    assert np.abs(computed).max() > 0
+    assert np.array_equal(pressure(F_LOAD), computed)
 
 
 FAST_WCSPH = {"dt_mode": "cfl", "dt_factor": 1.6, "c_factor": 5}
@@ -166,11 +176,13 @@ def test_lists_without_skin_give_the_same_flow(method, opts):
     a = _sim(method, opts, steps=steps)
     b = _sim(method, opts, skin=0.5, steps=steps)
     assert a.skin == 0.0
-    va = a.vel[np.argsort(a.pid)]
-    vb = b.vel[np.argsort(b.pid)]
+    fa, fb = a.fluid, b.fluid
+    va = fa.vel[np.argsort(fa.pid)]
+    vb = fb.vel[np.argsort(fb.pid)]
     assert np.abs(va).max() > 1e-3                 # the flow has started
     assert np.allclose(va, vb, rtol=0, atol=1e-9 * np.abs(va).max())
-    assert np.allclose(a.pos[np.argsort(a.pid)], b.pos[np.argsort(b.pid)], rtol=0, atol=1e-12)
+    assert np.allclose(fa.pos[np.argsort(fa.pid)], fb.pos[np.argsort(fb.pid)], rtol=0,
+                       atol=1e-12)
 
 
 @pytest.mark.parametrize("integrator", ["ab3", "kdk"])
@@ -184,11 +196,11 @@ def test_wcsph_steps_allocate_nothing_between_rebuilds(integrator):
     nrt.memsys_enable_stats()
     try:
         for steps in (1, 21):
-            ref = sim.pos_ref.copy()
+            ref = sim.fluid.pos_ref.copy()
             before = nrt.memsys_get_stats_alloc()
             sim.method.advance(sim, steps, sim.dt)
             counts.append(nrt.memsys_get_stats_alloc() - before)
-            assert np.array_equal(sim.pos_ref, ref)      # no rebuild in between
+            assert np.array_equal(sim.fluid.pos_ref, ref)      # no rebuild in between
     finally:
         nrt.memsys_disable_stats()
     assert counts[0] > 0 and counts[1] == counts[0]

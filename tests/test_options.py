@@ -3,10 +3,10 @@ import numpy as np
 import pytest
 
 import sphstudy
-from sphstudy.boundary import Domain
-from sphstudy.equations import concentration_gradient
-from sphstudy.scenes import CAVITY
-from sphstudy.verlet import rebuild
+from sphstudy.core.ghosts import Domain
+from sphstudy.core.pairs import concentration_gradient
+from sphstudy.flows.scenes import CAVITY
+from sphstudy.core.lists import rebuild
 
 from reference_sums import fast_rates
 
@@ -59,13 +59,17 @@ def test_shifting_keeps_particles_inside_and_improves_density(method, extra):
     assert shifted["density_rms"].values[-1] < 0.5 * base["density_rms"].values[-1]
 
 
+def _unit_volume(lists, scale):
+    """The lists with every mass scaled: m / rho = dx^2 on the lattice."""
+    return lists._replace(all=lists.all._replace(m=lists.all.m * scale))
+
+
 def test_concentration_gradient_vanishes_on_lattice_and_points_to_crowding():
     pos, dx = CAVITY.lattice(20)
     h = 2 * dx
     nb = cavity_lists(pos, np.ones(len(pos)), h)
     g = np.zeros((len(pos), 2))
-    concentration_gradient(nb[5], nb[10] * len(pos) * dx * dx, nb[8], len(pos), nb[3], nb[4],
-                           h, g)
+    concentration_gradient(_unit_volume(nb, len(pos) * dx * dx), len(pos), h, g)
     assert np.max(np.abs(g)) * h < 1e-12                 # perfect lattice with images
     # (measured 1.3e-15; the old bound 1e-2 would pass a gradient missing most images)
 
@@ -77,8 +81,7 @@ def test_concentration_gradient_vanishes_on_lattice_and_points_to_crowding():
     pos[210, 0] += 0.2 * dx
     nb = cavity_lists(pos, np.ones(len(pos)), h)
     g = np.zeros((len(pos), 2))
-    concentration_gradient(nb[5], nb[10] * len(pos) * dx * dx, nb[8], len(pos), nb[3], nb[4],
-                           h, g)
+    concentration_gradient(_unit_volume(nb, len(pos) * dx * dx), len(pos), h, g)
     assert 0.04 < g[210, 0] * h < 0.065
     assert abs(g[210, 1]) * h < 1e-12
     assert np.argmax(np.linalg.norm(g, axis=1)) == 210  # the displaced particle is the largest

@@ -38,7 +38,8 @@ def test_quick_study_produces_every_figure_and_summary(quick_study):
     assert df[["scene", "method", "n_particles", "dt", "n_steps", "cpu_time_s",
                "density_rms_final"]].notna().all().all()
     assert df.loc[df.scene == "couette", "max_error"].notna().all()
-    assert df.loc[df.scene == "cavity", ["ghia_u_rms", "ghia_v_rms", "vortex_x"]].notna().all().all()
+    cavity = df.loc[df.scene == "cavity", ["ghia_u_rms", "ghia_v_rms", "vortex_x"]]
+    assert cavity.notna().all().all()
 
 
 def test_second_invocation_runs_nothing(quick_study):
@@ -95,7 +96,7 @@ BAD = {
 def test_campaign_n_is_checked_like_the_command_line_and_named_as_an_int():
     """The config and the campaigns check n with params.particle_side, as `sphstudy run` does;
     a campaign's 400.0 or "1600" names the same run file as 400 or 1600."""
-    from sphstudy.campaigns import campaign_runs
+    from sphstudy.study.campaigns import campaign_runs
     cfg = _merge(yaml.safe_load((ROOT / "config.yaml").read_text()),
                  yaml.safe_load((ROOT / "workflow" / "quick.yaml").read_text()))
     cfg["campaigns"] = {"stability": {"grids": [

@@ -5,9 +5,9 @@ import numpy as np
 import pytest
 
 import sphstudy
-from sphstudy.equations import CLEARY
-from sphstudy.lattice import lattice_laplacian
-from sphstudy.scenes import POISEUILLE, poiseuille_exact
+from sphstudy.core.pairs import CLEARY
+from sphstudy.core.lattice import lattice_laplacian
+from sphstudy.flows.scenes import POISEUILLE, poiseuille_exact
 
 CONSISTENT = {"viscous": "morris", "viscous_normalise": True}
 
@@ -23,7 +23,8 @@ def test_series_solves_the_start_up_problem():
     assert np.allclose(poiseuille_exact(y, 10.0, f=f, nu=nu), 0.5 * f / nu * y * (1 - y),
                        atol=1e-12)
     t, dt, dy = 0.05, 1e-6, 1e-4
-    u_t = (poiseuille_exact(y, t + dt, f=f, nu=nu) - poiseuille_exact(y, t - dt, f=f, nu=nu)) / (2 * dt)
+    u_t = (poiseuille_exact(y, t + dt, f=f, nu=nu)
+           - poiseuille_exact(y, t - dt, f=f, nu=nu)) / (2 * dt)
     u_yy = (poiseuille_exact(y + dy, t, f=f, nu=nu) - 2 * poiseuille_exact(y, t, f=f, nu=nu)
             + poiseuille_exact(y - dy, t, f=f, nu=nu)) / dy ** 2
     assert np.max(np.abs(u_t - nu * u_yy - f)) < 1e-4 * f
@@ -35,7 +36,8 @@ def test_scene_force_scales_with_nu():
         sim_nu = 1.0 / re
         fx, fy = POISEUILLE.force(sim_nu)
         assert fy == 0.0
-        assert poiseuille_exact(np.array([0.5]), 50.0 * re, f=fx, nu=sim_nu)[0] == pytest.approx(1.0)
+        steady = poiseuille_exact(np.array([0.5]), 50.0 * re, f=fx, nu=sim_nu)[0]
+        assert steady == pytest.approx(1.0)
 
 
 @pytest.mark.parametrize("method, opts", [("wcsph", {"integrator": "kdk"}),

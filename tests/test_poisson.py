@@ -4,9 +4,9 @@ import math
 import numpy as np
 import pytest
 
-from sphstudy.poisson import (_matmul, eigenbasis, face_divergence, face_gradient, laplacian,
-                              node_to_faces, second_difference, solve_sor, solve_spectral,
-                              sor_omega, spectral_setup)
+from sphstudy.methods.poisson import (
+    _matmul, eigenbasis, face_divergence, face_gradient, laplacian, node_to_faces,
+    second_difference, solve_sor, solve_spectral, sor_omega, spectral_setup)
 
 
 @pytest.mark.parametrize("n", [2, 3, 8, 31, 120])
@@ -82,8 +82,8 @@ def test_projected_face_velocity_is_divergence_free():
 
 def _isph_at_rest(scene, n):
     """An ISPH simulation of ``scene`` on its initial lattice, lists built."""
-    from sphstudy.params import resolve
-    from sphstudy.solver import Simulation
+    from sphstudy.runner.params import resolve
+    from sphstudy.runner.loop import Simulation
     sc, side, prm = resolve(scene, "isph", n, {})
     sim = Simulation(sc, "isph", side, prm)
     sim.dt = sim.time_step()
@@ -94,15 +94,15 @@ def _isph_at_rest(scene, n):
 
 def _grid_pressure(sim, ustar, sph_divergence):
     """The grid pressure of (4.7) that ``isph.project`` finds for velocities ustar."""
-    from sphstudy import isph
-    from sphstudy.verlet import refresh
-    refresh(sim.pos, ustar, sim.rho, sim.p, sim.n, sim.nb, sim.domain)
-    grid = isph.Grid(sim.grid_nodes, sim.ngx, sim.ngy, sim.dgx, sim.dgy, isph.SPECTRAL, sim.pg,
-                     *sim.spectral, 1.0, 1e-8, 1)
-    isph.project(sim.pos, ustar, sim.n, sim.nb, sim.node_cells, 2 * sim.h + sim.skin, grid,
-                 sim.lo, bool(sim.periodic[0]), bool(sim.periodic[1]), sim.h, sim.rho0, sim.dt,
-                 0.0, sph_divergence, False, sim.phase_time, 0.0)
-    return sim.pg
+    from sphstudy.methods import isph
+    from sphstudy.core.lists import refresh
+    fl, st = sim.fluid, sim.method_state
+    refresh(fl.pos, ustar, fl.rho, fl.p, sim.n, sim.lists, sim.domain)
+    grid = st.grid._replace(solver=isph.SPECTRAL)
+    opts = isph.ISPH().options(sim)._replace(sph_divergence=sph_divergence, density_relax=0.0)
+    isph.project(sim.lists, sim.n, st.cells, grid, sim.domain, sim.physics,
+                 2 * sim.h + sim.skin, sim.dt, opts)
+    return grid.pg
 
 
 @pytest.mark.parametrize("sph_divergence", [True, False])
@@ -113,11 +113,12 @@ def test_projection_sees_the_fluid_across_a_periodic_edge(sph_divergence):
     periodic edge take the fluid on the far side through its periodic copies, so their
     correction is no larger than in the interior (from the fluid alone: 3x larger)."""
     sim = _isph_at_rest("couette", 1600)
-    x, y = sim.pos[:, 0], sim.pos[:, 1]
+    x, y = sim.fluid.pos[:, 0], sim.fluid.pos[:, 1]
     ustar = np.column_stack([math.pi * np.sin(2 * math.pi * x) * np.sin(2 * math.pi * y),
                              -2 * math.pi * np.cos(2 * math.pi * x) * np.sin(math.pi * y) ** 2])
     pg = _grid_pressure(sim, ustar, sph_divergence)
-    corr = np.abs(np.diff(pg, axis=1)) * sim.dt / (sim.rho0 * sim.dgx)   # |dt/rho dp/dx|
+    dgx = sim.method_state.grid.dgx
+    corr = np.abs(np.diff(pg, axis=1)) * sim.dt / (sim.rho0 * dgx)   # |dt/rho dp/dx|
     edge = max(corr[:, :2].max(), corr[:, -2:].max())
     assert edge <= corr[:, 5:-5].max() < 0.01 * np.abs(ustar).max()
 
@@ -130,11 +131,12 @@ def test_sph_divergence_is_exact_to_the_walls():
     ones included (measured 0.4 % at N = 1600; the face balance of fluid-only Shepard node
     velocities, isph_divergence = grid: 9 %, at the walls)."""
     sim = _isph_at_rest("cavity", 1600)
-    x, y = sim.pos[:, 0], sim.pos[:, 1]
+    x, y = sim.fluid.pos[:, 0], sim.fluid.pos[:, 1]
     ustar = np.column_stack([np.sin(math.pi * x), np.sin(math.pi * y)])
     pg = _grid_pressure(sim, ustar, True)
-    div = laplacian(pg, sim.dgx, sim.dgy, False, False) * sim.dt / sim.rho0
-    xq, yq = (sim.grid_nodes[:, c].reshape(sim.ngy, sim.ngx) for c in (0, 1))
+    grid = sim.method_state.grid
+    div = laplacian(pg, grid.dgx, grid.dgy, False, False) * sim.dt / sim.rho0
+    xq, yq = (grid.nodes[:, c].reshape(grid.ngy, grid.ngx) for c in (0, 1))
     exact = math.pi * (np.cos(math.pi * xq) + np.cos(math.pi * yq))
     exact -= exact.mean()          # (4.7) is solved for the source less its mean
     assert np.abs(div - exact).max() < 0.01 * np.abs(exact).max()

@@ -11,11 +11,11 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from sphstudy import cli
-from sphstudy.boundary import Domain
-from sphstudy.config import error as config_error
-from sphstudy.kernel import w
-from sphstudy.verlet import rebuild
+from sphstudy.runner import cli
+from sphstudy.core.ghosts import Domain
+from sphstudy.study.config import error as config_error
+from sphstudy.core.kernel import w
+from sphstudy.core.lists import rebuild
 
 from reference_sums import fast_rates, rates
 
@@ -149,6 +149,8 @@ def test_half_list_built_directly_is_the_full_list_halved(n, seed, walls):
     args = (pos, np.zeros((n, 2)), np.ones(n), np.zeros(n), np.full(n, 1.0 / n), n, domain,
             0.21)
     full, half = rebuild(*args, True), rebuild(*args, False)
-    assert np.array_equal(full[11], half[11]) and np.array_equal(full[12], half[12])
-    assert np.array_equal(full[15], half[15])
-    assert half[4].size == 0 and full[4].size == 2 * full[12].size - np.sum(full[12] >= n)
+    assert np.array_equal(full.half.start, half.half.start)
+    assert np.array_equal(full.half.idx, half.half.idx)
+    assert np.array_equal(full.half.mid, half.half.mid)
+    assert half.full.idx.size == 0
+    assert full.full.idx.size == 2 * full.half.idx.size - np.sum(full.half.idx >= n)

@@ -10,13 +10,14 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from sphstudy import checkpoint, run, source_digest, timers
-from sphstudy.io import atomic
+from sphstudy import run, source_digest
+from sphstudy.runner import checkpoint, timers
+from sphstudy.runner.io import atomic
 
 # t = 30: ~2 s of stepping after the first checkpoint. The signal tests wait for the first
 # checkpoint file (the step loop has started, the signal handlers are in place) instead of
 # sleeping, and take "mid-run" from the checkpoint's own clock (t < t_end), not from timing.
-RUN = [sys.executable, "-m", "sphstudy.cli", "run", "--scene", "cavity", "--n", "400",
+RUN = [sys.executable, "-m", "sphstudy", "run", "--scene", "cavity", "--n", "400",
        "--t-end", "30", "--set", "dt_mode=cfl", "--threads", "1", "--quiet"]
 T_END = float(RUN[RUN.index("--t-end") + 1])
 

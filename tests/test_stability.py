@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import sphstudy
-from sphstudy.lattice import acoustic_dt_limit
+from sphstudy.core.lattice import acoustic_dt_limit
 
 
 def test_acoustic_limit_of_default_kernel_is_above_the_cfl_rule():
@@ -33,8 +33,8 @@ def test_viscous_limit_of_the_lattice_analysis_holds_for_kdk(viscous, factor, st
     """lattice.viscous_rate_max gives the largest decay rate lambda of each viscous operator;
     KDK's lagged mid-step predictor is stable for lambda dt < 1. The Couette at Re = 1 is
     all viscosity: at 0.9 of that step it completes, at 1.15 it blows up."""
-    from sphstudy.equations import CLEARY, MORRIS
-    from sphstudy.lattice import viscous_rate_max
+    from sphstudy.core.pairs import CLEARY, MORRIS
+    from sphstudy.core.lattice import viscous_rate_max
     lam = viscous_rate_max(CLEARY if viscous == "cleary" else MORRIS, 2.0, 0.01)
     ds = sphstudy.run("couette", "wcsph", 400, dt_mode="cfl", visc_cfl=factor / lam,
                       viscous=viscous, integrator="kdk", n_samples=4, threads=1)

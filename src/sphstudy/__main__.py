@@ -1,4 +1,6 @@
 """``python -m sphstudy``: the command line (``sphstudy.runner.cli``)."""
+import sys
+
 from .runner.cli import main
 
-main()
+sys.exit(main())

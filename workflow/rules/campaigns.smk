@@ -1,7 +1,7 @@
 # Studies beyond the paper (config `campaigns:`): one run file per point of each campaign,
 # a table and a figure per campaign. Targets: stability, time_vs_error, variants,
 # convergence, poiseuille (e.g. `snakemake --cores 2 stability`).
-from sphstudy.campaigns import set_args
+from sphstudy.study.campaigns import set_args
 
 TABLES = {"stability": "stability.csv", "time_vs_error": "benchmarks/time_vs_error.csv",
           "variants": "variants.csv", "convergence": "convergence.csv",

@@ -4,8 +4,8 @@ import sys
 from snakemake.exceptions import WorkflowError
 from snakemake.utils import validate
 
-from sphstudy.campaigns import campaign_runs, run_file
-from sphstudy.config import schema_error, semantic_error
+from sphstudy.study.campaigns import campaign_runs, run_file
+from sphstudy.study.config import schema_error, semantic_error
 
 SCHEMA = os.path.join(workflow.basedir, "workflow", "schemas", "config.schema.yaml")
 

@@ -1,8 +1,8 @@
 # The cavity's transient reference (src/sphstudy/fdcavity.py: vorticity / stream function on a
 # regular grid): the kinetic energy history and the approach to steady state that Ghia's
 # steady tables lack, to the cavity's t_end at the study's Re.
-from sphstudy.campaigns import study_params
-from sphstudy.scenes import CAVITY
+from sphstudy.study.campaigns import study_params
+from sphstudy.flows.scenes import CAVITY
 
 
 if reference_files(campaign_scenes()):   # else no run needs it (nor has scenes.cavity)

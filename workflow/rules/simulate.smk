@@ -1,5 +1,5 @@
 # One simulation per (scene, method, N): results/runs/{scene}/{method}_N{n}.nc
-from sphstudy.campaigns import set_args, study_params
+from sphstudy.study.campaigns import set_args, study_params
 
 
 rule simulate:

@@ -2,11 +2,14 @@
 import sys
 
 import pandas as pd
+import matplotlib
 import xarray as xr
 
-from sphstudy import plots
-from sphstudy.io import atomic
-from sphstudy.study import campaign_table
+from sphstudy.runner.io import atomic
+from sphstudy.study.tables import campaign_table
+from sphstudy.study import plots
+
+matplotlib.use("Agg")      # files only: no display
 
 sys.stderr = open(snakemake.log[0], "w")
 df = campaign_table(snakemake.input.runs, snakemake.params.names, *snakemake.input.reference)

@@ -3,10 +3,13 @@ steady state against the finite-difference reference."""
 import os
 import sys
 
+import matplotlib
 import xarray as xr
 
-from sphstudy import plots
-from sphstudy.io import atomic
+from sphstudy.runner.io import atomic
+from sphstudy.study import plots
+
+matplotlib.use("Agg")      # files only: no display
 
 sys.stderr = open(snakemake.log[0], "w")
 runs = [xr.load_dataset(p) for p in snakemake.input.runs]

@@ -1,8 +1,8 @@
 """Rule summary: one row per run file -> summary.csv (written atomically)."""
 import sys
 
-from sphstudy.io import atomic
-from sphstudy.study import summary_table
+from sphstudy.runner.io import atomic
+from sphstudy.study.tables import summary_table
 
 sys.stderr = open(snakemake.log[0], "w")
 with atomic(snakemake.output[0]) as tmp:

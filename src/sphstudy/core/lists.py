@@ -8,7 +8,8 @@ rebuilds the same ghosts and pairs are reused; only their values are refreshed
 (``ghosts.update_ghosts``). A rebuild is due when some particle has moved more than skin/2
 since the last one, so no pair closer than 2h at the checked positions is missed. KDK sums
 also at x_h and x^(n+1), up to dt |u| farther on, where a pair within 2 dt |u| of 2h can go
-unlisted: its F is ~(2 dt |u| / h)^4 of a pair's at r ~ h (~1e-9 at the paper's Couette dt, N = 400).
+unlisted: its F is ~(2 dt |u| / h)^4 of a pair's at r ~ h, negligible at the study's steps
+(docs/architecture.md).
 """
 from collections import namedtuple
 

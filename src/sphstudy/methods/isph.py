@@ -97,7 +97,7 @@ def poisson_source(lists, n, cells, grid, domain, phys, rc, dt, opts):
         # velocities: a wall's images carry the fluid's normal velocity reversed, so a flux
         # into the wall shows as convergence at the nodes beside it
         s0, s, g = grid_sums(nodes, ngx, ngy, pos_all, cells, lo[1] - rc, rc, vol,
-                             lists.all.vk, h, True)
+                             lists.all.vk, h, moments=True)
         div = node_divergence(s0, s, g).reshape(ngy, ngx)
     else:
         # Shepard node velocities from the fluid and its periodic copies (the same fluid
@@ -109,7 +109,7 @@ def poisson_source(lists, n, cells, grid, domain, phys, rc, dt, opts):
             if mirror[k, 0] != 0 or mirror[k, 1] != 0:
                 vol[n + k] = 0.0
         s0, s, _ = grid_sums(nodes, ngx, ngy, pos_all, cells, lo[1] - rc, rc, vol,
-                             lists.all.vk, h, False)
+                             lists.all.vk, h, moments=False)
         ug = (s[:, 0] / s0).reshape(ngy, ngx)
         vg = (s[:, 1] / s0).reshape(ngy, ngx)
         div = face_divergence(ug, vg, dgx, dgy, px, py)
@@ -118,7 +118,7 @@ def poisson_source(lists, n, cells, grid, domain, phys, rc, dt, opts):
         # Pozorski & Wawrenczuk (2002) second, density-invariant source: pushes the node
         # density (fluid and ghosts) back to rho0 over ~1/density_relax steps
         rho_node, _, _ = grid_sums(nodes, ngx, ngy, pos_all, cells, lo[1] - rc, rc,
-                                   lists.all.m, np.zeros((ntot, 0)), h, False)
+                                   lists.all.m, np.zeros((ntot, 0)), h, moments=False)
         rhs -= (opts.density_relax / (dt * dt)) * (rho_node.reshape(ngy, ngx) - rho0)
     rhs -= rhs.mean()
     return rhs

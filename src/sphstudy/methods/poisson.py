@@ -86,10 +86,10 @@ def _matmul(a, b):
     """a @ b in a fixed order of operations (each element summed over k in turn, no fused
     multiply-add): BLAS, which np.dot calls, picks its kernel by CPU and version, and the
     round-off it leaves grows into visible differences over a cavity run."""
-    m, l = a.shape
-    c = np.zeros((m, b.shape[1]))
-    for i in range(m):
-        for k in range(l):
+    rows, inner = a.shape
+    c = np.zeros((rows, b.shape[1]))
+    for i in range(rows):
+        for k in range(inner):
             aik = a[i, k]
             for j in range(b.shape[1]):
                 c[i, j] += aik * b[k, j]

@@ -3,10 +3,11 @@
 A checkpoint holds every array the step loop reads (fluid state, ghost and neighbour lists --
 their order fixes the summation order, so a resumed run is bitwise the run that was never
 stopped -- and the method's state object whole: its stored rates, grid, counters), the clock,
-counters, the time spent so far and everything recorded so far. It is taken between output chunks. On resume, a checkpoint of another run
-(other parameters), written by other source code (``sphstudy.source_digest``: a file made by
-two codes could claim neither) or unreadable is set aside with one line on stderr: the run
-starts afresh and its own checkpoints replace it.
+counters, the time spent so far and everything recorded so far. It is taken between output
+chunks. On resume, a checkpoint of another run (other parameters), written by other source
+code (``sphstudy.source_digest``: a file made by two codes could claim neither) or
+unreadable is set aside with one line on stderr: the run starts afresh and its own
+checkpoints replace it.
 """
 import os
 import pickle
@@ -26,7 +27,8 @@ def path_for(out):
 
 
 def save(path, sim, recorder, key, spent):
-    """Write the checkpoint; spent: the run's times so far ({"cpu_time_s": .., "wall_time_s": ..})."""
+    """Write the checkpoint; spent: the run's times so far ({"cpu_time_s": ..,
+    "wall_time_s": ..})."""
     state = {k: getattr(sim, k) for k in STATE}
     blob = {"source": source_digest(), "key": key, "spent": spent, "sim": state,
             "recorder": recorder.__getstate__()}

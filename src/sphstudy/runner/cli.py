@@ -186,6 +186,3 @@ def main(argv=None):
           f"{ds.attrs['wall_time_s']:.1f} s" + "".join(f"; {item}" for item in found))
     return 0
 
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -135,7 +135,7 @@ def convert(key, value):
     try:
         number = float(value)
     except (TypeError, ValueError):
-        raise ParameterError(f"{key} must be a number, got {value!r}")
+        raise ParameterError(f"{key} must be a number, got {value!r}") from None
     if isinstance(value, bool) or not math.isfinite(number):
         raise ParameterError(f"{key} must be a finite number, got {value!r}")
     if key in INTEGER:
@@ -173,7 +173,7 @@ def particle_side(n):
     try:
         n = int(n)
     except (TypeError, ValueError):
-        raise ParameterError(f"n must be an integer, got {n!r}")
+        raise ParameterError(f"n must be an integer, got {n!r}") from None
     side = math.isqrt(n) if n >= 0 else 0
     if n < 16 or side * side != n:
         raise ParameterError(f"n must be a perfect square >= 16, got {n}")

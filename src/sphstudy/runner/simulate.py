@@ -3,7 +3,6 @@ its Dataset; ``plan()``, what a run would take."""
 import time
 
 import numba
-import xarray as xr
 
 from ..flows import diagnostics
 from ..provenance import versions

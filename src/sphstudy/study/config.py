@@ -42,7 +42,7 @@ def _check(cfg):
         except ParameterError as err:
             raise ParameterError(f"sweep.n: {err}") from None
     if "reference" in cfg:
-        from .fdcavity import check_cells
+        from ..flows.fdcavity import check_cells
         try:
             check_cells(cfg["reference"]["cells"])
         except ValueError as err:

@@ -1,18 +1,17 @@
 """The paper's figures (Figs. 4-6, 8-11) and the cavity flow field, from run files.
 
 Each function takes run Datasets and returns a matplotlib Figure; ``workflow/scripts``
-only opens the files and saves what these return.
+only opens the files and saves what these return. The backend is the caller's choice
+(the workflow scripts take Agg): importing this module changes no matplotlib setting.
 """
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.colors import Normalize
+from matplotlib.ticker import LogFormatterSciNotation, LogLocator, NullFormatter
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.ticker import LogFormatterSciNotation, LogLocator, NullFormatter  # noqa: E402
-
-from ..flows.diagnostics import STEADY_WINDOW, steady_indicator  # noqa: E402
-from ..flows.reference import ghia  # noqa: E402
-from ..flows.scenes import SCENES  # noqa: E402
+from ..flows.diagnostics import STEADY_WINDOW, steady_indicator
+from ..flows.reference import ghia
+from ..flows.scenes import SCENES
 
 
 def _label(ds):
@@ -111,7 +110,7 @@ def cavity_flow(runs):
             best[m] = ds
     fig, axes = plt.subplots(1, max(1, len(best)), figsize=(6 * max(1, len(best)), 5.5),
                              squeeze=False)
-    for ax, (m, ds) in zip(axes[0], sorted(best.items())):
+    for ax, (_, ds) in zip(axes[0], sorted(best.items())):
         sc = ax.scatter(ds["x"], ds["y"], c=np.hypot(ds["u"], ds["v"]), s=4, cmap="viridis",
                         vmin=0, vmax=1)
         ax.quiver(ds["x"].values[::7], ds["y"].values[::7], ds["u"].values[::7],
@@ -166,15 +165,15 @@ def stability_map(df, runs):
     acoustic limit of lattice.acoustic_dt_limit; AB3 runs, if any, in a top row with
     their own limit), ISPH over dt/dt_CFL, both over Re.
     Colour: final density RMS (stable runs); red cross: diverged, with its time."""
-    from .lattice import acoustic_dt_limit
-    from .wcsph import AB3_IMAG_LIMIT
+    from ..core.lattice import acoustic_dt_limit
+    from ..methods.wcsph import AB3_IMAG_LIMIT
     integ = df["integrator"].astype(str) if "integrator" in df else ""
     ab3 = (df["method"] == "wcsph") & (integ == "ab3") & (df["dt_mode"] == "cfl")
     ab3_runs, df = df[ab3], df[~ab3]
     fig, axes = plt.subplots(1, 3, figsize=(17, 5))
     ok_all = ~df["diverged"].to_numpy(bool)
     rms = np.log10(df["density_rms_final"].astype(float)[ok_all])
-    norm = matplotlib.colors.Normalize(rms.min(), rms.max()) if len(rms) else None
+    norm = Normalize(rms.min(), rms.max()) if len(rms) else None
     for method, ykey, ax in (("wcsph", "c_factor", axes[0]), ("isph", None, axes[1])):
         d = df[(df["method"] == method) & (df["dt_mode"] == "cfl")]
         if d.empty:
