@@ -62,6 +62,7 @@ def test_steady_indicator_measures_drift_not_noise():
     assert np.isnan(steady_indicator(t, np.zeros_like(t), 5.5)).all()
 
 
+@pytest.mark.slow
 def test_stop_at_steady_ends_the_run_once_the_flow_is_steady_and_says_so():
     """stop_at_steady ends a run once the indicator has stayed below tol for one window
     (10 % of t_end), and then the flow is steady: its kinetic energy is within 2 % of the

@@ -94,6 +94,7 @@ def test_unwritable_out_is_refused_before_any_work(tmp_path, command):
         assert not any(folder.iterdir())
 
 
+@pytest.mark.slow
 def test_good_run_writes_annotated_netcdf(tmp_path):
     import xarray as xr
     out = tmp_path / "c.nc"

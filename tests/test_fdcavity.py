@@ -33,6 +33,7 @@ def test_re100_reaches_ghia_and_a_steady_state():
     assert list(ds["t_out"].values) == [5.0, 10.0, 15.0]
 
 
+@pytest.mark.slow
 def test_re1000_is_steady_by_t55_at_ghias_distance_of_a_coarse_grid():
     """The physical flow started from rest is steady by t = 55 (at 64^2; the study's 256^2
     reference says the same, results/reference), and the energy rises monotonically to it."""
@@ -43,6 +44,7 @@ def test_re1000_is_steady_by_t55_at_ghias_distance_of_a_coarse_grid():
     assert ds.attrs["ghia_u_rms"] < 0.05 and ds.attrs["ghia_v_rms"] < 0.05
 
 
+@pytest.mark.slow
 def test_reference_cli(tmp_path):
     out = tmp_path / "fd.nc"
     cmd = [sys.executable, "-m", "sphstudy", "reference", "--cells", "16", "--re", "100",

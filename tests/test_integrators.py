@@ -52,6 +52,7 @@ def test_ab3_cavity_at_rest_is_stable_below_its_limit_and_not_above(factor, stab
     assert (ds.attrs["status"] == "completed") == stable, ds.attrs["status"]
 
 
+@pytest.mark.slow
 def test_ab3_and_kdk_agree_on_the_paper_cavity():
     """At the paper's dt both integrators are far inside their limits and of order >= 2, so
     they must give the same flow (t = 1, N = 400; measured: Ghia errors equal to 1e-7)."""

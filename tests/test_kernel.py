@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from sphstudy.core.kernel import f, w
+from sphstudy.core.kernel import grad_factor, w
 
 
 def lattice(h_factor, shift=(0.0, 0.0), reach=8):
@@ -40,9 +40,9 @@ def test_gradient_matches_finite_difference_and_vanishes_at_support():
     for r in (0.1, 0.5, 1.3, 2.1):
         eps = 1e-6
         dwdr = (w(r + eps, h) - w(r - eps, h)) / (2 * eps)
-        assert abs(f(r, h) * r - dwdr) < 1e-7
+        assert abs(grad_factor(r, h) * r - dwdr) < 1e-7
     # No antisymmetry check here: grad_a W_ab = F(|r_ab|) r_ab is odd in r_ab by
     # construction (comparing it with F(|-r|)(-r) is a tautology). Pair antisymmetry of
     # the assembled forces is tested by
     # tests/test_properties.py::test_pair_forces_conserve_linear_momentum_in_periodic_box.
-    assert w(2 * h, h) == 0.0 and f(2 * h, h) == 0.0
+    assert w(2 * h, h) == 0.0 and grad_factor(2 * h, h) == 0.0

@@ -62,6 +62,7 @@ def test_lists_are_the_brute_force_pairs(n, seed, cell_sorted, with_ghosts):
             == _brute(nodes, 17, pos, rc, POINTS))
 
 
+@pytest.mark.slow
 @LISTS
 @given(st.integers(5, 300), st.integers(0, 2**31 - 1), st.integers(2, 12), st.booleans())
 def test_grid_sums_are_the_node_gather(n, seed, ng, moved):

@@ -7,6 +7,8 @@ import numpy as np
 import pytest
 import yaml
 
+pytestmark = pytest.mark.slow   # Snakemake runs of whole studies
+
 ROOT = Path(__file__).resolve().parents[1]
 SNAKEMAKE = [sys.executable, "-m", "snakemake", "-s", str(ROOT / "Snakefile")]
 FIGURES = ["fig04_couette_profiles", "fig05_couette_density", "fig06_couette_cpu_time",

@@ -64,6 +64,7 @@ def test_body_force_error_converges_with_n():
     assert err[1] < 0.5 * err[0], err
 
 
+@pytest.mark.slow
 def test_paper_operator_overshoots_the_steady_flow_at_every_n():
     """The paper's (3.13) at h = 2 dx is ~5 % weak on the lattice (2 / lattice_laplacian =
     1.055), so the nearly steady flow (t = 1) runs a few percent too fast, and no finer

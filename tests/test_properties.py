@@ -7,6 +7,7 @@ from pathlib import Path
 
 import jsonschema
 import numpy as np
+import pytest
 import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -118,6 +119,7 @@ PATHS = st.sampled_from([("sweep", "n"), ("sweep", "scenes"), ("sweep", "methods
                          ("resources", "mem_mb"), ("results",), ("typo_key",)])
 
 
+@pytest.mark.slow
 @settings(max_examples=150, deadline=None)
 @given(PATHS, VALUES)
 def test_random_config_values_give_one_line_or_pass(path, value):

@@ -14,6 +14,8 @@ from sphstudy import run, source_digest
 from sphstudy.runner import checkpoint, timers
 from sphstudy.runner.io import atomic
 
+pytestmark = pytest.mark.slow   # runs killed and resumed in subprocesses
+
 # t = 30: ~2 s of stepping after the first checkpoint. The signal tests wait for the first
 # checkpoint file (the step loop has started, the signal handlers are in place) instead of
 # sleeping, and take "mid-run" from the checkpoint's own clock (t < t_end), not from timing.

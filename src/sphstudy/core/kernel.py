@@ -24,7 +24,7 @@ def w(r, h):
 
 
 @numba.njit(cache=True, inline="always")
-def f(r, h):
+def grad_factor(r, h):
     """F(r) = W'(r)/r, so that grad_a W_ab = F(|r_ab|) r_ab; zero for r >= 2h."""
     q = r * (1.0 / h)
     t = max(1.0 - 0.5 * q, 0.0)

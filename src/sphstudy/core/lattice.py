@@ -15,7 +15,7 @@ from functools import lru_cache
 import numpy as np
 
 from .pairs import CLEARY
-from .kernel import f
+from .kernel import grad_factor
 
 
 def _neighbours(h_factor):
@@ -28,7 +28,7 @@ def _neighbours(h_factor):
     keep = (x != 0) | (y != 0)
     x, y = x[keep], y[keep]
     r2 = x * x + y * y
-    return x, y, r2, np.array([f(math.sqrt(s), h_factor) for s in r2])
+    return x, y, r2, np.array([grad_factor(math.sqrt(s), h_factor) for s in r2])
 
 
 def _phases(x, y, n_k):

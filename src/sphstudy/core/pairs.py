@@ -34,7 +34,7 @@ from collections import namedtuple
 import numba
 import numpy as np
 
-from .kernel import f, w
+from .kernel import grad_factor, w
 
 Physics = namedtuple("Physics", "h nu eta2 viscous_form rho0 force has_force uniform_mass")
 Physics.__doc__ = """The constants of a run's pair passes and body force, as the compiled loops take
@@ -104,7 +104,7 @@ def _partner(k, j, values, mine, consts, f_mode, continuity, viscous, pressure, 
     if f_mode == F_LOAD:
         fij = fk[k]
     else:
-        fij = f(math.sqrt(r2), h)
+        fij = grad_factor(math.sqrt(r2), h)
         if f_mode == F_STORE:
             fk[k] = fij
     vx = vix - vv[j, 0]
@@ -274,7 +274,7 @@ def concentration_gradient(lists, n, h, out):
             j = idx[k]
             dx = pos[i, 0] - pos[j, 0]
             dy = pos[i, 1] - pos[j, 1]
-            c = m[j] / rho[j] * f(math.sqrt(dx * dx + dy * dy), h)
+            c = m[j] / rho[j] * grad_factor(math.sqrt(dx * dx + dy * dy), h)
             gx += c * dx
             gy += c * dy
         out[i, 0] = gx

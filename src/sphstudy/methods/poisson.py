@@ -27,7 +27,7 @@ import math
 import numba
 import numpy as np
 
-from ..core.kernel import f, w
+from ..core.kernel import grad_factor, w
 from ..core.cells import SUB, cell_row
 
 
@@ -309,7 +309,7 @@ def grid_sums(nodes, ngx, ngy, pos, cells, lo_y, rc, weight, values, h, moments)
                 if nc > 1:
                     s[q, 1] += wq * v
                 if moments:
-                    fq = wj * f(r_qj, h)
+                    fq = wj * grad_factor(r_qj, h)
                     g[q, 0] += fq * (dx * u + dy * v)
                     g[q, 1] += fq * dx
                     g[q, 2] += fq * dy
