@@ -1,8 +1,9 @@
 """Cold compile time: wall seconds for a new process with an empty numba cache to import
 sphstudy and take the first steps of each method's default cavity run (everything that run
-compiles), and the same with the cache then warm. Usage: python benchmarks/compile_time.py
-[--repeats R] [--out CSV]; the sphstudy imported is the one on the path (PYTHONPATH=<tree>/src
-measures another checkout: the script uses only ``sphstudy.run``). Writes
+compiles), and the same with the cache then warm. Usage:
+python benchmarks/compile_time.py [--repeats R] [--cases C ...] [--out CSV]; the sphstudy
+imported is the one on the path (PYTHONPATH=<tree>/src measures another checkout: the script
+uses only ``sphstudy.run``). Writes
 results/benchmarks/compile_time.csv by default; compare ratios measured in one sitting."""
 import argparse
 import os
@@ -32,13 +33,15 @@ def main():
     cli = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     cli.add_argument("--repeats", type=int, default=2)
     cli.add_argument("--out", default="results/benchmarks/compile_time.csv")
+    cli.add_argument("--cases", nargs="*", default=list(CASES), choices=list(CASES))
     args = cli.parse_args()
     if args.repeats < 1:
         cli.error("--repeats must be >= 1")
     import sphstudy
     rows = []
     for repeat in range(args.repeats):
-        for case, code in CASES.items():
+        for case in args.cases:
+            code = CASES[case]
             with tempfile.TemporaryDirectory() as cache:
                 cold = seconds(code, cache)
                 warm = seconds(code, cache)

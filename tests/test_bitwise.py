@@ -40,13 +40,20 @@ import subprocess
 import sys
 import time
 
+import numba
 import numpy as np
 import pytest
 import xarray as xr
 
 from bitwise_cases import CASES, DATA, RESUME_CASES, cli_args, load, run_case, values
 
-pytestmark = pytest.mark.slow
+# Bitwise equality is a claim about one toolchain: the compiler and the array library that
+# made the recorded values. Elsewhere the comparison says nothing about the code.
+RECORDED_WITH = {"numba": "0.68.1", "numpy": "2.4.6"}
+_HERE = {"numba": numba.__version__, "numpy": np.__version__}
+pytestmark = [pytest.mark.slow,
+              pytest.mark.skipif(_HERE != RECORDED_WITH, reason=f"values recorded with "
+                                 f"{RECORDED_WITH}, this is {_HERE}")]
 
 
 @pytest.fixture(scope="module")
