@@ -35,16 +35,15 @@ Takes about 20 s with a warm numba cache (the kill-and-resume cases 11 s of it);
 first run on a cold cache compiles for minutes.
 """
 import os
-import pickle
 import subprocess
 import sys
-import time
 
 import numba
 import numpy as np
 import pytest
 import xarray as xr
 
+from processes import wait_for
 from bitwise_cases import CASES, DATA, RESUME_CASES, cli_args, load, run_case, values
 
 # Bitwise equality is a claim about one toolchain: the compiler and the array library that
@@ -115,19 +114,12 @@ def test_bitwise(case, recorded):
     compare(case["name"], recorded, run_case(case))
 
 
-def _wait_for(path, proc, timeout=600):     # generous: only a hung run takes this long
-    t0 = time.time()
-    while not path.exists():
-        assert proc.poll() is None, proc.communicate()
-        assert time.time() - t0 < timeout
-        time.sleep(0.05)
-
 
 def _checkpoint_time(path):
-    """The checkpoint's clock, or None if its layout is not the one of 9854531."""
+    """The checkpoint's clock, or None if it cannot be read."""
+    from sphstudy.runner import checkpoint
     try:
-        with open(path, "rb") as fh:
-            return float(pickle.load(fh)["sim"]["t"])
+        return float(checkpoint.read(path)["sim"]["t"])
     except Exception:
         return None
 
@@ -145,7 +137,7 @@ def test_sigkill_then_resume_is_bitwise_the_recorded_run(case, recorded, tmp_pat
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
                             text=True, env=env)
     try:
-        _wait_for(ckpt, proc)                       # the first checkpoint: then kill
+        wait_for(ckpt, proc)                       # the first checkpoint: then kill
     finally:
         proc.kill()
         proc.communicate()

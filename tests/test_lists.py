@@ -120,25 +120,19 @@ def test_kept_kernel_gradients_give_the_same_sums():
     lists.all.p[:] = np.random.default_rng(1).random(len(lists.all.p))    # pressures to sum
     buf = sim.method_state.work.buf
 
-    def viscous(f_mode):
+    def rates(f_mode, viscous):
+        """The viscous or the pressure term alone."""
         acc = np.zeros((n, 2))
         pair_rates(lists, n, sim.physics, np.zeros(0), acc, buf, f_mode=f_mode,
-                   continuity=False, viscous=True, pressure=False, diffusion=None,
-                   uniform_mass=sim.uniform_mass)
-        return acc
-
-    def pressure(f_mode):
-        acc = np.zeros((n, 2))
-        pair_rates(lists, n, sim.physics, np.zeros(0), acc, buf, f_mode=f_mode,
-                   continuity=False, viscous=False, pressure=True, diffusion=None,
+                   continuity=False, viscous=viscous, pressure=not viscous, diffusion=None,
                    uniform_mass=sim.uniform_mass)
         return acc
 
     lists.f_pair[:] = np.nan
-    assert np.array_equal(viscous(F_STORE), viscous(F_COMPUTE))
-    computed = pressure(F_COMPUTE)
+    assert np.array_equal(rates(F_STORE, True), rates(F_COMPUTE, True))
+    computed = rates(F_COMPUTE, False)
     assert np.abs(computed).max() > 0
-    assert np.array_equal(pressure(F_LOAD), computed)
+    assert np.array_equal(rates(F_LOAD, False), computed)
 
 
 FAST_WCSPH = {"dt_mode": "cfl", "dt_factor": 1.6, "c_factor": 5}

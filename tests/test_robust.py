@@ -14,6 +14,8 @@ from sphstudy import run, source_digest
 from sphstudy.runner import checkpoint, timers
 from sphstudy.runner.io import atomic
 
+from processes import wait_for
+
 pytestmark = pytest.mark.slow   # runs killed and resumed in subprocesses
 
 # t = 30: ~2 s of stepping after the first checkpoint. The signal tests wait for the first
@@ -29,23 +31,15 @@ def _start(out, *extra):
                             stderr=subprocess.PIPE, text=True)
 
 
-def _wait_for(path, proc, timeout=300):    # generous: only a hung run takes this long
-    t0 = time.time()
-    while not path.exists():
-        assert proc.poll() is None, proc.communicate()
-        assert time.time() - t0 < timeout
-        time.sleep(0.05)
-
 
 def test_sigkill_then_resume_is_bitwise_the_uninterrupted_run(tmp_path):
     out = tmp_path / "run.nc"
     ckpt = tmp_path / ".run.nc.checkpoint"
     proc = _start(out, "--checkpoint-every", "0.3")
-    _wait_for(ckpt, proc)                         # the first checkpoint: then kill
+    wait_for(ckpt, proc)                         # the first checkpoint: then kill
     proc.kill()
     proc.wait()
-    with open(ckpt, "rb") as fh:                  # written atomically: always whole
-        t_ckpt = pickle.load(fh)["sim"]["t"]
+    t_ckpt = checkpoint.read(ckpt)["sim"]["t"]    # written atomically: always whole
     assert 0 < t_ckpt < T_END                     # the kill came mid-run
     assert not out.exists()                       # a killed run leaves no result
     r = subprocess.run([*RUN, "--resume", "--checkpoint-every", "0.3", "--out", str(out)],
@@ -65,16 +59,14 @@ def test_sigterm_writes_checkpoint_and_exits_cleanly(tmp_path):
     ckpt = tmp_path / ".run.nc.checkpoint"
     # long enough (t = 200) never to finish before the signal; the last --t-end wins
     proc = _start(out, "--checkpoint-every", "0.5", "--t-end", "200")
-    _wait_for(ckpt, proc)                         # the loop runs, the handler is in place
-    with open(ckpt, "rb") as fh:
-        t_first = pickle.load(fh)["sim"]["t"]
+    wait_for(ckpt, proc)                         # the loop runs, the handler is in place
+    t_first = checkpoint.read(ckpt)["sim"]["t"]
     proc.send_signal(signal.SIGTERM)
     _, err = proc.communicate(timeout=300)
     assert proc.returncode == 130, err
     assert "checkpoint" in err and "--resume" in err and "Traceback" not in err
     assert ckpt.exists() and not out.exists()
-    with open(ckpt, "rb") as fh:
-        t_ckpt = pickle.load(fh)["sim"]["t"]
+    t_ckpt = checkpoint.read(ckpt)["sim"]["t"]
     assert t_first <= t_ckpt < 200                # mid-run, by the checkpoint's clock
     # the checkpoint on file is the one written on the signal, at the time it reports
     assert f"stopped by signal {int(signal.SIGTERM)} at t={t_ckpt:.6g};" in err, err
@@ -126,8 +118,7 @@ def _checkpoint_at(path, t, monkeypatch, **params):
         m.setattr(checkpoint, "save", save_then_die)
         with pytest.raises(_Killed):
             run(**{**CAVITY, **params}, checkpoint=path, checkpoint_every=1e-9)
-    with open(path, "rb") as fh:
-        return pickle.load(fh)
+    return checkpoint.read(path)
 
 
 def test_resumed_run_times_are_the_totals_of_its_parts(tmp_path, monkeypatch):
@@ -174,16 +165,63 @@ def test_checkpoint_of_another_run_or_source_is_set_aside(tmp_path, monkeypatch,
     path = tmp_path / ".run.nc.checkpoint"
     other_run = _checkpoint_at(path, 2.0, monkeypatch, t_end=3.0)
     this_run = _checkpoint_at(path, 2.0, monkeypatch)
-    cases = {"other parameters": pickle.dumps(other_run),
-             "other source": pickle.dumps({**this_run, "source": "0" * 12}),
-             "unreadable": b"not a pickle"}
+    cases = {"other parameters": other_run,
+             "other source": {**this_run, "source": "0" * 12},
+             "unreadable": b"not a checkpoint"}
     for why, data in cases.items():
-        path.write_bytes(data)
+        if isinstance(data, bytes):
+            path.write_bytes(data)
+        else:
+            checkpoint.write(path, data)
         capsys.readouterr()
         a = run(**CAVITY, checkpoint=path, checkpoint_every=1e-9).attrs
         err = capsys.readouterr().err.splitlines()
         assert len(err) == 1 and why in err[0] and str(path) in err[0], err
         assert "set aside" in err[0], err
         assert a["resumed"] == "False" and a["t_reached"] == CAVITY["t_end"], why
-        own = pickle.loads(path.read_bytes())
+        own = checkpoint.read(path)
         assert own["source"] == source_digest() and own["sim"]["t"] == CAVITY["t_end"], why
+
+
+class _Payload:
+    """What a crafted pickle would run on loading: it creates the file ``marker``."""
+
+    def __init__(self, marker):
+        self.marker = marker
+
+    def __reduce__(self):
+        return (open, (self.marker, "w"))
+
+
+def test_crafted_checkpoint_runs_no_code(tmp_path, monkeypatch, capsys):
+    """A checkpoint is never unpickled: a pickle whose loading would run code, an archive
+    hiding one in an object array, and a tree naming a callable outside sphstudy's
+    namedtuples and dataclasses are each refused with one line (set aside, the run starts
+    afresh), and nothing of theirs runs."""
+    path = tmp_path / ".run.nc.checkpoint"
+    marker = tmp_path / "payload-ran"
+    blob = _checkpoint_at(path, 2.0, monkeypatch)
+    crafted = {"pickle": lambda: path.write_bytes(pickle.dumps(_Payload(str(marker))))}
+
+    def object_array():
+        with open(path, "wb") as fh:
+            np.savez(fh, __tree__=np.array('{"array": "a0"}'),
+                     a0=np.array([_Payload(str(marker))], dtype=object))
+
+    def foreign_class():
+        checkpoint.write(path, blob)
+        with np.load(path) as z:
+            arrays = {k: z[k] for k in z.files}
+        arrays["__tree__"] = np.array(str(arrays["__tree__"]).replace(
+            "sphstudy.core.lists:Fluid", "os:system", 1))
+        with open(path, "wb") as fh:
+            np.savez(fh, **arrays)
+
+    crafted.update({"object array": object_array, "foreign class": foreign_class})
+    for how, make in crafted.items():
+        make()
+        capsys.readouterr()
+        a = run(**CAVITY, checkpoint=path).attrs
+        err = capsys.readouterr().err.splitlines()
+        assert len(err) == 1 and "unreadable" in err[0] and "set aside" in err[0], (how, err)
+        assert a["resumed"] == "False" and not marker.exists(), how
