@@ -6,10 +6,10 @@ tree is kept (load only adds time). Usage:
     python benchmarks/ab_compare.py OLD_SRC NEW_SRC [--repeats R] [--out CSV]
 
 OLD_SRC and NEW_SRC are the ``src`` folders of the two checkouts; every numba cache is warmed
-first (compilation excluded). The cases: the N = 3600 cavity from rest at the paper's dt,
-WCSPH (AB3, the default there), WCSPH with KDK and ISPH, on one and two threads, timed by
-``loop_wall_time_s``. Prints and writes (default results/benchmarks/ab_compare.csv) ms per
-step for each tree and the ratio new / old."""
+first (compilation excluded). The cases: the cavity from rest (N = 3600 and the paper's dt
+unless --n, --dt-mode say otherwise), WCSPH (the default integrator), WCSPH with KDK and
+ISPH, on one and two threads, timed by ``loop_wall_time_s``. Prints and writes (default
+results/benchmarks/ab_compare.csv) ms per step for each tree and the ratio new / old."""
 import argparse
 import json
 import os
@@ -21,23 +21,28 @@ import pandas as pd
 CASES = [("wcsph", {}, 400), ("wcsph", {"integrator": "kdk"}, 400), ("isph", {}, 100)]
 PAPER_DT = {"wcsph": 3.25e-5, "isph": 3.25e-3}
 CHILD = """
-import json, sys
+import importlib, json, sys
 import sphstudy
+plan = getattr(sphstudy, "plan", None) or importlib.import_module("sphstudy.run").plan
+n, mode = int(sys.argv[2]), sys.argv[3]
 out = []
 for method, opts, steps, threads in json.loads(sys.argv[1]):
-    dt = {paper_dt}[method]
-    a = sphstudy.run("cavity", method, 3600, dt=dt, t_end=steps * dt, n_samples=1,
+    if mode == "paper":
+        dt = {paper_dt}[method]
+    else:
+        dt = plan("cavity", method, n, dt_mode="cfl", **opts)["dt"]
+    a = sphstudy.run("cavity", method, n, dt=dt, t_end=steps * dt, n_samples=1,
                      threads=threads, **opts).attrs
     out.append(1e3 * a["loop_wall_time_s"] / a["n_steps"])
 print(json.dumps(out))
 """
 
 
-def timed(src, cases):
+def timed(src, cases, n=3600, mode="paper"):
     env = {**os.environ, "PYTHONPATH": src}
     r = subprocess.run([sys.executable, "-c", CHILD.replace("{paper_dt}", repr(PAPER_DT)),
-                        json.dumps(cases)], env=env, capture_output=True, text=True,
-                       check=True)
+                        json.dumps(cases), str(n), mode], env=env, capture_output=True,
+                       text=True, check=True)
     return json.loads(r.stdout.strip().splitlines()[-1])
 
 
@@ -47,6 +52,8 @@ def main():
     cli.add_argument("new")
     cli.add_argument("--repeats", type=int, default=5)
     cli.add_argument("--threads", type=int, nargs="*", default=[1, 2])
+    cli.add_argument("--n", type=int, default=3600)
+    cli.add_argument("--dt-mode", choices=("paper", "cfl"), default="paper")
     cli.add_argument("--out", default="results/benchmarks/ab_compare.csv")
     args = cli.parse_args()
     cases = [(m, o, s, t) for t in args.threads for m, o, s in CASES]
@@ -57,7 +64,8 @@ def main():
     for repeat in range(args.repeats):
         order = list(trees) if repeat % 2 == 0 else list(trees)[::-1]
         for tree in order:
-            for (m, o, s, t), ms in zip(cases, timed(trees[tree], cases)):
+            for (m, o, s, t), ms in zip(cases, timed(trees[tree], cases, args.n,
+                                                    args.dt_mode)):
                 rows.append({"tree": tree, "repeat": repeat, "method": m,
                              "integrator": o.get("integrator", "default"), "threads": t,
                              "steps": s, "ms_per_step": ms})
