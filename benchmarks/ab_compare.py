@@ -6,7 +6,8 @@ tree is kept (load only adds time). Usage:
     python benchmarks/ab_compare.py OLD_SRC NEW_SRC [--repeats R] [--out CSV]
 
 OLD_SRC and NEW_SRC are the ``src`` folders of the two checkouts; every numba cache is warmed
-first (compilation excluded). The cases: the cavity from rest (N = 3600 and the paper's dt
+first (compilation excluded), and each case is run once untimed in its process (the first
+call loads the cached code). The cases: the cavity from rest (N = 3600 and the paper's dt
 unless --n, --dt-mode say otherwise), WCSPH (the default integrator), WCSPH with KDK and
 ISPH, on one and two threads, timed by ``loop_wall_time_s``. Prints and writes (default
 results/benchmarks/ab_compare.csv) ms per step for each tree and the ratio new / old."""
@@ -31,6 +32,8 @@ for method, opts, steps, threads in json.loads(sys.argv[1]):
         dt = {paper_dt}[method]
     else:
         dt = plan("cavity", method, n, dt_mode="cfl", **opts)["dt"]
+    sphstudy.run("cavity", method, n, dt=dt, t_end=2 * dt, n_samples=1, threads=threads,
+                 **opts)                   # this process's first call loads the cached code
     a = sphstudy.run("cavity", method, n, dt=dt, t_end=steps * dt, n_samples=1,
                      threads=threads, **opts).attrs
     out.append(1e3 * a["loop_wall_time_s"] / a["n_steps"])
