@@ -5,7 +5,7 @@ search itself never wraps: periodicity is carried by the copies (see ``ghosts.py
 Particles are binned into square cells of side rc/SUB by a counting sort; a query point
 scans the (2 SUB + 1)^2 block of cells around it. The list is built with a radius
 rc = 2h + skin and reused until some particle has moved more than skin/2 (a Verlet list),
-which keeps in the list every pair with r < 2h at the positions checked (``verlet.py``).
+which keeps in the list every pair with r < 2h at the positions checked (``lists.py``).
 """
 from collections import namedtuple
 

@@ -308,7 +308,8 @@ class WCSPH(Method):
                   lambda_dt <= AB3_MARGIN * AB3_REAL_LIMIT)
         return "ab3" if inside else "kdk"
 
-    def _options(self, sim):
+    def options(self, sim):
+        """The loops' ``Options`` for this run."""
         st, prm = sim.method_state, sim.prm
         return Options(st.c, prm["gamma"], sim.skin, st.summation, self.full_list(prm),
                        prm["rho_dev_max"], sim.ke_max, st.diffusion, st.shift_coef)
@@ -325,13 +326,13 @@ class WCSPH(Method):
             return
         st.rates = Rates(np.zeros((n, 2)), np.zeros((n, 2)), np.zeros(n))
         sim.lists = _prime(sim.fluid, st.rates, sim.lists, sim.domain, sim.physics,
-                           self._options(sim), st.work)
+                           self.options(sim), st.work)
 
     def advance(self, sim, n_steps, dt):
         st = sim.method_state
         step = _advance_ab3 if st.integrator == "ab3" else _advance
         sim.lists, status, done = step(n_steps, dt, sim.fluid, st.rates, sim.lists, sim.domain,
-                                       sim.physics, self._options(sim), st.work, sim.tally)
+                                       sim.physics, self.options(sim), st.work, sim.tally)
         return status, done
 
     def attributes(self, sim):

@@ -64,10 +64,8 @@ class Method:
         return None
 
     def prime(self, sim):
-        """Get ready to step from t = 0 (sim.dt and sim.skin are set)."""
-        sim.lists = rebuild(sim.fluid.pos, sim.fluid.vel, sim.fluid.rho, sim.fluid.p,
-                            sim.fluid.m, sim.n, sim.domain, 2.0 * sim.h + sim.skin,
-                            self.full_list(sim.prm))
+        """Get ready to step from t = 0 (sim.dt and sim.skin are set): lists of this skin."""
+        sim.build_lists()
 
     def advance(self, sim, n_steps, dt):
         """Take n_steps steps of dt in place; returns (guard status, steps taken)."""

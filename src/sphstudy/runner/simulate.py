@@ -18,7 +18,7 @@ MAX_STEPS = 10 ** 10
 
 def planned_steps(sim):
     """(dt, the number of steps to t_end) of a new run: each interval between stopping times
-    in equal steps no longer than dt, as ``solver.integrate`` takes them. ParameterError if
+    in equal steps no longer than dt, as ``loop.integrate`` takes them. ParameterError if
     that is more than MAX_STEPS."""
     prm = sim.prm
     dt = sim.time_step()
