@@ -1,9 +1,12 @@
-"""Lid-driven cavity: Ghia loader, and a short run that keeps particles in and moves fluid."""
+"""Lid-driven cavity: the Ghia and spectral (Botella & Peyret) tables and their error
+norms, and a short run that keeps particles in and moves fluid."""
 import numpy as np
 import pytest
+import xarray as xr
 
 import sphstudy
-from sphstudy.flows.reference import ghia
+from sphstudy.flows import diagnostics
+from sphstudy.flows.reference import botella, ghia
 
 
 def test_ghia_loader_returns_published_values():
@@ -17,6 +20,40 @@ def test_ghia_loader_returns_published_values():
     assert ok400.sum() == 14                                # suspect x = 0.9063 left out
     with pytest.raises(ValueError):
         ghia(123, "u")
+
+
+def test_botella_loader_returns_published_values_for_the_plus_x_lid():
+    y, u, ok = botella("u")
+    x, v, ok_v = botella("v")
+    assert list(y) == list(ghia(1000, "u")[0]) and list(x) == list(ghia(1000, "v")[0])
+    assert u[-1] == 1.0 and u[0] == 0.0 and ok.sum() == 15 and ok_v.sum() == 15
+    # Table 9 (lid -x): u(0.0547) = 0.1812881, sign changed; Table 10: v at the paper's
+    # x = 0.9375 is v at 1 - 0.9375 here, value kept
+    assert u[list(y).index(0.0547)] == -0.1812881
+    assert v[list(x).index(0.0625)] == 0.2807056
+
+
+def _profiles(u_table, v_table):
+    """A one-output Dataset whose centrelines are the given tables' values."""
+    (y, u, _), (x, v, _) = u_table, v_table
+    return xr.Dataset({"u_vertical": (("t_out", "y_line"), u[None]),
+                       "v_horizontal": (("t_out", "x_line"), v[None])},
+                      coords={"y_line": y, "x_line": x, "t_out": [55.0]})
+
+
+def test_ghia_against_the_spectral_ruler():
+    """Ghia's Re = 1000 columns scored by the ruler: rms 0.0037 (u) and 0.0100 (v), max
+    0.0063 and 0.0185 over the interior points (the reference data's notes)."""
+    e = diagnostics.botella_errors(_profiles(ghia(1000, "u"), ghia(1000, "v")))
+    assert e["botella_u_rms"] == pytest.approx(0.0037, abs=5e-5)
+    assert e["botella_v_rms"] == pytest.approx(0.0100, abs=5e-5)
+    assert e["botella_u_max"] == pytest.approx(0.0063, abs=5e-5)
+    assert e["botella_v_max"] == pytest.approx(0.0185, abs=5e-5)
+    exact = diagnostics.ruler_errors(_profiles(botella("u"), botella("v")), 1000)
+    assert exact["botella_u_rms"] == 0.0 and exact["botella_v_max"] == 0.0
+    assert exact["ghia_u_rms"] == pytest.approx(0.0037, abs=5e-5)   # and Ghia's the same
+    assert "botella_u_rms" not in diagnostics.ruler_errors(
+        _profiles(ghia(400, "u"), ghia(400, "v")), 400)             # ruler only at 1000
 
 
 @pytest.mark.parametrize("method", ["wcsph", "isph"])

@@ -49,9 +49,11 @@ if CAMPAIGNS:
                 # PySPH's Ghia errors (benchmarks/peer_pysph.py) for the variants figure
                 peer=[PEER] if _c == "variants" and os.path.exists(PEER) else [],
             output:
-                table=f"{RESULTS}/{TABLES[_c]}",
+                table=report(f"{RESULTS}/{TABLES[_c]}", category="beyond the paper",
+                             subcategory=_c, caption="../report/campaign_table.rst"),
                 figure=report(f"{RESULTS}/figures/{CAMPAIGN_FIGURES[_c]}.png",
-                              category="beyond the paper"),
+                              category="beyond the paper", subcategory=_c,
+                              caption=f"../report/{CAMPAIGN_FIGURES[_c]}.rst"),
             params:
                 campaign=_c,
                 names=list(CAMPAIGNS[_c]),

@@ -18,7 +18,9 @@ if FIGURE_FILES:
             runs=run_files(),
             reference=reference_files(),
         output:
-            [report(path, category="paper figures") for path in FIGURE_FILES],
+            [report(path, category="paper figures",
+                    caption=f"../report/{os.path.splitext(os.path.basename(path))[0]}.rst")
+             for path in FIGURE_FILES],
         log:
             f"{RESULTS}/logs/figures.log",
         benchmark:

@@ -80,16 +80,41 @@ def cavity_profile(sim):
             {"u_vertical": (("y_line",), u), "v_horizontal": (("x_line",), v)})
 
 
-def ghia_errors(ds, re):
-    """rms and max error of the final centreline profiles at Ghia's usable interior points."""
-    from .reference import ghia
+def centreline_errors(ds, table, name):
+    """{name_u_rms, name_u_max, name_v_rms, name_v_max}: rms and max error of the final
+    centreline profiles (u on x = 0.5, v on y = 0.5) at the usable points of ``table``
+    ('u' or 'v' -> (coordinate, value, usable))."""
     out = {}
-    for var, coord, table in (("u_vertical", "y_line", "u"), ("v_horizontal", "x_line", "v")):
-        c, ref, ok = ghia(re, table)
+    for var, coord, line in (("u_vertical", "y_line", "u"), ("v_horizontal", "x_line", "v")):
+        c, ref, ok = table(line)
         prof = np.interp(c[ok], ds[coord].values, ds[var].values[-1])
         err = prof - ref[ok]
-        out[f"ghia_{table}_rms"] = float(np.sqrt(np.mean(err ** 2)))
-        out[f"ghia_{table}_max"] = float(np.max(np.abs(err)))
+        out[f"{name}_{line}_rms"] = float(np.sqrt(np.mean(err ** 2)))
+        out[f"{name}_{line}_max"] = float(np.max(np.abs(err)))
+    return out
+
+
+def ghia_errors(ds, re):
+    """Errors of the final centreline profiles against Ghia et al. (1982) at Re (a
+    tabulated one), at their usable interior points: ghia_u_rms, ghia_u_max, ..."""
+    from .reference import ghia
+    return centreline_errors(ds, lambda line: ghia(re, line), "ghia")
+
+
+def botella_errors(ds):
+    """Errors of the final centreline profiles against the spectral Re = 1000 solution of
+    Botella & Peyret (1998) at its interior points: botella_u_rms, botella_u_max, ..."""
+    from .reference import botella
+    return centreline_errors(ds, botella, "botella")
+
+
+def ruler_errors(ds, re):
+    """Every centreline error a cavity run at Re has: Ghia's at a tabulated Re, and the
+    spectral ruler's at Re = 1000."""
+    from .reference import BOTELLA_RE, tabulated
+    out = ghia_errors(ds, re) if tabulated(re) else {}
+    if float(re) == BOTELLA_RE:
+        out.update(botella_errors(ds))
     return out
 
 
@@ -161,13 +186,9 @@ def steady_rate(time, ke, window, i=-1):
 
 
 def cavity_summary(ds, sim):
-    """Ghia errors (at a tabulated Re), the final steady-state indicator and the
-    primary-vortex centre of the final field."""
-    from .reference import tabulated
-    out = {}
-    re = ds.attrs["Re"]
-    if tabulated(re):
-        out.update(ghia_errors(ds, re))
+    """Ghia errors (at a tabulated Re), the spectral ruler's (at Re = 1000), the final
+    steady-state indicator and the primary-vortex centre of the final field."""
+    out = ruler_errors(ds, ds.attrs["Re"])
     out["steady_indicator_final"] = float(ds["steady_indicator"].values[-1])
     out["vortex_x"], out["vortex_y"], out["vortex_psi"] = vortex_centre(sim)
     return out

@@ -20,10 +20,9 @@ import numpy as np
 import scipy
 import scipy.fft
 
-from .diagnostics import N_LINE, STEADY_WINDOW, ghia_errors, steady_indicator
+from .diagnostics import N_LINE, STEADY_WINDOW, ruler_errors, steady_indicator
 from ..provenance import versions
 from ..runner.io import annotate
-from .reference import tabulated
 
 MAX_CELLS = 2048
 
@@ -153,8 +152,7 @@ def solve(m=256, re=1000.0, t_end=55.0, sample_dt=0.5, out_every=5.0):
         attrs={"scene": "cavity", "method": "fd_vorticity_streamfunction", "grid": m + 1,
                "Re": float(re), "dt": fd.dt, "t_end": float(t_end),
                "steady_indicator_final": float(indicator[-1])})
-    if tabulated(re):
-        ds.attrs.update(ghia_errors(ds, re))
+    ds.attrs.update(ruler_errors(ds, re))
     ds.attrs.update(versions(), wall_time_s=time.perf_counter() - start)
     ds["kinetic_energy"].attrs["long_name"] = "kinetic energy of the flow, 1/2 int |u|^2 dA"
     return annotate(ds)

@@ -1,10 +1,19 @@
-"""Ghia, Ghia & Shin (1982) centreline velocities of the lid-driven cavity.
+"""Centreline velocities of the lid-driven cavity: Ghia, Ghia & Shin (1982), the paper's
+reference, and the spectral Re = 1000 benchmark of Botella & Peyret (1998), the ruler.
 
 Source: U. Ghia, K. N. Ghia, C. T. Shin, "High-Re solutions for incompressible flow using
 the Navier-Stokes equations and a multigrid method", J. Comput. Phys. 48 (1982) 387-411,
 Table I (u along x = 0.5) and Table II (v along y = 0.5), the published five-decimal values
 unchanged (package data ``data/ghia1982_*.csv``). Entries that do not fit their neighbours
 (misprints) are flagged and left out of error norms.
+
+Source of the ruler: O. Botella, R. Peyret, "Benchmark spectral results on the lid-driven
+cavity flow", Computers & Fluids 27 (1998) 421-433, Tables 9 and 10 (Chebyshev collocation,
+N = 160; velocities to 7 decimals) at Ghia's 17 points (package data
+``data/botella1998_re1000_*.csv``), converted to the +x lid used here (in the paper the lid
+moves in -x: u changes sign and the Table 10 abscissae become 1 - x). Ghia's Re = 1000
+values differ from it by rms 0.0037 (u) and 0.0100 (v) over the interior points
+(``tests/test_cavity.py``): below that size of error, runs are ranked against this table.
 """
 from importlib import resources
 
@@ -42,6 +51,21 @@ def ghia(re, table):
     usable = (c > 0.0) & (c < 1.0)
     usable &= ~np.array([(table, int(re), round(x, 4)) in SUSPECT for x in c])
     return c, val, usable
+
+
+BOTELLA_RE = 1000
+
+
+def botella(table):
+    """(coordinate, value, usable) of the spectral Re = 1000 solution for table 'u' (u at
+    x = 0.5 against y) or 'v' (v at y = 0.5 against x); ``usable`` is False at the walls."""
+    if table not in ("u", "v"):
+        raise ValueError("table must be 'u' or 'v'")
+    coord = "y" if table == "u" else "x"
+    line = "u_vertical" if table == "u" else "v_horizontal"
+    df = _table(f"botella1998_re1000_{line}_centerline.csv")
+    c = df[coord].to_numpy(float)
+    return c, df[table].to_numpy(float), (c > 0.0) & (c < 1.0)
 
 
 # Primary-vortex centre at Re = 1000 (Ghia et al. 1982, Table V)

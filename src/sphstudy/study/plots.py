@@ -10,12 +10,28 @@ from matplotlib.colors import Normalize
 from matplotlib.ticker import LogFormatterSciNotation, LogLocator, NullFormatter
 
 from ..flows.diagnostics import STEADY_WINDOW, steady_indicator
-from ..flows.reference import ghia
+from ..flows.reference import BOTELLA_RE, botella, ghia
 from ..flows.scenes import SCENES
+
+
+# The scales of every axis: lengths in L, velocities in U, times in L/U, density in rho0
+X, Y, T = "x / L", "y / L", "t U / L"
 
 
 def _label(ds):
     return f"{ds.attrs['method'].upper()} N={ds.attrs['n_particles']}"
+
+
+def _methods(runs):
+    """The methods of the runs in the paper's order of panels: WCSPH (a), then ISPH (b)."""
+    present = {ds.attrs["method"] for ds in runs}
+    return [m for m in ("wcsph", "isph") if m in present] + sorted(present - {"wcsph", "isph"})
+
+
+def _times(runs):
+    """'t = 55' (or 't = 0.25-0.5' where the runs end at different times)."""
+    ends = sorted({float(ds.attrs["t_end"]) for ds in runs})
+    return "t = " + "-".join(f"{t:g}" for t in ends[::max(1, len(ends) - 1)])
 
 
 def _diverged(ax, ds):
@@ -34,19 +50,22 @@ def couette_profiles(runs):
         if _diverged(ax, ds):
             continue
         for k, t in enumerate(ds["t_out"].values):
-            ax.plot(ds["ux_exact"].values[k], ds["y_bin"], "k-", lw=0.8)
-            ax.plot(ds["ux"].values[k], ds["y_bin"], "o", ms=3, label=f"t={t:g}")
+            ax.plot(ds["ux_exact"].values[k], ds["y_bin"], "k-", lw=0.8,
+                    label="exact (6.5)" if k == 0 else None)
+            ax.plot(ds["ux"].values[k], ds["y_bin"], "o", ms=3, label=f"SPH, t = {t:g}")
             axd.semilogx(np.abs(ds["ux"].values[k] - ds["ux_exact"].values[k]) + 1e-12,
-                         ds["y_bin"], label=f"t={t:g}")
-        ax.set_xlabel("u_x"), ax.set_ylabel("y"), ax.legend(fontsize=7)
-        axd.set_xlabel("local deviation |u_x - u_x^ex| (6.7)"), axd.set_ylabel("y")
+                         ds["y_bin"], label=f"t = {t:g}")
+        ax.set_xlabel("u_x / U"), ax.set_ylabel(Y), ax.legend(fontsize=7)
+        axd.set_xlabel("local deviation |u_x - u_x^ex| / U (6.7)"), axd.set_ylabel(Y)
+        axd.legend(fontsize=7)
     fig.tight_layout()
     return fig
 
 
 def density_history(runs, title):
-    """Figs. 5 and 10: mean node density and its RMS (5.3) against time, per method."""
-    methods = sorted({ds.attrs["method"] for ds in runs})
+    """Figs. 5 and 10: mean node density and its RMS (5.3) against time, one column per
+    method, WCSPH (a) and ISPH (b) as in the paper."""
+    methods = _methods(runs)
     fig, axes = plt.subplots(2, len(methods), figsize=(6 * len(methods), 7), squeeze=False)
     for col, m in enumerate(methods):
         for ds in (d for d in runs if d.attrs["method"] == m):
@@ -54,29 +73,48 @@ def density_history(runs, title):
                                                     else " (diverged)")
             axes[0, col].plot(ds["time"], ds["density_mean"], label=lab)
             axes[1, col].plot(ds["time"], ds["density_rms"], label=lab)
-        axes[0, col].set_title(f"{title}: {m.upper()}")
-        axes[0, col].set_ylabel("<rho>/rho0"), axes[1, col].set_ylabel("RMS(rho)/rho0")
-        axes[1, col].set_xlabel("t"), axes[0, col].legend(), axes[1, col].legend()
+        axes[0, col].set_title(f"({'abcdefgh'[col]}) {title}: {m.upper()}")
+        axes[0, col].set_ylabel("node density mean <rho> / rho0")
+        axes[1, col].set_ylabel("node density RMS (5.3) / rho0")
+        axes[1, col].set_xlabel(T), axes[0, col].legend(), axes[1, col].legend()
     fig.tight_layout()
     return fig
 
 
 def cpu_time(runs, title):
-    """Figs. 6 and 11: CPU time against N for both methods."""
+    """Figs. 6 and 11: CPU time to t_end against N for both methods (the title gives
+    t_end; the ISPH legend entry its Poisson solver)."""
     fig, ax = plt.subplots(figsize=(6, 4.5))
-    for m in sorted({ds.attrs["method"] for ds in runs}):
+    for m in _methods(runs):
         sel = sorted((d for d in runs if d.attrs["method"] == m),
                      key=lambda d: d.attrs["n_particles"])
         n = [d.attrs["n_particles"] for d in sel]
-        ax.plot(n, [d.attrs["cpu_time_s"] for d in sel], "o-", label=m.upper())
-    ax.set_xlabel("N"), ax.set_ylabel("CPU time [s]"), ax.set_title(title)
+        solvers = sorted({str(d.attrs.get("poisson_solver", "")) for d in sel} - {""})
+        label = m.upper() + (f" ({', '.join(solvers)} Poisson solver)"
+                             if m == "isph" and solvers else "")
+        ax.plot(n, [d.attrs["cpu_time_s"] for d in sel], "o-", label=label)
+    ax.set_xlabel("N (fluid particles)"), ax.set_ylabel("CPU time to t_end [s]")
+    ax.set_title(f"{title}, {_times(runs)}")
     ax.set_yscale("log"), ax.legend()
     fig.tight_layout()
     return fig
 
 
+def _reference_points(au, av, re):
+    """Ghia et al.'s centreline points at Re, and at Re = 1000 the spectral solution's."""
+    y, u, _ = ghia(re, "u")
+    x, v, _ = ghia(re, "v")
+    au.plot(u, y, "ks", mfc="none", label="Ghia et al. 1982")
+    av.plot(x, v, "ks", mfc="none", label="Ghia et al. 1982")
+    if float(re) == BOTELLA_RE:
+        (y, u, _), (x, v, _) = botella("u"), botella("v")
+        au.plot(u, y, "r+", ms=8, label="Botella & Peyret 1998 (spectral)")
+        av.plot(x, v, "r+", ms=8, label="Botella & Peyret 1998 (spectral)")
+
+
 def cavity_ghia(runs, method):
-    """Figs. 8 and 9: centreline profiles at t_end against Ghia et al. (1982)."""
+    """Figs. 8 and 9: centreline profiles at t_end against Ghia et al. (1982) and, at
+    Re = 1000, the spectral solution of Botella & Peyret (1998)."""
     fig, (au, av) = plt.subplots(1, 2, figsize=(11, 5))
     re = None
     for ds in sorted(runs, key=lambda d: d.attrs["n_particles"]):
@@ -88,12 +126,9 @@ def cavity_ghia(runs, method):
                 label=f"N={ds.attrs['n_particles']}")
     if re is not None and int(re) == re and int(re) in (100, 400, 1000, 3200, 5000, 7500,
                                                         10000):
-        y, u, _ = ghia(re, "u")
-        x, v, _ = ghia(re, "v")
-        au.plot(u, y, "ks", mfc="none", label="Ghia et al. 1982")
-        av.plot(x, v, "ks", mfc="none", label="Ghia et al. 1982")
-    au.set_xlabel("u(x=0.5)"), au.set_ylabel("y"), au.legend()
-    av.set_xlabel("x"), av.set_ylabel("v(y=0.5)"), av.legend()
+        _reference_points(au, av, re)
+    au.set_xlabel("u(x = 0.5) / U"), au.set_ylabel(Y), au.legend()
+    av.set_xlabel(X), av.set_ylabel("v(y = 0.5) / U"), av.legend()
     t = runs[0].attrs["t_end"] if runs else 0
     fig.suptitle(f"{method.upper()} lid-driven cavity, Re={re:g}, t={t:g}")
     fig.tight_layout()
@@ -101,23 +136,34 @@ def cavity_ghia(runs, method):
 
 
 def cavity_flow(runs):
-    """Speed of the final particle field, one panel per method (largest N of each)."""
+    """The final particle field of the largest N of each method: the speed of every
+    particle, and streamlines of the velocity interpolated linearly between the particles
+    onto a 64^2 grid (scipy's Delaunay interpolation: a picture, not a measurement)."""
+    from scipy.interpolate import griddata
     best = {}
     for ds in runs:
         m = ds.attrs["method"]
         if ds.attrs["status"] == "completed" and (
                 m not in best or ds.attrs["n_particles"] > best[m].attrs["n_particles"]):
             best[m] = ds
-    fig, axes = plt.subplots(1, max(1, len(best)), figsize=(6 * max(1, len(best)), 5.5),
-                             squeeze=False)
-    for ax, (_, ds) in zip(axes[0], sorted(best.items())):
-        sc = ax.scatter(ds["x"], ds["y"], c=np.hypot(ds["u"], ds["v"]), s=4, cmap="viridis",
-                        vmin=0, vmax=1)
-        ax.quiver(ds["x"].values[::7], ds["y"].values[::7], ds["u"].values[::7],
-                  ds["v"].values[::7], scale=12, width=0.002)
+    methods = [m for m in _methods(runs) if m in best] or [None]
+    fig, axes = plt.subplots(1, len(methods), figsize=(6 * len(methods), 5.5), squeeze=False)
+    g = (np.arange(64) + 0.5) / 64
+    gx, gy = np.meshgrid(g, g)
+    for k, (ax, m) in enumerate(zip(axes[0], methods)):
+        if m is None:
+            ax.set_axis_off()
+            continue
+        ds = best[m]
+        x, y, u, v = (ds[c].values for c in ("x", "y", "u", "v"))
+        sc = ax.scatter(x, y, c=np.hypot(u, v), s=4, cmap="viridis", vmin=0, vmax=1)
+        gu, gv = (griddata((x, y), f, (gx, gy), method="linear") for f in (u, v))
+        ax.streamplot(gx, gy, np.nan_to_num(gu), np.nan_to_num(gv), color="w",
+                      density=1.4, linewidth=0.6, arrowsize=0.7)
         ax.set_aspect("equal"), ax.set_xlim(0, 1), ax.set_ylim(0, 1)
-        ax.set_title(f"{_label(ds)}, t={ds.attrs['t_reached']:g}")
-        fig.colorbar(sc, ax=ax, label="|u|")
+        ax.set_xlabel(X), ax.set_ylabel(Y)
+        ax.set_title(f"({'abcdefgh'[k]}) {_label(ds)}, t = {ds.attrs['t_reached']:g}")
+        fig.colorbar(sc, ax=ax, label="particle speed |u| / U")
     fig.tight_layout()
     return fig
 
@@ -144,17 +190,23 @@ def cavity_steady(runs, reference=None):
         axi.semilogy(t, steady_indicator(t, e, STEADY_WINDOW * float(ds.attrs["t_end"])),
                      label=label, **style)
     axi.axhline(1e-3, c="grey", lw=0.8)
-    ax.set_xlabel("t"), ax.set_ylabel("kinetic energy / (rho0 U^2 L^2)"), ax.legend(fontsize=7)
+    ax.set_xlabel(T), ax.set_ylabel("kinetic energy / (rho0 U^2 L^2)"), ax.legend(fontsize=7)
     ax.set_title("Lid-driven cavity: kinetic energy")
-    axi.set_xlabel("t"), axi.set_ylabel("|dE/dt| / E (fit over the last 0.1 t_end)")
+    axi.set_xlabel(T), axi.set_ylabel("|dE/dt| / E [U / L] (fit over the last 0.1 t_end)")
     axi.set_title("steady-state indicator"), axi.legend(fontsize=7)
     fig.tight_layout()
     return fig
 
 
-def _ghia_rms(df):
-    """The larger of the u and v Ghia rms errors of each row."""
-    return np.maximum(df["ghia_u_rms"].astype(float), df["ghia_v_rms"].astype(float))
+def _has(df, column):
+    """Whether every row of ``df`` has a value in ``column``."""
+    return column in df and len(df) > 0 and df[column].notna().all()
+
+
+def _ruler_rms(df, ruler):
+    """The larger of the u and v rms errors of each cavity row against ``ruler`` ("ghia" or
+    "botella", the spectral solution)."""
+    return np.maximum(df[f"{ruler}_u_rms"].astype(float), df[f"{ruler}_v_rms"].astype(float))
 
 
 STEADY = 0.05   # steady-state indicator |dE/dt|/E below which a run counts as steady
@@ -232,7 +284,8 @@ def stability_map(df, runs):
             continue
         ok = ~m["diverged"].to_numpy(bool)
         re = m["Re"].astype(float).to_numpy()
-        err = _ghia_rms(m).to_numpy()
+        err = np.maximum(m["ghia_u_rms"].astype(float), m["ghia_v_rms"].astype(float))
+        err = err.to_numpy()
         steady = m["steady_indicator_final"].astype(float).to_numpy() < STEADY
         line, = ax.plot(re[ok], err[ok], mk + "-", mfc="none", label=method.upper())
         ax.plot(re[ok & steady], err[ok & steady], mk, c=line.get_color())
@@ -266,13 +319,19 @@ def _series_order(series):
 def time_vs_error(df, runs):
     """CPU time (the runs are single-threaded; wall time on a shared machine is noise) against
     error, one marker per run (colour: method and option set, shape: dt mode), the Pareto
-    front of each method and option set drawn: cavity (Ghia rms at t_end) and Couette (max
-    error at t = 0.25)."""
+    front of each method and option set drawn: cavity (rms error at t_end against the
+    spectral solution where every run has it, else against Ghia) and Couette (max error at
+    t = 0.25)."""
     fig, axes = plt.subplots(1, 2, figsize=(13, 5))
-    for ax, scene, err, label in ((axes[0], "cavity", _ghia_rms, "Ghia rms error (max of u, v)"),
-                                  (axes[1], "couette", lambda d: d["max_error"].astype(float),
-                                   "max |u_x - u_exact| at t = 0.25")):
-        d = df[(df["scene"] == scene) & ~df["diverged"].to_numpy(bool)]
+    ok = ~df["diverged"].to_numpy(bool)
+    ruler = "botella" if _has(df[ok & (df["scene"] == "cavity")], "botella_u_rms") else "ghia"
+    for ax, scene, err, label in (
+            (axes[0], "cavity", lambda d: _ruler_rms(d, ruler),
+             {"botella": "rms error vs spectral (Botella & Peyret 1998; max of u, v)",
+              "ghia": "Ghia rms error (max of u, v)"}[ruler]),
+            (axes[1], "couette", lambda d: d["max_error"].astype(float),
+             "max |u_x - u_exact| at t = 0.25")):
+        d = df[(df["scene"] == scene) & ok]
         series = sorted(set(zip(d["method"], d["variant"])), key=_series_order)
         for k, (method, variant) in enumerate(series):
             m = d[(d["method"] == method) & (d["variant"] == variant)]
@@ -317,7 +376,7 @@ def variants_ghia(df, runs, peer=None):
     (The variants' Couette and Re = 100 checks are rows of the table.)"""
     cav = df[(df["scene"] == "cavity") & (df["Re"].astype(float) == 1000.0)]
     cav = cav[cav["n_particles"] == cav["n_particles"].max()]
-    fig, (au, av, ab) = plt.subplots(1, 3, figsize=(17, 5.5))
+    fig, (au, av, ab) = plt.subplots(1, 3, figsize=(17, 6.5))
     for name in cav["name"]:
         ds = runs[name]
         if ds.attrs["status"] != "completed":
@@ -325,46 +384,72 @@ def variants_ghia(df, runs, peer=None):
         label = f"{ds.attrs['method'].upper()} {ds.attrs.get('variant', 'paper')}"
         au.plot(ds["u_vertical"].values[-1], ds["y_line"], label=label)
         av.plot(ds["x_line"], ds["v_horizontal"].values[-1], label=label)
-    y, u, _ = ghia(1000, "u")
-    x, v, _ = ghia(1000, "v")
-    au.plot(u, y, "ks", mfc="none", label="Ghia et al. 1982")
-    av.plot(x, v, "ks", mfc="none", label="Ghia et al. 1982")
+    _reference_points(au, av, 1000)
     n = cav["n_particles"].max() if len(cav) else 0
     au.set_title(f"cavity Re = 1000, N = {n}, t = 55")
-    au.set_xlabel("u(x=0.5)"), au.set_ylabel("y"), au.legend(fontsize=6)
-    av.set_xlabel("x"), av.set_ylabel("v(y=0.5)")
+    au.set_xlabel("u(x = 0.5) / U"), au.set_ylabel(Y)
+    av.set_xlabel(X), av.set_ylabel("v(y = 0.5) / U")
+    # one legend for both profile panels, below them, where it has room to be read
+    handles, names = au.get_legend_handles_labels()
+    fig.legend(handles, names, loc="lower left", bbox_to_anchor=(0.0, 0.0), ncol=4,
+               fontsize=8, frameon=False)
     k = np.arange(len(cav))
     labels = [f"{m.upper()} {v}" for m, v in zip(cav["method"], cav["variant"])]
-    ab.bar(k - 0.27, cav["ghia_u_rms"].astype(float), 0.27, label="Ghia rms u")
-    ab.bar(k, cav["ghia_v_rms"].astype(float), 0.27, label="Ghia rms v")
+    ruler = "botella" if _has(cav, "botella_u_rms") else "ghia"
+    what = {"botella": "spectral", "ghia": "Ghia"}[ruler]
+    ab.bar(k - 0.27, cav[f"{ruler}_u_rms"].astype(float), 0.27, label=f"{what} rms u")
+    ab.bar(k, cav[f"{ruler}_v_rms"].astype(float), 0.27, label=f"{what} rms v")
     ab.bar(k + 0.27, cav["density_rms_final"].astype(float), 0.27, label="density RMS")
     for value, what, ls in zip(_pysph_ghia(peer), "uv", (":", "-.")):
         ab.axhline(value, color="grey", ls=ls, lw=1, label=f"PySPH TVF {what} ({value:.3f})")
     ab.set_xticks(k, labels, rotation=45, ha="right", fontsize=7)
     ab.set_yscale("log"), ab.legend(fontsize=7)
-    fig.tight_layout()
+    ab.set_ylabel(f"at t_end: {what} rms error / U, node density RMS / rho0")
+    fig.tight_layout(rect=(0, 0.17, 1, 1))
     return fig
 
 
+def monotone_prefix(e):
+    """The length of the leading run of ``e`` (errors from coarse to fine) that decreases
+    strictly: the range a convergence order is fitted over (points that have stopped
+    improving say nothing about the order)."""
+    k = 1
+    while k < len(e) and np.isfinite(e[k]) and e[k] < e[k - 1]:
+        k += 1
+    return k if np.isfinite(e[0]) else 0
+
+
 def convergence(df, runs):
-    """Error against dx (log-log) per method and variant, with the fitted order: the cavity
-    against Ghia's steady tables and, where the table has it, against the finite-difference
-    reference at t_end (``fd_*_rms``); a channel (Couette, Poiseuille) against its exact
-    solution (``max_error`` at t_end)."""
-    fig, ax = plt.subplots(figsize=(6.5, 5))
-    columns = (("ghia_u_rms", "o-", "u rms vs Ghia"), ("ghia_v_rms", "s--", "v rms vs Ghia"),
-               ("fd_u_rms", "^:", "u rms vs FD(t_end)"), ("fd_v_rms", "v:", "v rms vs FD(t_end)"),
-               ("max_error", "d-", "max error vs exact"))
-    for (method, variant), g in df[~df["diverged"].to_numpy(bool)].groupby(["method", "variant"]):
+    """Error against dx (log-log) per method and variant: the cavity against Ghia's steady
+    tables and, where the table has it, against the finite-difference reference at t_end
+    (``fd_*_rms``); a channel (Couette, Poiseuille) against its exact solution
+    (``max_error`` at t_end). The order is fitted over the coarsest points while the error
+    still falls (``monotone_prefix``) and its N range named; WCSPH has filled markers and
+    solid lines, ISPH open markers and dashed lines offset by 2 % in dx, so one is seen
+    where it lies on the other."""
+    fig, ax = plt.subplots(figsize=(7.5, 5.5))
+    columns = (("ghia_u_rms", "o", "u rms vs Ghia"), ("ghia_v_rms", "s", "v rms vs Ghia"),
+               ("fd_u_rms", "^", "u rms vs FD(t_end)"), ("fd_v_rms", "v", "v rms vs FD(t_end)"),
+               ("max_error", "d", "max error vs exact"))
+    groups = df[~df["diverged"].to_numpy(bool)].groupby(["method", "variant"])
+    for k, ((method, variant), g) in enumerate(groups):
         g = g.sort_values("n_particles")
-        dx = 1.0 / np.sqrt(g["n_particles"].to_numpy(float))
+        n = g["n_particles"].to_numpy(int)
+        isph = method == "isph"
+        dx = 1.0 / np.sqrt(n.astype(float)) * (1.02 if isph else 1.0)
         for col, mk, what in columns:
             e = g[col].to_numpy(float) if col in g else np.full(len(g), np.nan)
             if np.isnan(e).all():
                 continue
-            order = np.polyfit(np.log(dx), np.log(e), 1)[0] if len(g) > 1 else np.nan
-            ax.loglog(dx, e, mk, label=f"{method.upper()} {variant} {what}: order {order:.2f}")
-    ax.set_xlabel("dx"), ax.set_ylabel("error at t_end"), ax.legend(fontsize=7)
+            m = monotone_prefix(e)
+            fit = (f"order {np.polyfit(np.log(dx[:m]), np.log(e[:m]), 1)[0]:.2f} "
+                   f"(N {n[0]}-{n[m - 1]})" if m > 1 else "no monotone range")
+            ax.loglog(dx, e, mk + ("--" if isph else "-"), c=f"C{k}",
+                      mfc="none" if isph else f"C{k}",
+                      label=f"{method.upper()} {variant} {what}: {fit}")
+    ax.set_xlabel("dx / L (ISPH offset by 2 %)"), ax.set_ylabel("error at t_end / U")
+    ax.set_title("convergence: orders fitted over the monotone range only", fontsize=9)
+    ax.legend(fontsize=6)
     fig.tight_layout()
     return fig
 
@@ -392,7 +477,7 @@ def pressure_gauge(df, runs):
         ds = runs[name]
         if ds.attrs["status"] == "completed":
             ah.plot(ds["time"], ds["density_rms"], label=f"p_b = {pb:g}")
-    ah.set_xlabel("t"), ah.set_ylabel("node density RMS / rho0"), ah.legend(fontsize=7)
+    ah.set_xlabel(T), ah.set_ylabel("node density RMS / rho0"), ah.legend(fontsize=7)
     ah.set_title(f"N = {largest['n_particles'].max() if len(largest) else 0}")
     ae.set_title("ISPH cavity: the pressure level of (3.12)")
     fig.tight_layout()

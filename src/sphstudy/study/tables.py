@@ -8,6 +8,7 @@ from ..flows import diagnostics
 COLUMNS = ["scene", "method", "n_particles", "status", "dt", "n_steps", "t_reached",
            "cpu_time_s", "wall_time_s", "density_rms_final", "density_mean_final",
            "max_error", "ghia_u_rms", "ghia_u_max", "ghia_v_rms", "ghia_v_max",
+           "botella_u_rms", "botella_u_max", "botella_v_rms", "botella_v_max",
            "fd_u_rms", "fd_v_rms", "fd_ke_error", "vortex_x", "vortex_y", "steady_indicator_final",
            "wall_reflections", "wall_reflection_speed_max", "wall_reflection_depth_max",
            "integrator"]
@@ -28,6 +29,8 @@ def summary_row(path, reference=None):
             row["steady_indicator_final"] = float(diagnostics.steady_rate(
                 ds["time"].values, ds["kinetic_energy"].values,
                 diagnostics.STEADY_WINDOW * a["t_end"]))
+        if done and "u_vertical" in ds:    # from the profiles: files older than the ruler
+            row.update(diagnostics.ruler_errors(ds, a["Re"]))
         if reference is not None and done and "u_vertical" in ds:
             row.update(diagnostics.reference_errors(ds, reference))
         row["variant"] = a.get("variant", "paper")
@@ -72,3 +75,64 @@ def campaign_table(paths, names, reference=None):
               ("name", "variant", "file", "diverged", "t_diverged")]
     varying = [c for c in params if c in KEY_PARAMS or df[c].astype(str).nunique() > 1]
     return df[["name", "variant"] + varying + COLUMNS + ["diverged", "t_diverged", "file"]]
+
+
+SERIES_COLUMNS = ["scene", "method", "variant", "n_particles", "cells", "time",
+                  "kinetic_energy", "density_mean", "density_rms", "steady_indicator",
+                  "max_error", "ghia_u_rms", "ghia_v_rms", "botella_u_rms", "botella_v_rms"]
+
+
+def series_rows(path):
+    """A run's (or the finite-difference reference's) state at each of its output times:
+    the sampled series (kinetic energy, node density mean and RMS (5.3), steady-state
+    indicator) interpolated to the time, and the profile errors there (a channel's max
+    error against its exact solution, a cavity's Ghia errors at a tabulated Re and the
+    spectral ruler's at Re = 1000)."""
+    rows = []
+    with xr.open_dataset(path) as ds:
+        a = ds.attrs
+        reference = "n_particles" not in a
+        for k, t in enumerate(ds["t_out"].values):
+            row = {"scene": a["scene"], "method": a["method"],
+                   "variant": a.get("variant", "paper"),
+                   "n_particles": np.nan if reference else a["n_particles"],
+                   "cells": a["grid"] - 1 if reference else np.nan, "time": float(t)}
+            for var in ("kinetic_energy", "density_mean", "density_rms", "steady_indicator"):
+                row[var] = (float(np.interp(t, ds["time"].values, ds[var].values))
+                            if var in ds else np.nan)
+            row["max_error"] = (float(np.max(np.abs(ds["ux"].values[k]
+                                                    - ds["ux_exact"].values[k])))
+                                if "ux_exact" in ds else np.nan)
+            if "u_vertical" in ds:
+                row.update(diagnostics.ruler_errors(ds.isel(t_out=slice(0, k + 1)), a["Re"]))
+            rows.append(row)
+    return rows
+
+
+def series_table(paths, reference=None):
+    """The output-time rows (``series_rows``) of run files and of the cavity's reference,
+    by scene, method, N and time."""
+    rows = [r for p in [*paths, *([reference] if reference else [])] for r in series_rows(p)]
+    df = pd.DataFrame(rows, columns=SERIES_COLUMNS)
+    return df.sort_values(["scene", "method", "n_particles", "time"]).reset_index(drop=True)
+
+
+H_FACTORS = (1.3, 1.5, 2.0, 2.5)
+
+
+def lattice_table(h_factors=H_FACTORS, eta2_factor=0.01):
+    """The linear analyses of ``core.lattice`` at each h/dx: the paper's viscous operator
+    (3.13) applied to (y^2, 0) with and without its eta^2 = ``eta2_factor`` h^2 (exact: 2),
+    Morris et al.'s, and the acoustic limit of c dt / dx (the CFL rule dt = 0.25 h / (c + U)
+    is c dt / dx = 0.25 h/dx c / (c + U))."""
+    from ..core.lattice import acoustic_dt_limit, lattice_laplacian
+    from ..core.pairs import CLEARY, MORRIS
+    rows = [{"h_factor": h,
+             "laplacian_paper": lattice_laplacian(CLEARY, h, eta2_factor),
+             "laplacian_paper_no_eta": lattice_laplacian(CLEARY, h, 0.0),
+             "laplacian_morris": lattice_laplacian(MORRIS, h, eta2_factor),
+             "acoustic_c_dt_dx_max": acoustic_dt_limit(h)} for h in h_factors]
+    df = pd.DataFrame(rows)
+    df["eta_share"] = 1.0 - df["laplacian_paper"] / df["laplacian_paper_no_eta"]
+    df["acoustic_over_cfl"] = df["acoustic_c_dt_dx_max"] / (0.25 * df["h_factor"])
+    return df
