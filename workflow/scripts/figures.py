@@ -21,13 +21,13 @@ made = {
     "fig04_couette_profiles": lambda: plots.couette_profiles(
         [d for d in couette if d.attrs["n_particles"] == largest]),
     "fig05_couette_density": lambda: plots.density_history(couette, "Couette"),
-    "fig06_couette_cpu_time": lambda: plots.cpu_time(couette, "Couette, t = t_end"),
+    "fig06_couette_cpu_time": lambda: plots.cpu_time(couette, "Couette"),
     "fig08_cavity_wcsph_ghia": lambda: plots.cavity_ghia(
         [d for d in cavity if d.attrs["method"] == "wcsph"], "wcsph"),
     "fig09_cavity_isph_ghia": lambda: plots.cavity_ghia(
         [d for d in cavity if d.attrs["method"] == "isph"], "isph"),
     "fig10_cavity_density": lambda: plots.density_history(cavity, "Lid-driven cavity"),
-    "fig11_cavity_cpu_time": lambda: plots.cpu_time(cavity, "Lid-driven cavity, t = t_end"),
+    "fig11_cavity_cpu_time": lambda: plots.cpu_time(cavity, "Lid-driven cavity"),
     "cavity_flow": lambda: plots.cavity_flow(cavity),
     "cavity_steady": lambda: plots.cavity_steady(cavity, *reference),
 }

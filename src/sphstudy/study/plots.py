@@ -156,10 +156,11 @@ def cavity_flow(runs):
             continue
         ds = best[m]
         x, y, u, v = (ds[c].values for c in ("x", "y", "u", "v"))
-        sc = ax.scatter(x, y, c=np.hypot(u, v), s=4, cmap="viridis", vmin=0, vmax=1)
+        sc = ax.scatter(x, y, c=np.hypot(u, v), s=3, cmap="viridis", vmin=0, vmax=1,
+                        alpha=0.8, linewidths=0)
         gu, gv = (griddata((x, y), f, (gx, gy), method="linear") for f in (u, v))
-        ax.streamplot(gx, gy, np.nan_to_num(gu), np.nan_to_num(gv), color="w",
-                      density=1.4, linewidth=0.6, arrowsize=0.7)
+        ax.streamplot(gx, gy, np.nan_to_num(gu), np.nan_to_num(gv), color="k",
+                      density=1.2, linewidth=0.8, arrowsize=0.8)
         ax.set_aspect("equal"), ax.set_xlim(0, 1), ax.set_ylim(0, 1)
         ax.set_xlabel(X), ax.set_ylabel(Y)
         ax.set_title(f"({'abcdefgh'[k]}) {_label(ds)}, t = {ds.attrs['t_reached']:g}")
