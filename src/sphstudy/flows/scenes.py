@@ -30,6 +30,7 @@ class Scene:
     profile: object = None           # sim -> (coords, {name: (dims, values)}) at t_out
     summary: object = None           # (Dataset, sim) -> {attribute: value} at the end
     exact: object = None             # (y, t, nu) -> exact u_x(y, t), where known
+    exact_terms: object = None       # (t, nu) -> about how many series terms exact sums
 
     @property
     def periodic(self):
@@ -71,6 +72,16 @@ def couette_exact(y, t, w=1.0, L=1.0, nu=1.0, tol=1e-12):
         k += 1
 
 
+def couette_terms(t, nu, tol=1e-12):
+    """About how many terms ``couette_exact`` sums at t > 0 (it stops at the first below
+    tol): k with exp(-nu k^2 pi^2 t) = tol k pi / 2 is at most sqrt(ln(2 / (pi tol)) /
+    (nu pi^2 t)), and never more than 2 / (pi tol). It grows as sqrt(Re / t): params
+    refuses a run whose analysis this would make unbounded."""
+    most = 2.0 / (math.pi * tol)
+    k = math.sqrt(max(math.log(most), 0.0) / (nu * math.pi ** 2 * t)) if nu * t > 0 else most
+    return min(k, most)
+
+
 def poiseuille_exact(y, t, f=8.0, L=1.0, nu=1.0, tol=1e-12):
     """Start-up Poiseuille flow between resting walls y = 0 and y = L, driven from rest by
     the body force f along x (Morris, Fox & Zhu 1997, eq. 21):
@@ -100,6 +111,7 @@ COUETTE = Scene(
     Re=1.0, t_end=0.25, t_out=(0.01, 0.02, 0.05, 0.1, 0.25),
     profile=diagnostics.channel_profile, summary=diagnostics.channel_summary,
     exact=lambda y, t, nu: couette_exact(y, t, w=1.0, L=1.0, nu=nu),
+    exact_terms=couette_terms,
 )
 
 def poiseuille_force(nu, U=1.0, L=1.0):

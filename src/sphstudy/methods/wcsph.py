@@ -269,7 +269,8 @@ class WCSPH(Method):
     """Weakly compressible SPH (module docstring)."""
 
     def signal_speed(self, sim):
-        return sim.method_state.c
+        """c = c_factor U, from the parameters (a plan has no method state)."""
+        return sim.prm["c_factor"] * sim.scene.U
 
     def full_list(self, prm):
         """Summation density (3.9) and shifting need the full neighbour list."""
@@ -297,10 +298,10 @@ class WCSPH(Method):
         choice = sim.prm["integrator"]
         if choice != "auto":
             return choice
-        st = sim.method_state
-        if st.summation:
+        # from the parameters, as setup() derives the state: a plan has no method state
+        if sim.prm["density"] == "summation":
             return "kdk"
-        omega_dt = (st.c + sim.scene.U) * sim.dt * 2.0 / (
+        omega_dt = (self.signal_speed(sim) + sim.scene.U) * sim.dt * 2.0 / (
             acoustic_dt_limit(sim.prm["h_factor"]) * sim.dx)
         lambda_dt = sim.dt * sim.nu_visc / sim.h ** 2 * viscous_rate_max(
             sim.viscous_form, sim.prm["h_factor"], sim.prm["eta2_factor"])
@@ -339,4 +340,4 @@ class WCSPH(Method):
         return {"integrator": sim.method_state.integrator, "c": sim.method_state.c}
 
     def plan(self, sim):
-        return {"c": sim.method_state.c, "integrator": self.choose_integrator(sim)}
+        return {"c": self.signal_speed(sim), "integrator": self.choose_integrator(sim)}

@@ -84,21 +84,25 @@ class Method:
         return {}
 
 
-class Simulation:
-    """One run: the fluid and its lists, the constants, the method and its state."""
+MAX_STEPS = 10 ** 10
+
+
+class Scales:
+    """A run's constants, without its particles: the scene, the method, the spacing, h, nu
+    and the viscous operator's scale, and so its time step (``time_step``). What a plan
+    needs (``planned_steps``, ``sphstudy run --dry-run``), so planning allocates nothing
+    and compiles nothing; ``Simulation`` is one with its particles."""
 
     def __init__(self, scene, method, n_side, prm):
         from ..methods import METHODS
         self.scene, self.method_name, self.prm = scene, method, prm
         self.method = METHODS[method]
-        pos, dx = scene.lattice(n_side)
-        self.n_side, self.dx = n_side, dx
-        self.n = n = pos.shape[0]
-        self.h = prm["h_factor"] * dx
+        self.n_side, self.dx = n_side, scene.L / n_side     # as scene.lattice spaces them
+        self.n = n_side * n_side
+        self.h = prm["h_factor"] * self.dx
         self.rho0 = prm["rho0"]
         self.nu = scene.U * scene.L / prm["Re"]
         self.eta2 = prm["eta2_factor"] * self.h ** 2
-        self.skin = min(prm["skin_factor"], MAX_SKIN) * self.h   # integrate() sets its own
         self.viscous_form, self.visc_cfl_default = VISCOUS[prm["viscous"]]
         self.visc_cfl = prm["visc_cfl"] or self.visc_cfl_default
         # optional consistency fix: scale the operator so it is exact for quadratic fields
@@ -108,6 +112,63 @@ class Simulation:
             self.viscous_scale = 2.0 / lattice_laplacian(self.viscous_form, prm["h_factor"],
                                                         prm["eta2_factor"])
         self.nu_visc = self.nu * self.viscous_scale
+
+    def dt_source(self):
+        """Where ``time_step`` takes dt from: "dt" (given), "paper" (dt_mode = paper, where
+        the scene has the paper's dt for this method) or "cfl" (the CFL and viscous limits)."""
+        if self.prm["dt"] is not None:
+            return "dt"
+        if (self.prm["dt_mode"] == "paper"
+                and self.scene.paper_dt.get(self.method_name) is not None):
+            return "paper"
+        return "cfl"
+
+    def time_step(self):
+        """The time step from ``dt_source``."""
+        source = self.dt_source()
+        if source == "dt":
+            return self.prm["dt"]
+        if source == "paper":
+            return self.scene.paper_dt[self.method_name]
+        return self.prm["dt_factor"] * self.cfl_time_step()
+
+    def cfl_time_step(self):
+        """min(cfl h / (U + the method's signal speed), visc_cfl h^2 / nu_eff)."""
+        v = self.scene.U + self.method.signal_speed(self)
+        return min(self.prm["cfl"] * self.h / v, self.visc_cfl * self.h ** 2 / self.nu_visc)
+
+
+def planned_steps(scales):
+    """(dt, the number of steps to t_end) of a new run (``Scales`` or ``Simulation``): each
+    interval between stopping times in equal steps no longer than dt, as ``integrate``
+    takes them. ValueError if that is more than MAX_STEPS, or dt so small against t_end
+    that their ratio overflows (dt = 1e-320)."""
+    prm = scales.prm
+    dt = scales.time_step()
+    ratio = prm["t_end"] / dt if dt > 0 else math.inf
+    steps = ratio      # past MAX_STEPS the count needs no exact value (and may overflow)
+    if ratio <= MAX_STEPS:
+        stops = schedule(prm["t_end"], prm["t_out"], prm["n_samples"])
+        steps = sum(steps_between(t0, t1, dt) for t0, t1 in zip((0.0, *stops[:-1]), stops))
+    if not steps <= MAX_STEPS:
+        source = {"dt": "dt", "paper": "dt_mode = paper", "cfl": "the CFL and viscous "
+                  "limits: cfl, visc_cfl, dt_factor, c_factor, Re"}[scales.dt_source()]
+        raise ValueError(
+            f"t_end = {prm['t_end']:g} at dt = {dt:.3g} (from {source}) takes {steps:.2g} "
+            f"steps, more than {MAX_STEPS:.0e} (at a microsecond or more per step: over 3 "
+            f"hours)")
+    return dt, steps
+
+
+class Simulation(Scales):
+    """One run: the fluid and its lists, the constants (``Scales``), the method and its
+    state."""
+
+    def __init__(self, scene, method, n_side, prm):
+        super().__init__(scene, method, n_side, prm)
+        pos, dx = scene.lattice(n_side)
+        n = self.n
+        self.skin = min(prm["skin_factor"], MAX_SKIN) * self.h   # integrate() sets its own
         self.lo = np.zeros(2)
         self.hi = np.array([scene.L, scene.L])
         self.periodic = scene.periodic
@@ -143,25 +204,6 @@ class Simulation:
         """The arrays the step loops add their record to (``Tally``)."""
         return Tally(self.reflection_stats, self.phase_time)
 
-    def dt_source(self):
-        """Where ``time_step`` takes dt from: "dt" (given), "paper" (dt_mode = paper, where
-        the scene has the paper's dt for this method) or "cfl" (the CFL and viscous limits)."""
-        if self.prm["dt"] is not None:
-            return "dt"
-        if (self.prm["dt_mode"] == "paper"
-                and self.scene.paper_dt.get(self.method_name) is not None):
-            return "paper"
-        return "cfl"
-
-    def time_step(self):
-        """The time step from ``dt_source``."""
-        source = self.dt_source()
-        if source == "dt":
-            return self.prm["dt"]
-        if source == "paper":
-            return self.scene.paper_dt[self.method_name]
-        return self.prm["dt_factor"] * self.cfl_time_step()
-
     def verlet_skin(self, dt):
         """8 U dt within [skin_factor h, h/2]: a particle at the reference speed crosses half
         the skin in about 4 steps, so lists are rebuilt rarely whatever dt, and the lists
@@ -178,11 +220,6 @@ class Simulation:
         if 8.0 * self.scene.U * dt > cap and self.method.sums_at_checked_positions(self):
             return 0.0
         return min(max(self.prm["skin_factor"] * self.h, 8.0 * self.scene.U * dt), cap)
-
-    def cfl_time_step(self):
-        """min(cfl h / (U + the method's signal speed), visc_cfl h^2 / nu_eff)."""
-        v = self.scene.U + self.method.signal_speed(self)
-        return min(self.prm["cfl"] * self.h / v, self.visc_cfl * self.h ** 2 / self.nu_visc)
 
     def refresh_ghosts(self):
         """Bring the values of the neighbour lists (fluid rows and ghost images) up to the

@@ -6,7 +6,7 @@ import operator
 
 from ..flows.scenes import SCENES
 from ..methods import METHODS
-from .loop import CORNERS, MAX_SKIN, VISCOUS
+from .loop import CORNERS, MAX_SKIN, VISCOUS, Scales, planned_steps
 
 # Every parameter: (default, meaning). The defaults are the paper's scheme. h/dx is not
 # stated in the paper; 2.0 reproduces its Couette density RMS (~0.7 permil, Fig. 5) -- see
@@ -70,17 +70,32 @@ CHOICES = {"viscous": tuple(VISCOUS), "density": ("continuity", "summation"),
            "poisson_solver": ("spectral", "sor"), "isph_divergence": ("grid", "sph"),
            "isph_gradient": ("grid", "sph"), "integrator": ("auto", "kdk", "ab3")}
 INTEGER = {"n_samples", "poisson_max_iter", "threads"}
+# The parameters that do something for one method only. Given to the other method with a
+# value other than its default, one is refused (``resolve``): it would do nothing there, yet
+# be recorded in the output as if it had. ``sphstudy params`` marks them.
+ONLY = {"wcsph": ("c_factor", "gamma", "density", "integrator", "delta", "rho_dev_max"),
+        "isph": ("poisson_solver", "poisson_tol", "poisson_max_iter", "sor_omega",
+                 "density_correction", "isph_divergence", "isph_gradient",
+                 "background_pressure", "grid_factor")}
+METHOD_OF = {key: method for method, keys in ONLY.items() for key in keys}
+# The exact solution's series (``Scene.exact_terms``) at the first output: at most this
+# many terms (~0.3 s per output time; Re = 1e10 took 4.7 s, Re = 1e308 would never end)
+MAX_SERIES_TERMS = 10 ** 5
 _POSITIVE = ((">", 0, ""),)
 _NONNEGATIVE = ((">=", 0, ""),)
 # The bounds of every numeric parameter: (comparison, value, why), the reason given where
 # the bound is more than a sign
 RANGES = {
-    **dict.fromkeys(("c_factor", "gamma", "rho0", "Re", "t_end", "dt", "dt_factor", "cfl",
+    **dict.fromkeys(("c_factor", "gamma", "rho0", "t_end", "dt", "dt_factor", "cfl",
                      "visc_cfl", "skin_factor", "poisson_tol", "rho_dev_max", "ke_factor"),
                   _POSITIVE),
     **dict.fromkeys(("background_pressure", "stop_at_steady", "delta", "shifting",
                      "density_correction", "threads"), _NONNEGATIVE),
-    "eta2_factor": ((">", 0, "(3.13) divides by r^2 + eta^2, and r = 0 at a wall"),),
+    "eta2_factor": ((">", 0, "(3.13) divides by r^2 + eta^2, and r = 0 at a wall"),
+                    ("<=", 1, "eta is a small regulariser: eta^2 = h^2 already changes the "
+                              "operator")),
+    "Re": ((">", 0, ""), ("<=", 1e6, "no run of up to 1e7 particles resolves such a flow, "
+                                     "and the exact Couette series grows as sqrt(Re)")),
     "h_factor": ((">=", 1, "below h = dx the support 2h holds almost no neighbours"),
                  ("<=", 10, "each particle would have over 1200 neighbours")),
     "grid_factor": ((">", 0, ""), ("<=", 8, "the grid would have 64 nodes per particle")),
@@ -123,7 +138,16 @@ def convert(key, value):
             return None
         raise ParameterError(f"{key} needs a value")
     if key == "t_out":
-        items = value.split(",") if isinstance(value, str) else list(value)
+        if isinstance(value, str):
+            items = value.split(",")
+        elif isinstance(value, (int, float)) and not isinstance(value, bool):
+            items = [value]                 # one output time, t_out=0.01
+        else:
+            try:
+                items = list(value)
+            except TypeError:
+                items = [None]              # refused below, in one line
+
         try:
             times = tuple(float(v) for v in items)
             if all(math.isfinite(t) for t in times):
@@ -134,7 +158,7 @@ def convert(key, value):
                              f"{value!r}")
     try:
         number = float(value)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):      # OverflowError: an int of 400 digits
         raise ParameterError(f"{key} must be a number, got {value!r}") from None
     if isinstance(value, bool) or not math.isfinite(number):
         raise ParameterError(f"{key} must be a finite number, got {value!r}")
@@ -162,6 +186,17 @@ def allowed(key):
     bounds = ", ".join(f"{op} {bound:g}" for op, bound, _ in RANGES[key])
     kind = "integer" if key in INTEGER else "number"
     return f"{kind} {bounds}" + (" or none" if DEFAULTS[key] is None else "")
+
+
+def applies(key):
+    """'; METHOD only' where only one method reads ``key`` (``sphstudy params``), else ''."""
+    return f"; {METHOD_OF[key]} only" if key in METHOD_OF else ""
+
+
+def applicable(method, params):
+    """``params`` without the keys of the other method (the pipeline's ``params.all``,
+    which sets keys for every run, passes each run only what its method reads)."""
+    return {k: v for k, v in params.items() if METHOD_OF.get(k, method) == method}
 
 
 def particle_side(n):
@@ -216,4 +251,20 @@ def resolve(scene, method, n, params):
     if prm["delta"] > 0.0 and prm["density"] == "summation":
         raise ParameterError("delta > 0 needs density=continuity (delta-SPH diffuses the "
                              "continuity rate; summation density has none)")
+    for key in params:
+        if METHOD_OF.get(key, method) != method and prm[key] != DEFAULTS[key]:
+            raise ParameterError(f"{key} does nothing for --method {method} (it is a "
+                                 f"{METHOD_OF[key]} parameter): leave it out")
+    if sc.exact_terms is not None:
+        t_first = min(t for t in prm["t_out"] if t > 0)
+        terms = sc.exact_terms(t_first, sc.U * sc.L / prm["Re"])
+        if terms > MAX_SERIES_TERMS:
+            raise ParameterError(
+                f"Re = {prm['Re']:g} with an output at t = {t_first:g}: the exact {sc.name} "
+                f"solution there needs ~{terms:.2g} series terms, more than "
+                f"{MAX_SERIES_TERMS:.0e} (take a smaller Re or a later first output)")
+    try:
+        planned_steps(Scales(sc, method, side, prm))     # no particles: nothing allocated
+    except ValueError as err:
+        raise ParameterError(str(err)) from None
     return sc, side, prm
