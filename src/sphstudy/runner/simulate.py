@@ -1,6 +1,10 @@
 """The public entry points: ``run()``, one simulation (parameters checked by ``params``) and
 its Dataset; ``plan()``, what a run would take."""
+import signal
+import sys
+import threading
 import time
+from pathlib import Path
 
 import numba
 
@@ -9,41 +13,27 @@ from ..provenance import versions
 from . import checkpoint as ckpt
 from . import guard, timers
 from .io import annotate, attr_value
-from .loop import Simulation, integrate, schedule, steps_between
-from .params import ParameterError, resolve
+from .loop import MAX_STEPS, Scales, Simulation, integrate, planned_steps  # noqa: F401
+from .params import resolve
 from .recorder import Recorder
-
-MAX_STEPS = 10 ** 10
-
-
-def planned_steps(sim):
-    """(dt, the number of steps to t_end) of a new run: each interval between stopping times
-    in equal steps no longer than dt, as ``loop.integrate`` takes them. ParameterError if
-    that is more than MAX_STEPS."""
-    prm = sim.prm
-    dt = sim.time_step()
-    stops = schedule(prm["t_end"], prm["t_out"], prm["n_samples"])
-    steps = sum(steps_between(t0, t1, dt) for t0, t1 in zip((0.0, *stops[:-1]), stops))
-    if steps > MAX_STEPS:
-        source = {"dt": "dt", "paper": "dt_mode = paper", "cfl": "the CFL and viscous "
-                  "limits: cfl, visc_cfl, dt_factor, c_factor, Re"}[sim.dt_source()]
-        raise ParameterError(
-            f"t_end = {prm['t_end']:g} at dt = {dt:.3g} (from {source}) takes {steps:.2g} "
-            f"steps, more than {MAX_STEPS:.0e} (at a microsecond or more per step: over 3 "
-            f"hours)")
-    return dt, steps
 
 
 def plan(scene="couette", method="wcsph", n=1600, **params):
     """What ``run`` would do with these arguments, without running it: the time step, the
-    number of steps to t_end (``planned_steps``) and the run's scales."""
+    number of steps to t_end (``loop.planned_steps``) and the run's scales. Nothing is
+    allocated or compiled (``loop.Scales``): a plan of 1e7 particles takes no memory."""
     sc, side, prm = resolve(scene, method, n, params)
-    sim = Simulation(sc, method, side, prm)
-    sim.dt, steps = planned_steps(sim)
-    out = {"scene": sc.name, "method": method, "n_particles": sim.n, "dt": sim.dt,
-           "n_steps": steps, "t_end": prm["t_end"], "h": sim.h, "nu": sim.nu}
-    out.update(sim.method.plan(sim))
+    scales = Scales(sc, method, side, prm)
+    scales.dt, steps = planned_steps(scales)
+    out = {"scene": sc.name, "method": method, "n_particles": scales.n, "dt": scales.dt,
+           "n_steps": steps, "t_end": prm["t_end"], "h": scales.h, "nu": scales.nu}
+    out.update(scales.method.plan(scales))
     return out
+
+
+def warn(message):
+    """One line on stderr: what the run changed or found that the caller did not ask for."""
+    print(f"sphstudy: warning: {message}", file=sys.stderr)
 
 
 class Interrupted(Exception):
@@ -63,10 +53,22 @@ def run(scene="couette", method="wcsph", n=1600, progress=False, checkpoint=None
     """
     sc, side, prm = resolve(scene, method, n, params)
     if prm["threads"]:
-        numba.set_num_threads(min(prm["threads"], numba.config.NUMBA_NUM_THREADS))
+        cores = numba.config.NUMBA_NUM_THREADS
+        if prm["threads"] > cores:
+            warn(f"threads = {prm['threads']} is more than the {cores} numba can use here: "
+                 f"running on {cores}")
+        numba.set_num_threads(min(prm["threads"], cores))
+    with _Signals(checkpoint is not None) as signals:
+        return _run(sc, method, side, prm, progress, checkpoint, checkpoint_every, signals)
+
+
+def _run(sc, method, side, prm, progress, checkpoint, checkpoint_every, signals):
+    """``run`` once its parameters are resolved, under its signal handlers."""
     cpu0, wall0 = time.process_time(), time.perf_counter()
+    if progress and _cold_cache(method):
+        print(f"sphstudy: compiling the {method} step loops (the first run of this code: "
+              "about a minute; cached after)", file=sys.stderr)
     sim = Simulation(sc, method, side, prm)
-    planned_steps(sim)                          # refuse a run of more than MAX_STEPS
     rec = Recorder(sim)
     # not threads: a run's results are bitwise the same on any number of threads
     key = repr((sc.name, method, side, sorted(kv for kv in prm.items() if kv[0] != "threads")))
@@ -82,19 +84,18 @@ def run(scene="couette", method="wcsph", n=1600, progress=False, checkpoint=None
         return {"cpu_time_s": before["cpu_time_s"] + time.process_time() - cpu0,
                 "wall_time_s": before["wall_time_s"] + time.perf_counter() - wall0}
 
-    on_chunk, stop = _checkpointer(checkpoint, checkpoint_every, sim, rec, key, spent)
-    bar = None
-    if progress:
-        from tqdm import tqdm
-        bar = tqdm(total=prm["t_end"], unit="t", delay=2.0, leave=False,
-                   bar_format="{l_bar}{bar}| t={n:.4g}/{total:.4g} [{elapsed}<{remaining}]")
+    on_chunk = _checkpointer(checkpoint, checkpoint_every, sim, rec, key, spent, signals)
+    bar = _Progress(prm["t_end"]) if progress else None
+    signals.in_loop = True
     try:
         loop_s = integrate(sim, prm["t_end"], prm["t_out"], prm["n_samples"], rec, bar,
                            resumed, on_chunk, rec.steady_test(prm["stop_at_steady"]))
     finally:
-        stop()
+        signals.in_loop = False
         if bar is not None:
             bar.close()
+    if signals.received is not None:    # kept for a chunk that ended the run (diverged)
+        raise KeyboardInterrupt(f"signal {signals.received}")
     ds = rec.dataset()
     ds["steady_indicator"] = (("time",), diagnostics.steady_indicator(
         ds["time"].values, ds["kinetic_energy"].values, rec.steady_window))
@@ -121,31 +122,114 @@ def run(scene="couette", method="wcsph", n=1600, progress=False, checkpoint=None
     return annotate(ds)
 
 
-def _checkpointer(path, every, sim, rec, key, spent):
-    """(on_chunk callback, cleanup): periodic and on-signal checkpoints; spent() gives the
-    times spent so far that they record."""
-    import signal
+def _cold_cache(method):
+    """Whether numba has no cached step loop of ``method`` for this source yet (its first
+    run compiles them: about a minute of silence otherwise)."""
+    from ..methods import METHODS
+    module = type(METHODS[method]).__module__.rpartition(".")[2]
+    return not any(Path(numba.config.CACHE_DIR).glob(f"*/{module}.*.nbc"))
 
+
+class _Progress:
+    """The progress bar (tqdm) ``integrate`` updates, made at the first update after the
+    first chunk: that chunk includes compiling the loops, which would make the bar's rate
+    and ETA (hours at 0 %) meaningless."""
+
+    def __init__(self, total):
+        self.total, self.n, self.updates, self.bar = total, 0.0, 0, None
+
+    def update(self, dt):
+        self.n += dt
+        self.updates += 1
+        if self.bar is None and self.updates > 2:      # the first two: start, first chunk
+            from tqdm import tqdm
+            self.bar = tqdm(total=self.total, initial=self.n, unit="t", delay=2.0,
+                            leave=False, bar_format="{l_bar}{bar}| t={n:.4g}/{total:.4g} "
+                                                    "[{elapsed}<{remaining}]")
+        elif self.bar is not None:
+            self.bar.update(dt)
+
+    def close(self):
+        if self.bar is not None:
+            self.bar.close()
+
+
+class _Signals:
+    """SIGINT and SIGTERM while a run lasts, handled wherever they land.
+
+    Outside the step loop (and inside it without checkpointing) the signal stops the run as
+    KeyboardInterrupt; inside a compiled loop, where Python runs only in the sampled clock's
+    callback, it is raised by ``timers.now`` there (raised by this handler at that point it
+    came out as numba's SystemError). With checkpointing, the first signal in the loop is
+    kept until the chunk ends: the checkpointer then writes the checkpoint and raises
+    Interrupted; a second one stops at once. The previous handlers come back when the run
+    ends (a run outside the main thread leaves signals alone: Python allows no handler
+    there)."""
+
+    def __init__(self, checkpointing):
+        self.checkpointing, self.in_loop, self.received = checkpointing, False, None
+        self.old = {}
+
+    def __enter__(self):
+        if threading.current_thread() is threading.main_thread():
+            self.old = {s: signal.signal(s, self.handler) for s in (signal.SIGINT,
+                                                                    signal.SIGTERM)}
+        return self
+
+    def __exit__(self, *exc):
+        for s, h in self.old.items():
+            signal.signal(s, h)
+        timers.STOP.exception = None
+
+    def handler(self, signum, frame):
+        first, self.received = self.received is None, signum
+        if first and self.checkpointing and self.in_loop:
+            return                          # the checkpointer stops at the chunk's end
+        stop = KeyboardInterrupt(f"signal {signum}")
+        if _in_callback(frame):
+            timers.STOP.exception = stop     # timers.now raises it, and numba passes it on
+            return
+        raise stop
+
+
+def _in_callback(frame):
+    """Whether ``frame`` is in the compiled loops' clock callback (``timers.now``)."""
+    while frame is not None:
+        if frame.f_code.co_filename == timers.__file__:
+            return True
+        frame = frame.f_back
+    return False
+
+
+def _checkpointer(path, every, sim, rec, key, spent, signals):
+    """The on_chunk callback of periodic and on-signal checkpoints (None without a
+    checkpoint path); spent() gives the times spent so far that they record. A checkpoint
+    that cannot be written is warned about once and the run goes on: it loses nothing the
+    run itself needs."""
     if path is None:
-        return None, lambda: None
-    state = {"last": time.perf_counter(), "signal": None}
+        return None
+    state = {"last": time.perf_counter(), "failed": None}
 
-    def handler(signum, frame):
-        state["signal"] = signum
-
-    old = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
+    def save():
+        try:
+            ckpt.save(path, sim, rec, key, spent())
+            return True
+        except Exception as err:    # a full disk, a folder gone: anything, not only OSError
+            if state["failed"] is None:
+                warn(f"cannot write the checkpoint {path} ({type(err).__name__}: {err}); "
+                     "the run goes on without it")
+            state["failed"] = err
+            return False
+        finally:
+            state["last"] = time.perf_counter()
 
     def on_chunk(sim):
         due = every is not None and time.perf_counter() - state["last"] >= every
-        if due or state["signal"] is not None:
-            ckpt.save(path, sim, rec, key, spent())
-            state["last"] = time.perf_counter()
-        if state["signal"] is not None:
-            raise Interrupted(f"stopped by signal {state['signal']} at t={sim.t:.6g}; "
-                              f"checkpoint {path}")
+        if signals.received is not None:
+            where = f"checkpoint {path}" if save() else "no checkpoint written"
+            raise Interrupted(f"stopped by signal {signals.received} at t={sim.t:.6g}; "
+                              f"{where}")
+        if due:
+            save()
 
-    def stop():
-        for s, h in old.items():
-            signal.signal(s, h)
-
-    return on_chunk, stop
+    return on_chunk

@@ -4,6 +4,11 @@ Every ``EVERY``-th step is timed phase by phase (a call back into Python costs ~
 sampled fractions then split the loop's measured CPU time. Phases: NEIGHBOURS (sort, ghost
 list, neighbour lists), INTERACTIONS (ghost refresh and particle/grid sums), POISSON (grid
 solve), OTHER (integration, equation of state, guard).
+
+The sampled clock is also the one place a compiled loop runs Python, so it is where a
+signal handler runs during a loop: ``now`` raises ``STOP.exception`` there when
+``runner.simulate`` has asked for a stop anywhere (an exception raised by the handler itself
+at that point came out as numba's SystemError, not as the interrupt).
 """
 import time
 
@@ -15,13 +20,29 @@ NAMES = ("cpu_neighbours_s", "cpu_interactions_s", "cpu_poisson_s", "cpu_other_s
 EVERY = 32
 
 
+class _Stop:
+    """What ``now`` raises, if anything: set by the run's signal handler."""
+    exception = None
+
+
+STOP = _Stop()
+
+
+def now():
+    """perf_counter(), or STOP.exception raised from inside the compiled loop's callback."""
+    t = time.perf_counter()
+    if STOP.exception is not None:
+        raise STOP.exception
+    return t
+
+
 @numba.njit(cache=True)
 def clock(on):
     """perf_counter() when this step is sampled, else 0 (no call into Python)."""
     t = 0.0
     if on:
         with numba.objmode(t="float64"):
-            t = time.perf_counter()
+            t = now()
     return t
 
 
