@@ -72,6 +72,31 @@ def test_sigterm_writes_checkpoint_and_exits_cleanly(tmp_path):
     assert f"stopped by signal {int(signal.SIGTERM)} at t={t_ckpt:.6g};" in err, err
 
 
+def _cpu_seconds(pid):
+    """User + system CPU seconds of a running process (/proc/PID/stat)."""
+    fields = open(f"/proc/{pid}/stat").read().rpartition(")")[2].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+@pytest.mark.skipif(not os.path.exists("/proc/self/stat"), reason="needs /proc")
+def test_ctrl_c_in_the_compiled_loop_without_checkpoint_is_one_line(tmp_path):
+    """Ctrl-C on a run without --checkpoint-every landed in the compiled loop's clock
+    callback: a 20-line traceback ending in SystemError, exit 1. Sent once the run has used
+    6 s of CPU (imports and loading the compiled loops take ~2): in the step loop."""
+    out = tmp_path / "run.nc"
+    proc = _start(out, "--t-end", "200")
+    t0 = time.time()
+    while _cpu_seconds(proc.pid) < 6.0:
+        assert proc.poll() is None, proc.communicate()
+        assert time.time() - t0 < 600
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    assert err.strip() == "sphstudy: interrupted; no output written", err
+    assert sorted(p.name for p in tmp_path.iterdir()) == []     # no file, no lock
+
+
 def test_atomic_write_gives_plain_permissions_and_leaves_nothing_on_failure(tmp_path):
     """io.atomic: the file appears whole with the mode a plain open() gives under the umask
     (mkstemp's own is 0600: results unreadable to a group sharing them); a writer that

@@ -94,7 +94,7 @@ def _run(sc, method, side, prm, progress, checkpoint, checkpoint_every, signals)
         signals.in_loop = False
         if bar is not None:
             bar.close()
-    if signals.received is not None:    # kept for a chunk that ended the run (diverged)
+    if signals.received is not None:    # asked for in the last steps, or kept (diverged)
         raise KeyboardInterrupt(f"signal {signals.received}")
     ds = rec.dataset()
     ds["steady_indicator"] = (("time",), diagnostics.steady_indicator(
@@ -157,14 +157,17 @@ class _Progress:
 class _Signals:
     """SIGINT and SIGTERM while a run lasts, handled wherever they land.
 
-    Outside the step loop (and inside it without checkpointing) the signal stops the run as
-    KeyboardInterrupt; inside a compiled loop, where Python runs only in the sampled clock's
-    callback, it is raised by ``timers.now`` there (raised by this handler at that point it
-    came out as numba's SystemError). With checkpointing, the first signal in the loop is
-    kept until the chunk ends: the checkpointer then writes the checkpoint and raises
-    Interrupted; a second one stops at once. The previous handlers come back when the run
-    ends (a run outside the main thread leaves signals alone: Python allows no handler
-    there)."""
+    Outside the step loop the signal stops the run at once, as KeyboardInterrupt. Inside it
+    the handler must not raise: it runs wherever the compiled loop calls back into Python
+    (the sampled clock, numba's own unpickling of constants), and an exception raised there
+    by a handler came out as numba's SystemError, a traceback. So it asks for the stop
+    (``timers.STOP``) and ``timers.now``, the sampled clock, raises it within EVERY steps
+    (``run`` raises it too if the loop ends first). While numba compiles the loops (pure
+    Python, a minute on a cold cache) it stops at once. With checkpointing, the first
+    signal in the loop is kept until the chunk ends: the checkpointer then writes the
+    checkpoint and raises Interrupted; a second one stops as above. The previous handlers
+    come back when the run ends (a run outside the main thread leaves signals alone: Python
+    allows no handler there)."""
 
     def __init__(self, checkpointing):
         self.checkpointing, self.in_loop, self.received = checkpointing, False, None
@@ -183,19 +186,21 @@ class _Signals:
 
     def handler(self, signum, frame):
         first, self.received = self.received is None, signum
-        if first and self.checkpointing and self.in_loop:
-            return                          # the checkpointer stops at the chunk's end
         stop = KeyboardInterrupt(f"signal {signum}")
-        if _in_callback(frame):
-            timers.STOP.exception = stop     # timers.now raises it, and numba passes it on
-            return
-        raise stop
+        if not self.in_loop or _compiling(frame):
+            raise stop
+        if first and self.checkpointing:
+            return                          # the checkpointer stops at the chunk's end
+        timers.STOP.exception = stop        # timers.now raises it, and numba passes it on
 
 
-def _in_callback(frame):
-    """Whether ``frame`` is in the compiled loops' clock callback (``timers.now``)."""
+def _compiling(frame):
+    """Whether ``frame`` is in numba's compiler (Python all the way down: an exception
+    raised there comes out as itself)."""
     while frame is not None:
-        if frame.f_code.co_filename == timers.__file__:
+        name = frame.f_code.co_filename.replace("\\", "/")
+        if "/numba/core/" in name and name.endswith(("/compiler.py", "/dispatcher.py",
+                                                     "/typed_passes.py", "/caching.py")):
             return True
         frame = frame.f_back
     return False
@@ -214,7 +219,7 @@ def _checkpointer(path, every, sim, rec, key, spent, signals):
         try:
             ckpt.save(path, sim, rec, key, spent())
             return True
-        except Exception as err:    # a full disk, a folder gone: anything, not only OSError
+        except OSError as err:      # a full disk, a folder gone, no permission
             if state["failed"] is None:
                 warn(f"cannot write the checkpoint {path} ({type(err).__name__}: {err}); "
                      "the run goes on without it")
