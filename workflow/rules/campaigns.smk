@@ -34,9 +34,10 @@ if CAMPAIGNS:
         wildcard_constraints:
             campaign="|".join(CAMPAIGNS),
             name="[^/]+",
+        # exit status 3: a diverged run, its file written (simulate.smk)
         shell:
             "sphstudy run --quiet {params.run} --threads {threads} {params.sets} "
-            "--checkpoint-every 60 --resume --out {output} > {log} 2>&1"
+            "--checkpoint-every 60 --resume --out {output} > {log} 2>&1 || [ $? -eq 3 ]"
 
     for _c in CAMPAIGNS:
 

@@ -20,7 +20,9 @@ rule simulate:
         scene="[a-z]+",
         method="[a-z]+",
         n="[0-9]+",
+    # exit status 3: the run diverged; its file is written and records it (a result of the
+    # study, e.g. the stability map's crosses), so the job succeeds
     shell:
         "sphstudy run --quiet --scene {wildcards.scene} --method {wildcards.method} "
         "--n {wildcards.n} --threads {threads} {params.sets} --checkpoint-every 60 --resume "
-        "--out {output} > {log} 2>&1"
+        "--out {output} > {log} 2>&1 || [ $? -eq 3 ]"

@@ -36,6 +36,28 @@ def check_cells(m):
                          f"doubling costs 8x the time: 512 took 51 min), got {m}")
 
 
+MAX_STEPS = 10 ** 7
+MAX_SAMPLES = 10 ** 6
+
+
+def check_run(m, re, t_end, sample_dt=0.5, out_every=5.0):
+    """ValueError with the reason unless ``solve(m, re, t_end, ...)`` is bounded: the grid
+    (``check_cells``), Re, the times, and at most MAX_STEPS time steps and MAX_SAMPLES
+    samples (t_end = 1e300 asked NumPy for an array beyond its maximum size). Checked before
+    any work."""
+    check_cells(m)
+    if not 0 < re < math.inf:
+        raise ValueError(f"Re must be a finite number > 0, got {re}")
+    if not all(0 < v < math.inf for v in (t_end, sample_dt, out_every)):
+        raise ValueError("t_end, sample_dt and out_every must be finite numbers > 0")
+    d = 1.0 / m
+    dt = min(0.2 * d ** 2 * re, 0.5 * d)            # as CavityFD takes it
+    if t_end / dt > MAX_STEPS or t_end / sample_dt > MAX_SAMPLES:
+        raise ValueError(f"t_end = {t_end:g} takes {t_end / dt:.2g} steps of dt = {dt:.3g} "
+                         f"and {t_end / sample_dt:.2g} samples (at most {MAX_STEPS:.0e} and "
+                         f"{MAX_SAMPLES:.0e})")
+
+
 class CavityFD:
     """The square cavity, lid y = 1 moving at +1, on an (M + 1)^2 node grid of spacing 1/M."""
 
@@ -124,8 +146,7 @@ def solve(m=256, re=1000.0, t_end=55.0, sample_dt=0.5, out_every=5.0):
     SPH runs) and the centreline profiles ``u_vertical`` / ``v_horizontal`` (129 points, as
     the SPH runs) every out_every and at t_end."""
     import xarray as xr
-    if not all(0 < v < math.inf for v in (t_end, sample_dt, out_every)):
-        raise ValueError("t_end, sample_dt and out_every must be finite numbers > 0")
+    check_run(m, re, t_end, sample_dt, out_every)
     start = time.perf_counter()
     fd = CavityFD(m, re)
     outs = set(np.round(np.append(np.arange(out_every, t_end, out_every), t_end), 9))

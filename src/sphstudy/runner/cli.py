@@ -1,26 +1,55 @@
 """Command line: ``sphstudy run --scene couette --method wcsph --n 1600 --out FILE.nc``, and
 ``sphstudy reference --cells 256 --re 1000 --out FILE.nc`` (the finite-difference cavity), and
 ``sphstudy params`` (every parameter of ``--set``); ``sphstudy run ... --dry-run`` prints the
-run's plan instead."""
+run's plan instead.
+
+Exit status (``EXIT``): 0 the run completed (or stopped at steady state) and its file is
+written; 1 the run or its write failed (memory, disk: the line says where the result is
+kept, if anywhere); 2 refused before any work (bad input, an --out that exists or that
+another run is writing); 3 the run diverged (its file is written, its status says when and
+why: a shell or a script must not take it for a result); 130 stopped by SIGINT or SIGTERM.
+Every failure is one line on stderr, never a traceback.
+"""
 import argparse
 import os
+import signal
 import sys
-
-from .params import ParameterError
 
 # The scene's headline results, printed after a run when its summary has them
 HEADLINE = ("max_error", "ghia_u_rms", "ghia_v_rms", "steady_indicator_final")
+EXIT = {"completed": 0, "failed": 1, "refused": 2, "diverged": 3, "interrupted": 130}
+
+
+def _one_line(message):
+    """A message as one line (a value with a newline in it must not make two)."""
+    return " ".join(str(message).splitlines())
 
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message):
         # one line, exit status 2, no usage dump
-        print(f"sphstudy: error: {message}", file=sys.stderr)
-        raise SystemExit(2)
+        print(f"sphstudy: error: {_one_line(message)}", file=sys.stderr)
+        raise SystemExit(EXIT["refused"])
+
+
+class _Version(argparse.Action):
+    """--version: the version and the source digest (which code this is, finer than the
+    version: every output file records both), computed only when asked for."""
+
+    def __init__(self, option_strings, dest, **kw):
+        super().__init__(option_strings, dest, nargs=0, help="print the version and exit")
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        from ..provenance import __version__, source_digest
+        print(f"sphstudy {__version__} (source {source_digest()})")
+        parser.exit()
 
 
 def parser():
-    p = _Parser(prog="sphstudy", description="SPH incompressibility study (Szewc 2010)")
+    p = _Parser(prog="sphstudy", description="SPH incompressibility study (Szewc 2010)",
+                epilog="exit status: 0 completed, 1 failed (memory, disk), 2 refused before "
+                       "any work, 3 diverged (file written), 130 interrupted")
+    p.add_argument("--version", action=_Version)
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
     r = sub.add_parser("run", help="run one simulation and write its netCDF file")
     r.add_argument("--scene", default="couette", help="couette | cavity | poiseuille")
@@ -29,6 +58,8 @@ def parser():
                    "(and at least 36 at h = 2 dx: the kernel reach must fit in the box)")
     r.add_argument("--out", help="output netCDF file (written atomically; its folder is "
                                  "created); required unless --dry-run")
+    r.add_argument("--force", action="store_true",
+                   help="replace --out if it exists (else an existing file is refused)")
     r.add_argument("--dry-run", dest="dry_run", action="store_true",
                    help="print the time step and step count the run would take, and stop")
     r.add_argument("--t-end", dest="t_end", help="end time (scene default)")
@@ -40,14 +71,17 @@ def parser():
     r.add_argument("--checkpoint-every", dest="checkpoint_every", type=float, metavar="SECONDS",
                    help="write a checkpoint (next to --out) every SECONDS of wall time")
     r.add_argument("--resume", action="store_true",
-                   help="continue from the checkpoint of --out if there is one")
+                   help="continue from the checkpoint of --out if there is one (else run "
+                        "afresh, replacing --out if it exists)")
     f = sub.add_parser("reference", help="the finite-difference cavity reference (fdcavity.py)")
     f.add_argument("--cells", type=int, default=256, help="grid cells per side (default 256)")
     f.add_argument("--re", type=float, default=1000.0, help="Reynolds number (default 1000)")
     f.add_argument("--t-end", dest="t_end", type=float, default=55.0, help="end time (55)")
     f.add_argument("--out", required=True,
                    help="output netCDF file (written atomically; its folder is created)")
-    sub.add_parser("params", help="list every parameter: default, allowed values, meaning")
+    sub.add_parser("params", help="list every parameter: default, allowed values, meaning "
+                                  "(one marked 'wcsph only' or 'isph only' is refused, set, "
+                                  "by the other method: it would do nothing there)")
     return p
 
 
@@ -59,10 +93,11 @@ def _shown(value):
 
 
 def list_params():
-    """``sphstudy params``: the parameter table of params.PARAMETERS."""
+    """``sphstudy params``: the parameter table of params.PARAMETERS, each parameter that
+    one method only reads marked so (the other method refuses it)."""
     import textwrap
-    from .params import PARAMETERS, allowed
-    text = "".join(f"{key}={_shown(default)}  ({allowed(key)})\n"
+    from .params import PARAMETERS, allowed, applies
+    text = "".join(f"{key}={_shown(default)}  ({allowed(key)}{applies(key)})\n"
                    + textwrap.fill(meaning, 88, initial_indent="    ",
                                    subsequent_indent="    ") + "\n"
                    for key, (default, meaning) in PARAMETERS.items())
@@ -74,9 +109,13 @@ def list_params():
     return 0
 
 
-def _fail(message, status=2):
-    print(f"sphstudy: error: {message}", file=sys.stderr)
+def _fail(message, status=EXIT["refused"]):
+    print(f"sphstudy: error: {_one_line(message)}", file=sys.stderr)
     return status
+
+
+def _warn(message):
+    print(f"sphstudy: warning: {_one_line(message)}", file=sys.stderr)
 
 
 def _check_out(path):
@@ -91,25 +130,36 @@ def _check_out(path):
     return 0
 
 
-def _write(ds, path):
-    """write_netcdf, with a failure (disk full, folder gone) as one line: exit status 1."""
-    from .io import write_netcdf
+def _write(ds, path, kept=None):
+    """write_netcdf, and a failure of any kind (a full disk comes out of netCDF as
+    RuntimeError "NetCDF: HDF error", not OSError) as one line, exit status 1. The result
+    is not lost: it is written instead beside ``path`` or, failing that, in the temporary
+    folder (``io.write_kept``), and the line says where; ``kept`` (a checkpoint) is named
+    too."""
+    from .io import write_kept, write_netcdf
     try:
         write_netcdf(ds, path)
-    except OSError as err:
-        return _fail(f"--out: cannot write {path}: {err.strerror or err}", 1)
+    except Exception as err:      # whatever it is, keep the result
+        why = getattr(err, "strerror", None) or err
+        saved = write_kept(ds, path)
+        where = f"the result is kept in {saved}" if saved else "the result could not be kept"
+        if kept is not None and os.path.exists(kept):
+            where += f" (and the checkpoint {kept}: --resume continues from it)"
+        return _fail(f"--out: cannot write {path} ({type(err).__name__}: {why}); {where}",
+                     EXIT["failed"])
     return 0
 
 
 def reference(args):
     """``sphstudy reference``: the transient finite-difference cavity to one file."""
-    from ..flows.fdcavity import solve
-    if status := _check_out(args.out):
-        return status
+    from ..flows.fdcavity import check_run, solve
     try:
-        ds = solve(args.cells, args.re, args.t_end)
+        check_run(args.cells, args.re, args.t_end)      # before any work
     except ValueError as err:
         return _fail(err)
+    if status := _check_out(args.out):
+        return status
+    ds = solve(args.cells, args.re, args.t_end)
     if status := _write(ds, args.out):
         return status
     print(f"{args.out}: {args.cells}^2 cells, Re = {args.re:g}, t = {args.t_end:g}, "
@@ -118,12 +168,12 @@ def reference(args):
 
 
 def dry_run(args, params):
-    """``sphstudy run --dry-run``: the run's plan (``run.plan``) in one line; nothing run or
-    written."""
+    """``sphstudy run --dry-run``: the run's plan (``run.plan``) in one line; nothing run,
+    written or allocated (``loop.Scales``)."""
     from .simulate import plan
     try:
         p = plan(args.scene, args.method, args.n, **params)
-    except (ParameterError, ValueError) as err:
+    except ValueError as err:                    # ParameterError among them
         return _fail(err)
     extra = f", {p['integrator']}, c = {p['c']:g}" if p["method"] == "wcsph" else ""
     print(f"{p['scene']} {p['method']} N = {p['n_particles']}: dt {p['dt']:.4g}, "
@@ -132,7 +182,32 @@ def dry_run(args, params):
     return 0
 
 
+def _terminate(signum, frame):
+    raise KeyboardInterrupt(f"signal {signum}")
+
+
 def main(argv=None):
+    """The command line; its exit status (``EXIT``). SIGINT and SIGTERM stop it with one
+    line and status 130 wherever they land (``simulate._Signals`` inside a run)."""
+    old = None
+    try:
+        if _main_thread():
+            old = signal.signal(signal.SIGTERM, _terminate)    # as Ctrl-C: one line, 130
+        return _main(argv)
+    except KeyboardInterrupt:
+        print("sphstudy: interrupted; no output written", file=sys.stderr)
+        return EXIT["interrupted"]
+    finally:
+        if old is not None:
+            signal.signal(signal.SIGTERM, old)
+
+
+def _main_thread():
+    import threading
+    return threading.current_thread() is threading.main_thread()
+
+
+def _main(argv):
     args = parser().parse_args(argv)
     if args.command == "reference":
         return reference(args)
@@ -141,11 +216,15 @@ def main(argv=None):
     params = {}
     for item in args.set:
         key, sep, value = item.partition("=")
-        if not sep or not key:
+        if not sep or not key.strip():
             return _fail(f"--set expects KEY=VALUE, got {item!r}")
         params[key.strip()] = value.strip()
     for key in ("t_end", "dt", "threads"):
         if getattr(args, key) is not None:
+            option = "--" + key.replace("_", "-")
+            if key in params:          # which one was meant? neither silently wins
+                return _fail(f"{option} {getattr(args, key)} and --set {key}={params[key]} "
+                             "both given: give one")
             params[key] = getattr(args, key)
     if args.checkpoint_every is not None and not args.checkpoint_every > 0:
         return _fail("--checkpoint-every must be > 0")
@@ -153,36 +232,63 @@ def main(argv=None):
         return dry_run(args, params)
     if args.out is None:
         return _fail("--out is required (or --dry-run)")
-    from . import checkpoint
     from .params import resolve
-    from .simulate import Interrupted, run
-    ckpt = checkpoint.path_for(args.out)
-    use_ckpt = args.resume or args.checkpoint_every is not None
-    if use_ckpt and not args.resume and os.path.exists(ckpt):
-        os.remove(ckpt)                                   # a fresh start was asked for
     try:
         resolve(args.scene, args.method, args.n, params)   # fail fast, before any work
-        if status := _check_out(args.out):
-            return status
+    except ValueError as err:
+        return _fail(err)
+    if status := _check_out(args.out):
+        return status
+    if os.path.exists(args.out) and not (args.force or args.resume):
+        return _fail(f"--out {args.out} exists: --force replaces it (--resume continues "
+                     "its run from a checkpoint, or redoes it)")
+    from . import checkpoint
+    from .io import Busy, check_writable, lock
+    ckpt = checkpoint.path_for(args.out)
+    use_ckpt = args.resume or args.checkpoint_every is not None
+    if use_ckpt:
+        try:
+            check_writable(ckpt)              # a folder there: refused now, not at the end
+        except OSError as err:
+            return _fail(f"checkpoint of --out: {err}")
+    try:
+        with lock(args.out):
+            return _run(args, params, ckpt, use_ckpt)
+    except Busy as err:
+        return _fail(err)
+
+
+def _run(args, params, ckpt, use_ckpt):
+    """The run of ``sphstudy run``, its output's lock held."""
+    from .simulate import Interrupted, run
+    if os.path.exists(ckpt) and not args.resume:
+        if use_ckpt:
+            _warn(f"starting afresh: the checkpoint of an earlier, unfinished run of "
+                  f"{args.out} is replaced (--resume would continue it)")
+            os.remove(ckpt)
+        else:
+            _warn(f"a checkpoint of an earlier, unfinished run of {args.out} is left as it "
+                  "is (--resume would continue it)")
+    try:
         ds = run(args.scene, args.method, args.n, progress=not args.quiet,
                  checkpoint=ckpt if use_ckpt else None,
                  checkpoint_every=args.checkpoint_every, **params)
-    except (ParameterError, ValueError) as err:
+    except ValueError as err:
         return _fail(err)
     except MemoryError:
-        return _fail(f"not enough memory for this run (--n {args.n})", 1)
+        return _fail(f"not enough memory for this run (--n {args.n})", EXIT["failed"])
     except Interrupted as err:
         print(f"sphstudy: {err}; rerun with --resume to continue", file=sys.stderr)
-        return 130
-    except KeyboardInterrupt:
-        print("sphstudy: interrupted; no output written", file=sys.stderr)
-        return 130
-    if status := _write(ds, args.out):
+        return EXIT["interrupted"]
+    if status := _write(ds, args.out, ckpt if use_ckpt else None):
         return status                                 # the checkpoint, if any, is kept
     if use_ckpt and os.path.exists(ckpt):
         os.remove(ckpt)
     found = [f"{key} {ds.attrs[key]:.3g}" for key in HEADLINE if key in ds.attrs]
     print(f"{args.out}: {ds.attrs['status']}, {ds.attrs['n_steps']} steps, "
           f"{ds.attrs['wall_time_s']:.1f} s" + "".join(f"; {item}" for item in found))
+    if str(ds.attrs["status"]).startswith("diverged"):
+        print(f"sphstudy: DIVERGED: {args.out} is written, but the run {ds.attrs['status']} "
+              f"(exit status {EXIT['diverged']})", file=sys.stderr)
+        return EXIT["diverged"]
     return 0
-

@@ -1,7 +1,9 @@
 """Dataset assembly (every variable with units and long_name) and atomic file writes."""
 import contextlib
 import os
+import socket
 import tempfile
+import time
 
 import numpy as np
 
@@ -90,6 +92,106 @@ def write_netcdf(ds, path):
     """``ds`` to ``path`` as netCDF-4, atomically."""
     with atomic(path) as tmp:
         ds.to_netcdf(tmp, engine="netcdf4")
+
+
+def write_kept(ds, path):
+    """Where a result that could not be written to ``path`` is kept: written (atomically)
+    as a new ``<stem>.kept-*.nc`` beside it or, if that fails too (a full disk), in the
+    temporary folder. Its path, or None if it could be written nowhere."""
+    stem = os.path.splitext(os.path.basename(os.fspath(path)))[0]
+    for folder in (os.path.dirname(os.path.abspath(path)), tempfile.gettempdir()):
+        try:
+            fd, kept = tempfile.mkstemp(prefix=f"{stem}.kept-", suffix=".nc", dir=folder)
+            os.close(fd)
+        except OSError:
+            continue
+        try:
+            write_netcdf(ds, kept)
+            return kept
+        except Exception:          # the same failure here: try the next folder
+            with contextlib.suppress(OSError):
+                os.remove(kept)
+    return None
+
+
+class Busy(Exception):
+    """Another process, alive, holds the lock of an output (``lock``)."""
+
+
+def lock_path(out):
+    """The lock file of the run writing ``out``: ``.<name>.lock`` beside it."""
+    folder, name = os.path.split(os.path.abspath(os.fspath(out)))
+    return os.path.join(folder, f".{name}.lock")
+
+
+@contextlib.contextmanager
+def lock(out):
+    """Hold the lock of ``out`` while the block runs, so that two runs writing one output
+    (whose checkpoints would also be one file) cannot race: the second is refused with Busy
+    before any work. The lock is a file made with O_CREAT | O_EXCL holding "pid host";
+    one whose process is gone (killed: SIGKILL leaves it) is taken over. One made on another
+    host cannot be checked from here, so it is refused like a live one (the line says so).
+    Removed when the block ends, if it is still this process's."""
+    path = lock_path(out)
+    mine = f"{os.getpid()} {socket.gethostname()}"
+    _take(path, mine, out)
+    try:
+        yield path
+    finally:
+        with contextlib.suppress(OSError):
+            if _read(path) == mine:
+                os.remove(path)
+
+
+def _read(path):
+    try:
+        with open(path) as fh:
+            return fh.read().strip()
+    except (OSError, UnicodeDecodeError):
+        return None
+
+
+def _take(path, mine, out):
+    for _ in range(3):              # a stale lock taken over, then another try
+        try:
+            fd = os.open(path, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
+        except FileExistsError:
+            held = _read(path)
+            if held is None:        # gone since: try again
+                continue
+            if _live(held, path):
+                pid, _, host = held.partition(" ")
+                raise Busy(f"--out {out} is being written by process {pid} on {host} (its "
+                           f"lock {path}); wait for it, or remove the lock if that process "
+                           "is gone") from None
+            if _read(path) == held:  # stale: the writer is gone
+                with contextlib.suppress(OSError):
+                    os.remove(path)
+            continue
+        with os.fdopen(fd, "w") as fh:
+            fh.write(mine + "\n")
+        return
+    raise Busy(f"--out {out}: cannot take its lock {path} (other runs keep taking it)")
+
+
+def _live(held, path):
+    """Whether the lock ``held`` ("pid host") is a live process's: one on another host is
+    taken as live; an unreadable one (being written this instant) as live for a minute."""
+    pid, _, host = held.partition(" ")
+    if not pid.isdigit() or not host:
+        try:
+            return time.time() - os.path.getmtime(path) < 60.0
+        except OSError:
+            return False
+    if host != socket.gethostname():
+        return True
+    try:
+        os.kill(int(pid), 0)
+    except ProcessLookupError:
+        return False
+    except (PermissionError, OverflowError, ValueError):
+        return True
+    return True
 
 
 def attr_value(v):
