@@ -1,5 +1,14 @@
 # sphstudy: the study of Szewc (2010) as a pipeline. `snakemake --cores 2`.
 import os
+import sys
+
+from sphstudy.study.config import yaml_error
+
+# a YAML syntax error as one line with its line number (Snakemake's message has none)
+_yaml_problem = yaml_error(os.path.join(workflow.basedir, "config.yaml"))
+if _yaml_problem:
+    sys.stderr.write(f"sphstudy config error: {_yaml_problem}\n")
+    sys.exit(1)
 
 configfile: os.path.join(workflow.basedir, "config.yaml")
 

@@ -21,7 +21,7 @@ threads: 1                  # numba threads per run; Snakemake runs jobs side by
 reference: {cells: 256}     # the cavity's finite-difference reference: grid cells per side
 poisson_solver: spectral    # ISPH grid solver: spectral (exact, fast) | sor (the paper's)
 params:                     # any other sphstudy parameter (sphstudy run --set KEY=VALUE)
-  all: {}                   # for every run
+  all: {}                   # for every run (a key of one method: for its runs only)
   wcsph: {}                 # for WCSPH runs only
   isph: {}                  # for ISPH runs only
 variants:                   # named option sets beyond paper mode ({} = paper mode); every

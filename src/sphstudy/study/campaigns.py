@@ -15,7 +15,8 @@ study (or of an earlier campaign) reuses that run's file.
 """
 import itertools
 
-from ..runner.params import DEFAULTS, ParameterError, convert, particle_side, resolve
+from ..runner.params import (DEFAULTS, ParameterError, applicable, convert, particle_side,
+                             resolve)
 from ..flows.scenes import SCENES
 from ..methods import METHODS
 
@@ -33,8 +34,10 @@ def times_arg(times):
 
 def study_params(cfg, scene, method):
     """Every solver parameter of the main-study run (scene, method): config ``params``
-    (all, then per method), the scene's times, dt mode and Poisson solver."""
-    p = dict(cfg["params"].get("all") or {})
+    (all, then per method), the scene's times, dt mode and Poisson solver. Of ``params.all``
+    a run takes only what its method reads (``params.applicable``): `sphstudy run` refuses a
+    parameter of the other method, and ``all`` is for every run."""
+    p = applicable(method, cfg["params"].get("all") or {})
     p.update(cfg["params"].get(method) or {})
     times = cfg["scenes"][scene]
     p["t_end"] = times["t_end"]

@@ -34,15 +34,45 @@ def semantic_error(cfg):
     return None
 
 
+def yaml_error(path):
+    """The YAML syntax error of the file at ``path`` as one line with its line and column,
+    or None (Snakemake's own message for it gives neither). A missing file is None: the
+    Snakefile's configfile directive says so."""
+    try:
+        with open(path) as fh:
+            yaml.safe_load(fh)
+    except OSError:
+        return None
+    except yaml.MarkedYAMLError as err:
+        mark = err.problem_mark or err.context_mark
+        where = f", line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        what = " ".join(x for x in (err.context, err.problem) if x)
+        return f"{path}{where}: {what or 'not valid YAML'}"
+    except yaml.YAMLError as err:
+        return f"{path}: " + " ".join(str(err).split())
+    return None
+
+
+def _whole(where, value):
+    """A count written as an integer: 400.0 passes the schema (JSON Schema's integer is any
+    number without a fraction) but would name the file wcsph_N400.0.nc, which no rule
+    makes."""
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise ParameterError(f"{where}: write {value!r} as an integer (it names files and "
+                             "command-line arguments)")
+
+
 def _check(cfg):
     from .campaigns import campaign_runs, checked, resolved, study_params
     for n in cfg["sweep"]["n"]:
+        _whole("sweep.n", n)
         try:
             particle_side(n)
         except ParameterError as err:
             raise ParameterError(f"sweep.n: {err}") from None
     if "reference" in cfg:
         from ..flows.fdcavity import check_cells
+        _whole("reference.cells", cfg["reference"]["cells"])
         try:
             check_cells(cfg["reference"]["cells"])
         except ValueError as err:
