@@ -1,14 +1,15 @@
-"""Ctrl-C at random moments: --runs runs of one command (the cavity, N = 400, t_end = 30, CFL
-dt, one thread), each sent SIGINT at a moment drawn uniformly between --start and --end
-seconds after it was started, every other one with --checkpoint-every 0.3. Each must end
-with one line on stderr and exit status 130, leaving no output file and no lock; each
-checkpointed one is then resumed with --resume and must be bitwise the uninterrupted run
-(every variable of its file). One row per trial, then a summary line; exit status 1 if any
-trial failed.
+"""Ctrl-C at random moments: --runs interrupted runs of one command (the cavity, N = 400,
+t_end = 30, CFL dt, one thread), each sent SIGINT at a moment drawn uniformly between
+--start and --end seconds after it was started, every other one with --checkpoint-every 0.3.
+Each must end with one line on stderr and exit status 130, leaving no output file and no
+lock; each checkpointed one is then resumed with --resume and must be bitwise the
+uninterrupted run (every variable of its file). One row per trial, then a summary line;
+exit status 1 if any trial failed.
 
     python benchmarks/interrupt_trials.py --runs 20 --seed 1
 
-A moment after the run's end is no trial of an interrupt: it is reported and not counted.
+A moment after the run's end is no trial of an interrupt: it is reported, not counted, and
+another trial is drawn.
 """
 import argparse
 import random
@@ -46,6 +47,8 @@ def trial(folder, k, moment, checkpointing, reference):
         return {"result": "finished before the signal"}
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=300)
+    if proc.returncode == 0 and out.exists() and not err.strip():
+        return {"result": "finished before the signal"}   # it came as the process exited
     lines = err.strip().splitlines()
     row = {"status": proc.returncode, "lines": len(lines), "line": lines[-1] if lines else "",
            "traceback": "Traceback" in err}
@@ -78,7 +81,8 @@ def main():
         subprocess.run([*RUN, "--out", str(reference)], check=True)
         print(f"uninterrupted run: {time.perf_counter() - t0:.1f} s wall")
         counted = resumed = failed = 0
-        for k in range(args.runs):
+        k = 0
+        while counted < args.runs and k < 3 * args.runs:    # --runs interrupted ones
             moment = rng.uniform(args.start, args.end)
             row = trial(folder, k, moment, k % 2 == 1, reference)
             print(f"{k:2d} SIGINT at {moment:5.2f} s, checkpointing {k % 2 == 1!s:5}: {row}",
@@ -87,6 +91,7 @@ def main():
                 counted += 1
                 resumed += "bitwise" in row
                 failed += row["result"] != "ok"
+            k += 1
     print(f"{counted} interrupted runs ({resumed} checkpointed, resumed and compared), "
           f"{failed} failed")
     return 1 if failed else 0

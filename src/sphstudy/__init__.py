@@ -6,8 +6,17 @@ lattice analyses), ``methods`` (one module per scheme, behind ``runner.loop.Meth
 time loop, recorder, checkpoints, guard, I/O, CLI) and ``study`` (campaigns, config
 validation, tables, plots).
 """
-from . import numba_cache  # noqa: F401  (before any compiled module: see numba_cache)
 from .provenance import __version__, source_digest
-from .runner.simulate import plan, run
 
 __all__ = ["run", "plan", "source_digest", "__version__"]
+
+
+def __getattr__(name):
+    """``run`` and ``plan``, imported when first asked for (``sphstudy.run``, ``from sphstudy
+    import run``): importing the package stays light (no numba), so the command line's
+    interrupt handler is in place before the heavy imports, and Ctrl-C during them is one
+    line too. The compiled packages import ``numba_cache`` themselves."""
+    if name in ("run", "plan"):
+        from .runner import simulate
+        return getattr(simulate, name)
+    raise AttributeError(f"module 'sphstudy' has no attribute {name!r}")

@@ -3,8 +3,10 @@
 numba checks only the timestamp of the file that defines a cached function, so a function
 compiled against an older version of a callee in another module would keep running the old
 callee. Each source digest therefore gets its own folder; the folders of older sources are
-pruned. Imported by ``sphstudy/__init__.py`` before any compiled module (numba fixes a
-function's cache folder when it is decorated).
+pruned. Imported before any compiled function by the packages and modules that have them
+(``core``, ``methods``, ``runner.guard``, ``runner.timers``): numba fixes a function's cache
+folder when it is decorated. Not by ``sphstudy/__init__.py``, which stays light (it would
+import numba before the command line can handle an interrupt).
 """
 import os
 import shutil

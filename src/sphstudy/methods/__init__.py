@@ -1,6 +1,7 @@
 """The schemes, one module each, behind ``runner.loop.Method``; ``METHODS`` is the registry
 ``--method`` chooses from. Adding a scheme: its module, one ``register`` line below, its
 parameters in ``runner.params.PARAMETERS``."""
+from .. import numba_cache  # noqa: F401  (before any compiled function: see numba_cache)
 from .isph import ISPH
 from .wcsph import WCSPH
 

@@ -193,13 +193,37 @@ def main(argv=None):
     try:
         if _main_thread():
             old = signal.signal(signal.SIGTERM, _terminate)    # as Ctrl-C: one line, 130
-        return _main(argv)
+        status = _main(argv)
+        if argv is None and status == EXIT["interrupted"]:
+            _exit_now(status)
+        return status
     except KeyboardInterrupt:
         print("sphstudy: interrupted; no output written", file=sys.stderr)
+        if argv is None:
+            _exit_now(EXIT["interrupted"])
         return EXIT["interrupted"]
     finally:
-        if old is not None:
+        if argv is None and old is not None:
+            # the program (sys.exit(main())): its work is done and its status decided; a
+            # signal now, during the interpreter's exit, would only be a traceback or a
+            # death by signal hiding that status
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
+            signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        elif old is not None:
             signal.signal(signal.SIGTERM, old)
+
+
+def _exit_now(status):
+    """End the program at once with ``status`` (its streams flushed): after an interrupt the
+    interpreter's own exit could still die by SIGINT (exit -2, measured in 2 of 20 random
+    interrupts) instead of reporting 130. Nothing is left to clean up: no output was
+    written, the lock is released and the checkpoint, if any, is whole."""
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):
+            pass
+    os._exit(status)
 
 
 def _main_thread():

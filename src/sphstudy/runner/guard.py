@@ -3,6 +3,8 @@ import math
 
 import numba
 
+from .. import numba_cache  # noqa: F401  (before any compiled function: see numba_cache)
+
 OK, NONFINITE, DENSITY, ESCAPED, KINETIC = 0, 1, 2, 3, 4
 REASONS = {NONFINITE: "non-finite values", DENSITY: "density outside bound",
            ESCAPED: "particle outside the domain", KINETIC: "kinetic energy beyond bound"}

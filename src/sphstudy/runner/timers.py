@@ -15,6 +15,8 @@ import time
 import numba
 import numpy as np
 
+from .. import numba_cache  # noqa: F401  (before any compiled function: see numba_cache)
+
 NEIGHBOURS, INTERACTIONS, POISSON, OTHER = 0, 1, 2, 3
 NAMES = ("cpu_neighbours_s", "cpu_interactions_s", "cpu_poisson_s", "cpu_other_s")
 EVERY = 32
