@@ -72,7 +72,7 @@ def test_version():
 
 
 REFUSED = [
-    (["--set", "Re=1e308"], "Re must be <= 1e+06"),       # hung in couette_exact after the run
+    (["--set", "Re=1e308"], "series terms"),      # hung in couette_exact after the run
     # Re within bounds, but an output so early that the exact series needs ~5e7 terms
     (["--set", "Re=1e6", "--set", "t_out=1e-9"], "series terms"),
     (["--t-end", "1e300", "--dt", "1e-300"], "steps, more than"),   # were OverflowErrors

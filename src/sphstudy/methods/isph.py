@@ -271,6 +271,8 @@ class State:
 
 class ISPH(Method):
     """The projection method (module docstring)."""
+
+    plans_without_state = True          # no signal speed, no plan entries of its own
     phases = (timers.NEIGHBOURS, timers.INTERACTIONS, timers.POISSON, timers.OTHER)
 
     def full_list(self, prm):

@@ -268,6 +268,8 @@ class State:
 class WCSPH(Method):
     """Weakly compressible SPH (module docstring)."""
 
+    plans_without_state = True          # c = c_factor U, the integrator from the parameters
+
     def signal_speed(self, sim):
         """c = c_factor U, from the parameters (a plan has no method state)."""
         return sim.prm["c_factor"] * sim.scene.U

@@ -50,6 +50,13 @@ class Method:
         """Whether the run needs the full neighbour list beside the half list."""
         return False
 
+    # Whether signal_speed and plan read only the parameters and constants, so that they
+    # can be called on a ``Scales`` (no particles, no method state): then the step count is
+    # checked and a plan made before anything is allocated. A method whose signal speed
+    # needs its state (set up by ``setup``) leaves this False: its plan builds the run, and
+    # ``run`` checks the step count once the state exists.
+    plans_without_state = False
+
     def signal_speed(self, sim):
         """The speed the CFL limit adds to U (WCSPH: the sound speed)."""
         return 0.0

@@ -94,8 +94,9 @@ RANGES = {
     "eta2_factor": ((">", 0, "(3.13) divides by r^2 + eta^2, and r = 0 at a wall"),
                     ("<=", 1, "eta is a small regulariser: eta^2 = h^2 already changes the "
                               "operator")),
-    "Re": ((">", 0, ""), ("<=", 1e6, "no run of up to 1e7 particles resolves such a flow, "
-                                     "and the exact Couette series grows as sqrt(Re)")),
+    # no upper bound on Re (1e9: a cavity at rest without viscosity, the stability tests);
+    # the exact solution's series, which grows as sqrt(Re), is bounded in resolve()
+    "Re": _POSITIVE,
     "h_factor": ((">=", 1, "below h = dx the support 2h holds almost no neighbours"),
                  ("<=", 10, "each particle would have over 1200 neighbours")),
     "grid_factor": ((">", 0, ""), ("<=", 8, "the grid would have 64 nodes per particle")),
@@ -253,8 +254,8 @@ def resolve(scene, method, n, params):
                              "continuity rate; summation density has none)")
     for key in params:
         if METHOD_OF.get(key, method) != method and prm[key] != DEFAULTS[key]:
-            raise ParameterError(f"{key} does nothing for --method {method} (it is a "
-                                 f"{METHOD_OF[key]} parameter): leave it out")
+            raise ParameterError(f"{key} does nothing for --method {method} (only "
+                                 f"{METHOD_OF[key]} reads it): leave it out")
     if sc.exact_terms is not None:
         t_first = min(t for t in prm["t_out"] if t > 0)
         terms = sc.exact_terms(t_first, sc.U * sc.L / prm["Re"])
@@ -263,8 +264,9 @@ def resolve(scene, method, n, params):
                 f"Re = {prm['Re']:g} with an output at t = {t_first:g}: the exact {sc.name} "
                 f"solution there needs ~{terms:.2g} series terms, more than "
                 f"{MAX_SERIES_TERMS:.0e} (take a smaller Re or a later first output)")
-    try:
-        planned_steps(Scales(sc, method, side, prm))     # no particles: nothing allocated
-    except ValueError as err:
-        raise ParameterError(str(err)) from None
+    if METHODS[method].plans_without_state:
+        try:
+            planned_steps(Scales(sc, method, side, prm))     # no particles: nothing allocated
+        except ValueError as err:
+            raise ParameterError(str(err)) from None
     return sc, side, prm

@@ -23,7 +23,9 @@ def plan(scene="couette", method="wcsph", n=1600, **params):
     number of steps to t_end (``loop.planned_steps``) and the run's scales. Nothing is
     allocated or compiled (``loop.Scales``): a plan of 1e7 particles takes no memory."""
     sc, side, prm = resolve(scene, method, n, params)
-    scales = Scales(sc, method, side, prm)
+    from ..methods import METHODS
+    kind = Scales if METHODS[method].plans_without_state else Simulation
+    scales = kind(sc, method, side, prm)
     scales.dt, steps = planned_steps(scales)
     out = {"scene": sc.name, "method": method, "n_particles": scales.n, "dt": scales.dt,
            "n_steps": steps, "t_end": prm["t_end"], "h": scales.h, "nu": scales.nu}
@@ -69,6 +71,8 @@ def _run(sc, method, side, prm, progress, checkpoint, checkpoint_every, signals)
         print(f"sphstudy: compiling the {method} step loops (the first run of this code: "
               "about a minute; cached after)", file=sys.stderr)
     sim = Simulation(sc, method, side, prm)
+    if not sim.method.plans_without_state:
+        planned_steps(sim)              # refuse a run of more than MAX_STEPS (resolve could not)
     rec = Recorder(sim)
     # not threads: a run's results are bitwise the same on any number of threads
     key = repr((sc.name, method, side, sorted(kv for kv in prm.items() if kv[0] != "threads")))
