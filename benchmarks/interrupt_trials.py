@@ -63,6 +63,8 @@ def trial(folder, k, moment, checkpointing, reference):
         row["bitwise"] = r.returncode == 0 and same(out, reference)
         ok = ok and row["bitwise"]
     row["result"] = "ok" if ok else "FAILED"
+    if not ok:
+        row["stderr"] = err        # the whole of it: a failure is to be read, not counted
     return row
 
 
