@@ -10,7 +10,7 @@ from matplotlib.colors import Normalize
 from matplotlib.ticker import LogFormatterSciNotation, LogLocator, NullFormatter
 
 from ..flows.diagnostics import STEADY_WINDOW, steady_indicator
-from ..flows.reference import BOTELLA_RE, botella, ghia
+from ..flows.reference import BOTELLA_RE, botella, ghia, tabulated
 from ..flows.scenes import SCENES
 
 
@@ -124,8 +124,7 @@ def cavity_ghia(runs, method):
         au.plot(ds["u_vertical"].values[-1], ds["y_line"], label=f"N={ds.attrs['n_particles']}")
         av.plot(ds["x_line"], ds["v_horizontal"].values[-1],
                 label=f"N={ds.attrs['n_particles']}")
-    if re is not None and int(re) == re and int(re) in (100, 400, 1000, 3200, 5000, 7500,
-                                                        10000):
+    if re is not None and tabulated(re):
         _reference_points(au, av, re)
     au.set_xlabel("u(x = 0.5) / U"), au.set_ylabel(Y), au.legend()
     av.set_xlabel(X), av.set_ylabel("v(y = 0.5) / U"), av.legend()
@@ -199,14 +198,19 @@ def cavity_steady(runs, reference=None):
     return fig
 
 
-def _has(df, column):
-    """Whether every row of ``df`` has a value in ``column``."""
-    return column in df and len(df) > 0 and df[column].notna().all()
+# The centreline rulers of a cavity run: column prefix -> what an axis calls it
+RULERS = {"botella": "spectral", "ghia": "Ghia"}
+
+
+def _ruler(df):
+    """"botella" (the spectral solution) where every row of ``df`` has its errors, else
+    "ghia"."""
+    has = "botella_u_rms" in df and len(df) > 0 and df["botella_u_rms"].notna().all()
+    return "botella" if has else "ghia"
 
 
 def _ruler_rms(df, ruler):
-    """The larger of the u and v rms errors of each cavity row against ``ruler`` ("ghia" or
-    "botella", the spectral solution)."""
+    """The larger of the u and v rms errors of each cavity row against ``ruler``."""
     return np.maximum(df[f"{ruler}_u_rms"].astype(float), df[f"{ruler}_v_rms"].astype(float))
 
 
@@ -285,8 +289,7 @@ def stability_map(df, runs):
             continue
         ok = ~m["diverged"].to_numpy(bool)
         re = m["Re"].astype(float).to_numpy()
-        err = np.maximum(m["ghia_u_rms"].astype(float), m["ghia_v_rms"].astype(float))
-        err = err.to_numpy()
+        err = _ruler_rms(m, "ghia").to_numpy()     # over Re: Ghia tabulates them all
         steady = m["steady_indicator_final"].astype(float).to_numpy() < STEADY
         line, = ax.plot(re[ok], err[ok], mk + "-", mfc="none", label=method.upper())
         ax.plot(re[ok & steady], err[ok & steady], mk, c=line.get_color())
@@ -325,7 +328,7 @@ def time_vs_error(df, runs):
     t = 0.25)."""
     fig, axes = plt.subplots(1, 2, figsize=(13, 5))
     ok = ~df["diverged"].to_numpy(bool)
-    ruler = "botella" if _has(df[ok & (df["scene"] == "cavity")], "botella_u_rms") else "ghia"
+    ruler = _ruler(df[ok & (df["scene"] == "cavity")])
     for ax, scene, err, label in (
             (axes[0], "cavity", lambda d: _ruler_rms(d, ruler),
              {"botella": "rms error vs spectral (Botella & Peyret 1998; max of u, v)",
@@ -396,16 +399,15 @@ def variants_ghia(df, runs, peer=None):
                fontsize=8, frameon=False)
     k = np.arange(len(cav))
     labels = [f"{m.upper()} {v}" for m, v in zip(cav["method"], cav["variant"])]
-    ruler = "botella" if _has(cav, "botella_u_rms") else "ghia"
-    what = {"botella": "spectral", "ghia": "Ghia"}[ruler]
-    ab.bar(k - 0.27, cav[f"{ruler}_u_rms"].astype(float), 0.27, label=f"{what} rms u")
-    ab.bar(k, cav[f"{ruler}_v_rms"].astype(float), 0.27, label=f"{what} rms v")
+    ruler = _ruler(cav)
+    ab.bar(k - 0.27, cav[f"{ruler}_u_rms"].astype(float), 0.27, label=f"{RULERS[ruler]} rms u")
+    ab.bar(k, cav[f"{ruler}_v_rms"].astype(float), 0.27, label=f"{RULERS[ruler]} rms v")
     ab.bar(k + 0.27, cav["density_rms_final"].astype(float), 0.27, label="density RMS")
     for value, what, ls in zip(_pysph_ghia(peer), "uv", (":", "-.")):
         ab.axhline(value, color="grey", ls=ls, lw=1, label=f"PySPH TVF {what} ({value:.3f})")
     ab.set_xticks(k, labels, rotation=45, ha="right", fontsize=7)
     ab.set_yscale("log"), ab.legend(fontsize=7)
-    ab.set_ylabel(f"at t_end: {what} rms error / U, node density RMS / rho0")
+    ab.set_ylabel(f"at t_end: {RULERS[ruler]} rms error / U, node density RMS / rho0")
     fig.tight_layout(rect=(0, 0.17, 1, 1))
     return fig
 
