@@ -49,12 +49,18 @@ def check_run(m, re, t_end, sample_dt=0.5, out_every=5.0):
         raise ValueError(f"Re must be a finite number > 0, got {re}")
     if not all(0 < v < math.inf for v in (t_end, sample_dt, out_every)):
         raise ValueError("t_end, sample_dt and out_every must be finite numbers > 0")
-    d = 1.0 / m
-    dt = min(0.2 * d ** 2 * re, 0.5 * d)            # as CavityFD takes it
+    dt = time_step(1.0 / m, 1.0 / re)
     if t_end / dt > MAX_STEPS or t_end / sample_dt > MAX_SAMPLES:
         raise ValueError(f"t_end = {t_end:g} takes {t_end / dt:.2g} steps of dt = {dt:.3g} "
                          f"and {t_end / sample_dt:.2g} samples (at most {MAX_STEPS:.0e} and "
                          f"{MAX_SAMPLES:.0e})")
+
+
+def time_step(d, nu):
+    """The RK3 step on a grid of spacing d at viscosity nu: diffusion (real axis,
+    8 nu / d^2 <= 2.5 / dt) and central convection (imaginary axis, |u| + |v| <= 2 with
+    sqrt(3) of margin), each with a margin."""
+    return min(0.2 * d ** 2 / nu, 0.5 * d)
 
 
 class CavityFD:
@@ -68,9 +74,7 @@ class CavityFD:
         k = np.arange(1, m)
         lam = (2.0 * np.cos(np.pi * k / m) - 2.0) / self.d ** 2   # the 3-point stencil's
         self.eig = lam[:, None] + lam[None, :]                   # eigenvalues, 2D
-        # RK3: diffusion (real axis, 8 nu / d^2 <= 2.5 / dt) and central convection
-        # (imaginary axis, |u| + |v| <= 2 with sqrt(3) of margin), each with a margin
-        self.dt = min(0.2 * self.d ** 2 / self.nu, 0.5 * self.d)
+        self.dt = time_step(self.d, self.nu)
         self.omega = np.zeros((m + 1, m + 1))       # [j, i]: y = j d, x = i d
         self.psi = np.zeros_like(self.omega)
         self.t = 0.0

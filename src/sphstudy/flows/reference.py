@@ -15,6 +15,7 @@ moves in -x: u changes sign and the Table 10 abscissae become 1 - x). Ghia's Re 
 values differ from it by rms 0.0037 (u) and 0.0100 (v) over the interior points
 (``tests/test_cavity.py``): below that size of error, runs are ranked against this table.
 """
+import functools
 from importlib import resources
 
 import numpy as np
@@ -25,9 +26,16 @@ REYNOLDS = (100, 400, 1000, 3200, 5000, 7500, 10000)
 SUSPECT = {("u", 3200, 0.4531), ("u", 10000, 0.5000), ("v", 400, 0.9063)}
 
 
-def _table(name):
+@functools.lru_cache(maxsize=None)
+def _read(name):
     with resources.files("sphstudy.flows").joinpath(f"data/{name}").open() as fh:
         return pd.read_csv(fh)
+
+
+def _table(name):
+    """A package data table, read once per process (the series table asks for each ruler at
+    every output time of every run); a copy, so that no caller changes the cached one."""
+    return _read(name).copy()
 
 
 def tabulated(re):

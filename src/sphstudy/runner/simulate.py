@@ -13,7 +13,7 @@ from ..provenance import versions
 from . import checkpoint as ckpt
 from . import guard, timers
 from .io import annotate, attr_value
-from .loop import MAX_STEPS, Scales, Simulation, integrate, planned_steps  # noqa: F401
+from .loop import Scales, Simulation, integrate, planned_steps
 from .params import resolve
 from .recorder import Recorder
 
