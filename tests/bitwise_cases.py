@@ -144,6 +144,17 @@ def pack(attrs):
     return np.array(tuple(value for _, value in items), dtype=dtype)
 
 
+def current_name(name):
+    """The name a recorded variable or attribute has now: for CF-1.8 the time-series
+    coordinate ``time`` became ``t_sample`` and the dots of ``max_error_t0.25`` and its kind
+    became ``p``; the values are the same."""
+    if name == "time":
+        return "t_sample"
+    if name.startswith("attrs/max_error_t"):
+        return name.replace(".", "p")
+    return name
+
+
 def load(path=DATA):
     """{case: {variable or attrs/attribute: array}} of a recorded file."""
     out = {}
@@ -153,10 +164,10 @@ def load(path=DATA):
             found = out.setdefault(case, {})
             if name == "attrs":
                 rec = f[key]
-                found.update({f"attrs/{field}": np.asarray(rec[field])
-                               for field in rec.dtype.names})
+                found.update({current_name(f"attrs/{field}"): np.asarray(rec[field])
+                              for field in rec.dtype.names})
             else:
-                found[name] = f[key]
+                found[current_name(name)] = f[key]
     return out
 
 

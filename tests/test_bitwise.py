@@ -93,7 +93,8 @@ def compare(case, recorded, ds, skip=()):
         a, b = old[name], new[name]
         if name.startswith("attrs/"):
             ok = _same(a, b)      # ==, with NaN equal to NaN and 1 == 1.0 (netCDF ints)
-        elif a.dtype != b.dtype:
+        elif a.dtype != b.dtype and not a.dtype.kind == b.dtype.kind == "i":
+            # (integers: a file holds 32-bit ones, for CF-1.8; their values are compared)
             wrong.append(f"{name}: dtype {a.dtype} recorded, {b.dtype} now")
             continue
         else:

@@ -110,10 +110,10 @@ def test_stop_at_steady_ends_the_run_once_the_flow_is_steady_and_says_so():
     ds = sphstudy.run("cavity", "isph", 400, stop_at_steady=1e-2, **opts)
     stop, window = ds.attrs["stopped_at_steady"], 0.1 * opts["t_end"]
     assert ds.attrs["status"] == "completed" and 2 * window <= stop < 40.0
-    assert ds["time"].values[-1] == pytest.approx(stop)
-    last = ds["time"].values >= stop - window - 1e-9
+    assert ds["t_sample"].values[-1] == pytest.approx(stop)
+    last = ds["t_sample"].values >= stop - window - 1e-9
     assert (ds["steady_indicator"].values[last] < 1e-2).all()
-    t, e = full["time"].values, full["kinetic_energy"].values
+    t, e = full["t_sample"].values, full["kinetic_energy"].values
     assert abs(ds["kinetic_energy"].values[-1] / e[t >= 20].mean() - 1) < 0.02
 
 

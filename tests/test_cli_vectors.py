@@ -10,13 +10,16 @@ import signal
 import tempfile
 from pathlib import Path
 
+import numpy as np
 import pytest
+import xarray as xr
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
 from sphstudy.flows import fdcavity
 from sphstudy.runner import cli, simulate
 from sphstudy.runner.params import DEFAULTS
+from sphstudy.tools import export, view
 
 EXTREME = ["1e308", "-1e308", "1.7976931348623157e308", "1e-320", "-1e-320", "5e-324", "inf",
            "-inf", "nan", "-nan", "0", "-0", "0.0", "1e-3", "0.25", "2", "1e6", "1e10"]
@@ -38,6 +41,15 @@ OPTION = st.one_of(
                                                             "/", "/proc/sphstudy.nc", "a\nb.nc"])),
 )
 REFERENCE = st.tuples(st.sampled_from(["--cells", "--re", "--t-end"]), VALUE)
+# view and export meet a run file, a junk one, a folder or nothing
+TARGET = st.sampled_from(["run.nc", "junk.nc", "missing.nc", ".", "", "-"])
+LOOK = st.one_of(
+    st.tuples(st.sampled_from(["--field", "--time"]), VALUE),
+    st.tuples(st.sampled_from(["--field"]), st.sampled_from(["speed", "u", "v", "p", "rho"])),
+    st.tuples(st.sampled_from(["--out", "--vtk"]),
+              st.sampled_from(["", ".", "v.png", "v.pdf", "v.txt", "run.nc", "sub/v.png", "d",
+                               "/proc/v.png", "a\nb.png"])),
+)
 
 
 class WouldRun(Exception):
@@ -61,17 +73,35 @@ def stand_ins():
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(simulate, "run", _stand_in)
         mp.setattr(fdcavity, "solve", _stand_in)
+        mp.setattr(view, "figure", _stand_in)
+        mp.setattr(export, "vtk", _stand_in)
         yield
+
+
+def _run_file(path):
+    """A small file with what a run file has (a real run would compile)."""
+    n = 4
+    ds = xr.Dataset({"kinetic_energy": (("t_sample",), [0.0, 1.0]),
+                     **{k: (("particle",), np.zeros(n)) for k in ("x", "y", "u", "v", "rho",
+                                                                   "p")}},
+                    coords={"t_sample": [0.0, 1.0], "particle": np.arange(n)},
+                    attrs={"n_particles": n, "t_reached": 1.0})
+    ds.to_netcdf(path)
 
 
 def _files(root):
     return sorted(str(Path(d, f).relative_to(root)) for d, _, fs in os.walk(root) for f in fs)
 
 
-def check(argv):
-    """cli.main(argv) in an empty folder under a 10 s timer: an exit status (or WouldRun),
-    at most one line on stderr and no traceback; a refusal leaves no file."""
+def check(argv, inputs=False):
+    """cli.main(argv) in an empty folder (or, with ``inputs``, one holding run.nc and
+    junk.nc) under a 10 s timer: an exit status (or WouldRun), at most one line on stderr
+    and no traceback; a refusal leaves no file."""
     with tempfile.TemporaryDirectory() as tmp, contextlib.chdir(tmp):
+        given = ["junk.nc", "run.nc"] if inputs else []
+        if inputs:
+            _run_file("run.nc")
+            Path("junk.nc").write_text("not netCDF")
         err = io.StringIO()
         old = signal.signal(signal.SIGALRM, _alarm)
         signal.setitimer(signal.ITIMER_REAL, 10.0)
@@ -93,9 +123,9 @@ def check(argv):
         assert code in (0, 2, "would run"), (argv, code, text)
         if code == 2:
             assert text.startswith("sphstudy: error: "), (argv, text)
-            assert _files(tmp) == [], (argv, text, _files(tmp))
+            assert _files(tmp) == given, (argv, text, _files(tmp))
         if code == "would run":
-            assert _files(tmp) == [], (argv, _files(tmp))    # the lock is gone too
+            assert _files(tmp) == given, (argv, _files(tmp))    # the lock is gone too
     event(f"exit {code}")
     return code
 
@@ -115,6 +145,17 @@ def test_random_run_command_lines(stand_ins, options, with_out):
 @given(st.lists(REFERENCE, max_size=4))
 def test_random_reference_command_lines(stand_ins, options):
     check(["reference", *[a for option in options for a in option], "--out", "ref.nc"])
+
+
+@settings(max_examples=150, deadline=None,
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+@given(st.sampled_from(["view", "export"]), TARGET, st.lists(LOOK, max_size=4), st.booleans())
+def test_random_view_and_export_command_lines(stand_ins, command, target, options, good):
+    """Half of them start from a good command line (a run file, a figure or a folder to
+    write), the random options after it."""
+    start = [command, "run.nc", "--out" if command == "view" else "--vtk",
+             "v.png" if command == "view" else "vtk"] if good else [command, target]
+    check([*start, *[a for option in options for a in option]], inputs=True)
 
 
 @settings(max_examples=200, deadline=None,

@@ -34,7 +34,8 @@ def call(argv):
 
 
 def dataset(status="completed"):
-    ds = xr.Dataset({"kinetic_energy": (("time",), np.zeros(2))}, coords={"time": [0.0, 1.0]})
+    ds = xr.Dataset({"kinetic_energy": (("t_sample",), np.zeros(2))},
+                    coords={"t_sample": [0.0, 1.0]})
     ds.attrs.update(status=status, n_steps=2, wall_time_s=0.1)
     return ds
 

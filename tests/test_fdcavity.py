@@ -52,7 +52,8 @@ def test_reference_cli(tmp_path):
     r = subprocess.run(cmd, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     with xr.open_dataset(out) as ds:
-        assert ds["kinetic_energy"].attrs["units"] == "rho0 U^2 L^2"
+        assert ds["kinetic_energy"].attrs["units"] == "1"       # CF: non-dimensional
+        assert ds["kinetic_energy"].attrs["long_name"].endswith("in units of rho0 U^2 L^2")
         assert ds.attrs["grid"] == 17 and "sphstudy_version" in ds.attrs
     # bad values: one line naming the value, exit status 2, before any work or allocation
     # (100000 cells asked for 75 GiB and ended in a traceback; an infinite t_end too)
@@ -75,9 +76,9 @@ def test_reference_errors_measure_profiles_and_energy_at_the_same_time_and_re():
     run = xr.Dataset(
         {"u_vertical": (("t_out", "y_line"), ref["u_vertical"].values + 0.01),
          "v_horizontal": (("t_out", "x_line"), ref["v_horizontal"].values - 0.01),
-         "kinetic_energy": (("time",), 1.1 * ref["kinetic_energy"].values)},
+         "kinetic_energy": (("t_sample",), 1.1 * ref["kinetic_energy"].values)},
         coords={"t_out": ref["t_out"].values, "y_line": ref["y_line"].values,
-                "x_line": ref["x_line"].values, "time": ref["time"].values},
+                "x_line": ref["x_line"].values, "t_sample": ref["t_sample"].values},
         attrs={"Re": 100.0})
     err = reference_errors(run, ref)
     assert err["fd_u_rms"] == pytest.approx(0.01) and err["fd_v_rms"] == pytest.approx(0.01)
@@ -91,5 +92,5 @@ def test_profiles_at_every_output_time_whatever_the_sample_spacing():
     spacing used to leave no step at all (an xarray error instead of a file)."""
     assert list(solve(8, 1000.0, 0.2).t_out.values) == [0.2]
     ds = solve(8, 1000.0, 7.3)
-    assert list(ds.t_out.values) == [5.0, 7.3] and ds.time.values[-1] == 7.3
+    assert list(ds.t_out.values) == [5.0, 7.3] and ds.t_sample.values[-1] == 7.3
     assert ds.kinetic_energy.values[-1] > ds.kinetic_energy.values[1] > 0

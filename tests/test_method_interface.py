@@ -76,7 +76,7 @@ def test_a_method_registered_from_outside_runs_through_run(euler):
     ref = sphstudy.run("couette", "wcsph", 400, integrator="kdk", **args)
     assert ds.attrs["status"] == "completed" and ds.attrs["method"] == "euler"
     assert ds.attrs["n_steps"] == ref.attrs["n_steps"] > 100     # the same CFL steps
-    assert ds.attrs["advance_calls"] == len(ds["time"]) - 1      # one call per interval
+    assert ds.attrs["advance_calls"] == len(ds["t_sample"]) - 1      # one call per interval
     assert list(ds["t_out"].values) == [0.02, 0.05]
     assert 0.0 < ds.attrs["max_error"] < 1.5 * ref.attrs["max_error"] + 2e-3
     assert not np.array_equal(ds["u"].values, ref["u"].values)   # another scheme's result

@@ -62,7 +62,9 @@ def channel_profile(sim):
 def channel_summary(ds, sim):
     """Max deviation (6.7) over the channel at each output time."""
     err = np.abs(ds["ux"] - ds["ux_exact"]).max("y_bin")
-    out = {f"max_error_t{t:g}": float(e) for t, e in zip(ds["t_out"].values, err.values)}
+    # max_error_t0p25 at t = 0.25: CF attribute names take no dots
+    out = {"max_error_t" + f"{t:g}".replace(".", "p"): float(e)
+           for t, e in zip(ds["t_out"].values, err.values)}
     out["max_error"] = float(err.values[-1])
     return out
 
@@ -133,7 +135,7 @@ def reference_errors(ds, ref):
         s = ds[coord].values[1:-1]
         r = np.interp(s, ref[coord].values, ref[var].sel(t_out=t).values)
         out[f"fd_{key}_rms"] = float(np.sqrt(np.mean((ds[var].values[-1][1:-1] - r) ** 2)))
-    e_ref = np.interp(t, ref["time"].values, ref["kinetic_energy"].values)
+    e_ref = np.interp(t, ref["t_sample"].values, ref["kinetic_energy"].values)
     out["fd_ke_error"] = float(ds["kinetic_energy"].values[-1] / e_ref - 1.0)
     return out
 

@@ -169,15 +169,15 @@ def solve(m=256, re=1000.0, t_end=55.0, sample_dt=0.5, out_every=5.0):
     energy = np.array(energy)
     indicator = steady_indicator(times, energy, STEADY_WINDOW * t_end)
     ds = xr.Dataset(
-        {"kinetic_energy": (("time",), energy),
-         "steady_indicator": (("time",), indicator),
+        {"kinetic_energy": (("t_sample",), energy),
+         "steady_indicator": (("t_sample",), indicator),
          "u_vertical": (("t_out", "y_line"), np.array(prof_u)),
          "v_horizontal": (("t_out", "x_line"), np.array(prof_v))},
-        coords={"time": times, "t_out": np.array(prof_t), "y_line": s, "x_line": s},
+        coords={"t_sample": times, "t_out": np.array(prof_t), "y_line": s, "x_line": s},
         attrs={"scene": "cavity", "method": "fd_vorticity_streamfunction", "grid": m + 1,
                "Re": float(re), "dt": fd.dt, "t_end": float(t_end),
                "steady_indicator_final": float(indicator[-1])})
     ds.attrs.update(ruler_errors(ds, re))
     ds.attrs.update(versions(), wall_time_s=time.perf_counter() - start)
-    ds["kinetic_energy"].attrs["long_name"] = "kinetic energy of the flow, 1/2 int |u|^2 dA"
-    return annotate(ds)
+    return annotate(ds, f"sphstudy: cavity flow, finite-difference vorticity-stream function "
+                        f"reference on {m}^2 cells, Re = {re:g}")

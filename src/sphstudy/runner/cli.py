@@ -11,6 +11,7 @@ why: a shell or a script must not take it for a result); 130 stopped by SIGINT o
 Every failure is one line on stderr, never a traceback.
 """
 import argparse
+import math
 import os
 import signal
 import sys
@@ -79,6 +80,22 @@ def parser():
     f.add_argument("--t-end", dest="t_end", type=float, default=55.0, help="end time (55)")
     f.add_argument("--out", required=True,
                    help="output netCDF file (written atomically; its folder is created)")
+    f.add_argument("--force", action="store_true",
+                   help="replace --out if it exists (else an existing file is refused)")
+    v = sub.add_parser("view", help="plot a run file: the particles coloured by a field, the "
+                                    "profiles against their references, the time series")
+    v.add_argument("file", metavar="RUN.nc", help="a file of sphstudy run or reference")
+    v.add_argument("--field", default="speed", help="particle colour: speed (default), u, v, "
+                                                   "p or rho")
+    v.add_argument("--time", type=float, help="show the snapshot at the output time nearest "
+                   "this (a file run with snapshots=true; default: the final state)")
+    v.add_argument("--out", help="write the figure to this PNG (or PDF, SVG) file instead of "
+                                 "showing it on the screen")
+    e = sub.add_parser("export", help="the particles of a run file as VTK files for ParaView "
+                                      "(needs meshio: pip install 'sphstudy[vtk]')")
+    e.add_argument("file", metavar="RUN.nc", help="a file of sphstudy run")
+    e.add_argument("--vtk", required=True, metavar="DIR", help="folder for <stem>.pvd (the "
+                   "time series ParaView opens) and <stem>_<k>.vtu (one per state)")
     sub.add_parser("params", help="list every parameter: default, allowed values, meaning "
                                   "(one marked 'wcsph only' or 'isph only' is refused, set, "
                                   "by the other method: it would do nothing there)")
@@ -159,6 +176,8 @@ def reference(args):
         return _fail(err)
     if status := _check_out(args.out):
         return status
+    if os.path.exists(args.out) and not args.force:
+        return _fail(f"--out {args.out} exists: --force replaces it")
     ds = solve(args.cells, args.re, args.t_end)
     if status := _write(ds, args.out):
         return status
@@ -179,6 +198,86 @@ def dry_run(args, params):
     print(f"{p['scene']} {p['method']} N = {p['n_particles']}: dt {p['dt']:.4g}, "
           f"{p['n_steps']} steps to t = {p['t_end']:g}{extra}, h = {p['h']:.4g}, "
           f"nu = {p['nu']:g}; nothing run or written")
+    return 0
+
+
+def _open_run(path):
+    """The Dataset of a run or reference file, or one line saying why it cannot be read."""
+    import xarray as xr
+    if not os.path.isfile(path):
+        raise ValueError(f"{path}: no such file")
+    try:
+        ds = xr.open_dataset(path).load()
+    except Exception as err:            # not netCDF, truncated: whatever the engine says
+        raise ValueError(f"{path} is not a readable netCDF file ({type(err).__name__})") \
+            from None
+    if "t_sample" not in ds:
+        raise ValueError(f"{path} is not a file of sphstudy run or reference (no t_sample; "
+                         "a file of an older sphstudy is rerun to be read)")
+    return ds
+
+
+def view(args):
+    """``sphstudy view``: the figure of a run file (``tools.view``) on the screen or to a
+    file."""
+    from ..tools.view import FIELDS
+    if args.field not in FIELDS:
+        return _fail(f"--field must be one of {', '.join(FIELDS)}, got {args.field!r}")
+    if args.time is not None and not math.isfinite(args.time):
+        return _fail(f"--time must be a finite number, got {args.time}")
+    screen = os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY") \
+        or sys.platform in ("darwin", "win32")
+    if args.out is None and not screen:
+        return _fail("no screen to show the figure on: give --out FILE.png")
+    if args.out is not None:
+        ext = os.path.splitext(args.out)[1].lower()
+        if ext not in (".png", ".pdf", ".svg"):
+            return _fail(f"--out must end in .png, .pdf or .svg, got {args.out!r}")
+        from .io import check_writable
+        try:
+            check_writable(args.out)
+        except OSError as err:
+            return _fail(f"--out: {err}")
+    try:
+        ds = _open_run(args.file)
+    except ValueError as err:
+        return _fail(err)
+    import matplotlib
+    if args.out is not None:
+        matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from ..tools.view import figure
+    fig = figure(ds, args.field, args.time)
+    if args.out is None:
+        plt.show()
+        return 0
+    from .io import atomic
+    with atomic(args.out) as tmp:
+        fig.savefig(tmp, dpi=120, format=os.path.splitext(args.out)[1][1:])
+    print(f"{args.out}: {args.file}")
+    return 0
+
+
+def export(args):
+    """``sphstudy export --vtk``: the particles of a run file as VTK files (``tools.export``)."""
+    try:
+        import meshio  # noqa: F401  (checked before any work)
+    except ImportError:
+        return _fail("export needs meshio: pip install 'sphstudy[vtk]' (or pip install meshio)")
+    from ..tools.export import vtk
+    if os.path.exists(args.vtk) and not os.path.isdir(args.vtk):
+        return _fail(f"--vtk {args.vtk} is a file, not a folder")
+    try:
+        ds = _open_run(args.file)
+        stem = os.path.splitext(os.path.basename(args.file))[0]
+        paths = vtk(ds, args.vtk, stem)
+    except ValueError as err:
+        return _fail(f"{args.file}: {err}" if "no particles" in str(err) else err)
+    except OSError as err:
+        return _fail(f"--vtk: cannot write in {args.vtk} ({err.strerror or err})",
+                     EXIT["failed"])
+    print(f"{paths[0]}: {len(paths) - 1} particle file(s) of {ds.attrs['n_particles']} "
+          "particles; ParaView opens the .pvd")
     return 0
 
 
@@ -237,6 +336,8 @@ def _main(argv):
         return reference(args)
     if args.command == "params":
         return list_params()
+    if args.command in ("view", "export"):
+        return (view if args.command == "view" else export)(args)
     params = {}
     for item in args.set:
         key, sep, value = item.partition("=")

@@ -7,10 +7,11 @@ import time
 
 import numpy as np
 
-# name -> (long_name, units); all quantities are non-dimensional (L, U, rho0 scaled) as in
-# the paper, except the CPU and wall times.
+# name -> (long_name, scale). Every quantity is non-dimensional, in the scales of the paper
+# (lengths L, velocities U, densities rho0): its CF units are "1" (UDUNITS parses no "L/U")
+# and the scale is named in its long_name ("..., in units of L/U").
 VARIABLES = {
-    "time": ("simulated time", "L/U"),
+    "t_sample": ("simulated time of the time-series sample", "L/U"),
     "density_mean": ("mean node density (5.3) / rho0", "1"),
     "density_rms": ("RMS of node density fluctuation (5.3) / rho0", "1"),
     "kinetic_energy": ("kinetic energy of the fluid", "rho0 U^2 L^2"),
@@ -26,20 +27,56 @@ VARIABLES = {
     "u_vertical": ("u along the vertical centreline x = 0.5", "U"),
     "v_horizontal": ("v along the horizontal centreline y = 0.5", "U"),
     "particle": ("fluid particle index (initial lattice order)", "1"),
-    "x": ("particle x position", "L"),
-    "y": ("particle y position", "L"),
-    "u": ("particle x velocity", "U"),
-    "v": ("particle y velocity", "U"),
-    "rho": ("particle density / rho0", "1"),
-    "p": ("particle pressure", "rho0 U^2"),
+    "x": ("particle x position at the end", "L"),
+    "y": ("particle y position at the end", "L"),
+    "u": ("particle x velocity at the end", "U"),
+    "v": ("particle y velocity at the end", "U"),
+    "rho": ("particle density / rho0 at the end", "1"),
+    "p": ("particle pressure at the end", "rho0 U^2"),
 }
+# the particle state at each output time, with parameter snapshots = true
+SNAPSHOT = {f"{name}_out": (VARIABLES[name][0].replace("at the end", "at the output time"),
+                            VARIABLES[name][1]) for name in ("x", "y", "u", "v", "rho", "p")}
+VARIABLES.update(SNAPSHOT)
+
+CONVENTIONS = "CF-1.8"
+REFERENCES = (
+    "K. Szewc, Smoothed Particles Hydrodynamics - the implementations of the "
+    "incompressibility, Copernican Letters 1 (2010); "
+    "U. Ghia, K. N. Ghia, C. T. Shin, J. Comput. Phys. 48 (1982) 387-411; "
+    "O. Botella, R. Peyret, Computers & Fluids 27 (1998) 421-433")
 
 
-def annotate(ds):
-    """Attach long_name and units to every variable and coordinate that has them."""
+def annotate(ds, title):
+    """The Dataset as CF-1.8 asks (``compliance-checker --test=cf:1.8``; docs/output.md):
+    long_name and units on every variable of VARIABLES (units "1", the scale in the
+    long_name), 32-bit integers, no _FillValue on coordinates, attribute names of letters,
+    digits and _; and the global attributes Conventions, title, history, source,
+    references, date_created and comment."""
     for name in list(ds.variables):
         if name in VARIABLES:
-            ds[name].attrs.update(long_name=VARIABLES[name][0], units=VARIABLES[name][1])
+            long_name, scale = VARIABLES[name]
+            if scale != "1":
+                long_name = f"{long_name}, in units of {scale}"
+            ds[name].attrs.update(long_name=long_name, units="1")
+        if ds[name].dtype == np.int64:      # CF-1.8's checker takes no 64-bit integers
+            ds[name].encoding["dtype"] = "int32"
+        if name in ds.coords:
+            ds[name].encoding["_FillValue"] = None
+    bad = [key for key in ds.attrs if not key.replace("_", "").isalnum()
+           or not key[0].isalpha()]
+    if bad:
+        raise ValueError(f"attribute names must be letters, digits and _: {bad}")
+    from ..provenance import __version__, source_digest
+    created = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
+    ds.attrs.update(
+        Conventions=CONVENTIONS, title=title, date_created=created,
+        history=f"{created} written by sphstudy {__version__} (source {source_digest()})",
+        source=f"sphstudy {__version__}, source digest {source_digest()}",
+        references=REFERENCES,
+        comment="Every quantity is non-dimensional, scaled by the scene's length L, "
+                "velocity U and density rho0: lengths in L, velocities in U, times in L/U, "
+                "pressures in rho0 U^2 (the long_name of each variable names its scale).")
     return ds
 
 

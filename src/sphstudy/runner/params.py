@@ -60,11 +60,14 @@ PARAMETERS = {
     "stop_at_steady": (0.0, "end once the steady-state indicator (the slope of E over the "
                             "last 10 % of t_end, over E) has stayed below this for 10 % of "
                             "t_end (0: run to t_end)"),
+    "snapshots": (False, "store the particle state (x, y, u, v, rho, p) at every output time "
+                         "as x_out ... p_out (t_out, particle), for animations and "
+                         "sphstudy export"),
     "threads": (0, "numba threads (0: all cores)"),
     "variant": ("paper", "name of the option set (a label in the output, no physics)"),
 }
 DEFAULTS = {key: default for key, (default, _) in PARAMETERS.items()}
-BOOLEAN = {"viscous_normalise"}
+BOOLEAN = {"viscous_normalise", "snapshots"}
 CHOICES = {"viscous": tuple(VISCOUS), "density": ("continuity", "summation"),
            "corner": tuple(CORNERS), "dt_mode": ("paper", "cfl"),
            "poisson_solver": ("spectral", "sor"), "isph_divergence": ("grid", "sph"),

@@ -19,7 +19,7 @@ class Recorder:
         run stops where the uninterrupted one does."""
         if not tol:
             return None
-        t, e = self.series["time"], self.series["kinetic_energy"]
+        t, e = self.series["t_sample"], self.series["kinetic_energy"]
 
         def is_steady(sim):
             if sim.t < self.steady_window:
@@ -44,37 +44,52 @@ class Recorder:
         self.sim = sim
         self.steady_window = diagnostics.STEADY_WINDOW * sim.prm["t_end"]
         self.steady_since = None        # since when the indicator has been below stop_at_steady
-        self.series = {"time": [], "density_mean": [], "density_rms": [], "kinetic_energy": []}
+        self.series = {"t_sample": [], "density_mean": [], "density_rms": [], "kinetic_energy": []}
         self.extra = {}
         self.out_t, self.profiles, self.coords = [], [], {}
+        # the particle state at each output time (parameter snapshots), else None
+        self.snapshots = [] if sim.prm["snapshots"] else None
 
     def __call__(self, sim, is_output):
         sim.refresh_ghosts()
         mean, rms = diagnostics.density_stats(sim)
-        for k, v in (("time", sim.t), ("density_mean", mean), ("density_rms", rms),
+        for k, v in (("t_sample", sim.t), ("density_mean", mean), ("density_rms", rms),
                      ("kinetic_energy", diagnostics.kinetic_energy(sim))):
             self.series[k].append(v)
         for k, v in sim.method.sample(sim).items():
             self.extra.setdefault(k, []).append(v)
-        if is_output and sim.scene.profile is not None:
-            self.coords, prof = sim.scene.profile(sim)
+        if is_output and (sim.scene.profile is not None or self.snapshots is not None):
             self.out_t.append(sim.t)
-            self.profiles.append(prof)
+            if sim.scene.profile is not None:
+                self.coords, prof = sim.scene.profile(sim)
+                self.profiles.append(prof)
+            if self.snapshots is not None:
+                self.snapshots.append(particle_state(sim))
 
     def dataset(self):
         sim = self.sim
-        t = np.array(self.series["time"])
-        data = {k: (("time",), np.array(v)) for k, v in self.series.items() if k != "time"}
-        data.update({k: (("time",), np.array(v)) for k, v in self.extra.items()})
-        coords = {"time": t, "particle": np.arange(sim.n)}
-        if self.profiles:
+        t = np.array(self.series["t_sample"])
+        data = {k: (("t_sample",), np.array(v)) for k, v in self.series.items()
+                if k != "t_sample"}
+        data.update({k: (("t_sample",), np.array(v)) for k, v in self.extra.items()})
+        coords = {"t_sample": t, "particle": np.arange(sim.n)}
+        if self.out_t:
             coords["t_out"] = np.array(self.out_t)
+        if self.profiles:
             coords.update(self.coords)
             for name, (dims, _) in self.profiles[0].items():
                 data[name] = (("t_out",) + dims, np.stack([p[name][1] for p in self.profiles]))
-        st = sim.fluid_state()
-        for name, values in (("x", st["pos"][:, 0]), ("y", st["pos"][:, 1]),
-                             ("u", st["vel"][:, 0]), ("v", st["vel"][:, 1]),
-                             ("rho", st["rho"] / sim.rho0), ("p", st["p"])):
+        for name, values in particle_state(sim).items():
             data[name] = (("particle",), values)
+            if self.snapshots:
+                data[f"{name}_out"] = (("t_out", "particle"),
+                                       np.stack([snap[name] for snap in self.snapshots]))
         return xr.Dataset(data, coords=coords)
+
+
+def particle_state(sim):
+    """The fluid particles' x, y, u, v, rho / rho0 and p, in initial lattice order."""
+    st = sim.fluid_state()
+    return {"x": st["pos"][:, 0].copy(), "y": st["pos"][:, 1].copy(),
+            "u": st["vel"][:, 0].copy(), "v": st["vel"][:, 1].copy(),
+            "rho": st["rho"] / sim.rho0, "p": st["p"].copy()}

@@ -101,8 +101,8 @@ def _run(sc, method, side, prm, progress, checkpoint, checkpoint_every, signals)
     if signals.received is not None:    # asked for in the last steps, or kept (diverged)
         raise KeyboardInterrupt(f"signal {signals.received}")
     ds = rec.dataset()
-    ds["steady_indicator"] = (("time",), diagnostics.steady_indicator(
-        ds["time"].values, ds["kinetic_energy"].values, rec.steady_window))
+    ds["steady_indicator"] = (("t_sample",), diagnostics.steady_indicator(
+        ds["t_sample"].values, ds["kinetic_energy"].values, rec.steady_window))
     attrs = {
         "scene": sc.name, "method": method, "n_particles": sim.n, "dt": sim.dt,
         # dt is the largest step: each interval between stopping times (samples, outputs) is
@@ -123,7 +123,7 @@ def _run(sc, method, side, prm, progress, checkpoint, checkpoint_every, signals)
     ds.attrs.update(attrs)
     if sc.summary is not None and sim.status == "completed":
         ds.attrs.update(sc.summary(ds, sim))
-    return annotate(ds)
+    return annotate(ds, f"sphstudy: {sc.name} flow, {method}, N = {sim.n}, Re = {prm['Re']:g}")
 
 
 def _cold_cache(method):

@@ -71,8 +71,8 @@ def density_history(runs, title):
         for ds in (d for d in runs if d.attrs["method"] == m):
             lab = f"N={ds.attrs['n_particles']}" + ("" if ds.attrs["status"] == "completed"
                                                     else " (diverged)")
-            axes[0, col].plot(ds["time"], ds["density_mean"], label=lab)
-            axes[1, col].plot(ds["time"], ds["density_rms"], label=lab)
+            axes[0, col].plot(ds["t_sample"], ds["density_mean"], label=lab)
+            axes[1, col].plot(ds["t_sample"], ds["density_rms"], label=lab)
         axes[0, col].set_title(f"({'abcdefgh'[col]}) {title}: {m.upper()}")
         axes[0, col].set_ylabel("node density mean <rho> / rho0")
         axes[1, col].set_ylabel("node density RMS (5.3) / rho0")
@@ -101,15 +101,18 @@ def cpu_time(runs, title):
 
 
 def _reference_points(au, av, re):
-    """Ghia et al.'s centreline points at Re, and at Re = 1000 the spectral solution's."""
-    y, u, _ = ghia(re, "u")
-    x, v, _ = ghia(re, "v")
-    au.plot(u, y, "ks", mfc="none", label="Ghia et al. 1982")
-    av.plot(x, v, "ks", mfc="none", label="Ghia et al. 1982")
-    if float(re) == BOTELLA_RE:
-        (y, u, _), (x, v, _) = botella("u"), botella("v")
-        au.plot(u, y, "r+", ms=8, label="Botella & Peyret 1998 (spectral)")
-        av.plot(x, v, "r+", ms=8, label="Botella & Peyret 1998 (spectral)")
+    """Ghia et al.'s centreline points at Re, and at Re = 1000 the spectral solution's, on
+    the axis of u(y) and that of v(x) (either None: not drawn)."""
+    for ax, table in ((au, "u"), (av, "v")):
+        if ax is None:
+            continue
+        s, w, _ = ghia(re, table)
+        ax.plot(*((w, s) if table == "u" else (s, w)), "ks", mfc="none",
+                label="Ghia et al. 1982")
+        if float(re) == BOTELLA_RE:
+            s, w, _ = botella(table)
+            ax.plot(*((w, s) if table == "u" else (s, w)), "r+", ms=8,
+                    label="Botella & Peyret 1998 (spectral)")
 
 
 def cavity_ghia(runs, method):
@@ -184,7 +187,7 @@ def cavity_steady(runs, reference=None):
             curves.append((ds, _label(ds), dict(ls="-" if ds.attrs["method"] == "isph"
                                                  else "--", lw=1)))
     for ds, label, style in curves:
-        t, e = ds["time"].values, ds["kinetic_energy"].values
+        t, e = ds["t_sample"].values, ds["kinetic_energy"].values
         line, = ax.plot(t, e, label=label, **style)
         style["c"] = line.get_color()
         axi.semilogy(t, steady_indicator(t, e, STEADY_WINDOW * float(ds.attrs["t_end"])),
@@ -479,7 +482,7 @@ def pressure_gauge(df, runs):
     for name, pb in zip(largest["name"], largest["pb"]):
         ds = runs[name]
         if ds.attrs["status"] == "completed":
-            ah.plot(ds["time"], ds["density_rms"], label=f"p_b = {pb:g}")
+            ah.plot(ds["t_sample"], ds["density_rms"], label=f"p_b = {pb:g}")
     ah.set_xlabel(T), ah.set_ylabel("node density RMS / rho0"), ah.legend(fontsize=7)
     ah.set_title(f"N = {largest['n_particles'].max() if len(largest) else 0}")
     ae.set_title("ISPH cavity: the pressure level of (3.12)")

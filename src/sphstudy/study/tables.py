@@ -27,7 +27,7 @@ def summary_row(path, reference=None):
         row["density_mean_final"] = float(ds["density_mean"].values[-1]) if done else np.nan
         if "steady_indicator_final" in a:   # recomputed: one definition for old files too
             row["steady_indicator_final"] = float(diagnostics.steady_rate(
-                ds["time"].values, ds["kinetic_energy"].values,
+                ds["t_sample"].values, ds["kinetic_energy"].values,
                 diagnostics.STEADY_WINDOW * a["t_end"]))
         if done and "u_vertical" in ds:    # from the profiles: files older than the ruler
             row.update(diagnostics.ruler_errors(ds, a["Re"]))
@@ -98,7 +98,7 @@ def series_rows(path):
                    "n_particles": np.nan if reference else a["n_particles"],
                    "cells": a["grid"] - 1 if reference else np.nan, "time": float(t)}
             for var in ("kinetic_energy", "density_mean", "density_rms", "steady_indicator"):
-                row[var] = (float(np.interp(t, ds["time"].values, ds[var].values))
+                row[var] = (float(np.interp(t, ds["t_sample"].values, ds[var].values))
                             if var in ds else np.nan)
             row["max_error"] = (float(np.max(np.abs(ds["ux"].values[k]
                                                     - ds["ux_exact"].values[k])))
