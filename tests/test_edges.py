@@ -288,3 +288,34 @@ def test_checkpoint_failure_and_thread_clamp_are_warned_and_the_run_goes_on(
     assert f"threads = {threads} is more than" in lines[0]
     assert "cannot write the checkpoint" in lines[1] and "No space left" in lines[1]
     assert not any(tmp_path.iterdir())
+
+
+def test_a_stop_swallowed_by_a_callback_from_c_is_asked_for_again(capsys, monkeypatch):
+    """A KeyboardInterrupt the run's handler raised inside a callback from C (llvmlite's,
+    while numba compiles: 1 in 30 random interrupts printed its 9-line "Exception ignored"
+    traceback) reaches sys.unraisablehook: the run's hook prints nothing and sets the stop
+    that timers.now raises in the loop. Any other unraisable exception is printed as
+    before, and the previous hook is back after the run."""
+    from types import SimpleNamespace
+
+    from sphstudy.runner import timers
+    seen = []
+    monkeypatch.setattr(sys, "unraisablehook", seen.append)
+    before = sys.unraisablehook
+    with simulate._Signals(checkpointing=False) as signals:
+        assert sys.unraisablehook == signals.unraisable
+        signals.received = 2
+        stop = KeyboardInterrupt("signal 2")
+        sys.unraisablehook(SimpleNamespace(exc_type=KeyboardInterrupt, exc_value=stop,
+                                           exc_traceback=None, err_msg=None, object=None))
+        assert timers.STOP.exception is stop
+        assert capsys.readouterr().err == ""
+        try:
+            raise ValueError("elsewhere")
+        except ValueError as err:
+            other = SimpleNamespace(exc_type=ValueError, exc_value=err,
+                                    exc_traceback=err.__traceback__, err_msg=None,
+                                    object=None)
+        sys.unraisablehook(other)
+        assert seen == [other]
+    assert sys.unraisablehook == before and timers.STOP.exception is None

@@ -171,22 +171,40 @@ class _Signals:
     signal in the loop is kept until the chunk ends: the checkpointer then writes the
     checkpoint and raises Interrupted; a second one stops as above. The previous handlers
     come back when the run ends (a run outside the main thread leaves signals alone: Python
-    allows no handler there)."""
+    allows no handler there).
+
+    A stop raised where Python cannot pass it on (a callback from C: llvmlite's object-cache
+    notice while numba compiles, a finalizer) is "ignored" and printed by
+    ``sys.unraisablehook`` (1 in 30 random interrupts, benchmarks/interrupt_trials.py): the
+    run's hook keeps it quiet and asks for the stop again, where it cannot be lost (the
+    checkpointer, or ``timers.STOP``)."""
 
     def __init__(self, checkpointing):
         self.checkpointing, self.in_loop, self.received = checkpointing, False, None
-        self.old = {}
+        self.old, self.old_hook = {}, None
 
     def __enter__(self):
         if threading.current_thread() is threading.main_thread():
             self.old = {s: signal.signal(s, self.handler) for s in (signal.SIGINT,
                                                                     signal.SIGTERM)}
+            self.old_hook, sys.unraisablehook = sys.unraisablehook, self.unraisable
         return self
 
     def __exit__(self, *exc):
         for s, h in self.old.items():
             signal.signal(s, h)
+        if self.old_hook is not None:
+            sys.unraisablehook = self.old_hook
         timers.STOP.exception = None
+
+    def unraisable(self, info):
+        """sys.unraisablehook while the run lasts: a stop of this run's handler that was
+        swallowed is asked for again, silently; anything else goes to the previous hook."""
+        if self.received is not None and isinstance(info.exc_value, KeyboardInterrupt):
+            if not self.checkpointing:          # (the checkpointer stops at the chunk's end)
+                timers.STOP.exception = info.exc_value
+            return
+        self.old_hook(info)
 
     def handler(self, signum, frame):
         first, self.received = self.received is None, signum
