@@ -5,7 +5,7 @@ FIGURES = {"fig04_couette_profiles": ("couette", None), "fig05_couette_density":
            "fig08_cavity_wcsph_ghia": ("cavity", "wcsph"),
            "fig09_cavity_isph_ghia": ("cavity", "isph"), "fig10_cavity_density": ("cavity", None),
            "fig11_cavity_cpu_time": ("cavity", None), "cavity_flow": ("cavity", None),
-           "cavity_steady": ("cavity", None)}
+           "cavity_steady": ("cavity", None), "cavity_divergence": ("cavity", None)}
 FIGURE_FILES = [f"{RESULTS}/figures/{name}.png" for name, (scene, method) in FIGURES.items()
                 if scene in config["sweep"]["scenes"]
                 and method in (None, *config["sweep"]["methods"])]

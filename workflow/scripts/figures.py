@@ -30,6 +30,7 @@ made = {
     "fig11_cavity_cpu_time": lambda: plots.cpu_time(cavity, "Lid-driven cavity"),
     "cavity_flow": lambda: plots.cavity_flow(cavity),
     "cavity_steady": lambda: plots.cavity_steady(cavity, *reference),
+    "cavity_divergence": lambda: plots.divergence(cavity, "Lid-driven cavity"),
 }
 for path in snakemake.output:
     name = os.path.splitext(os.path.basename(path))[0]

@@ -261,6 +261,29 @@ def kernel_sums(qpos, nq, start, idx, pos, weight, values, h):
 
 
 @numba.njit(cache=True, parallel=True)
+def divergence_sums(qpos, qvel, nq, start, idx, pos, vel, weight, h):
+    """The SPH velocity divergence at query points q that are particles of velocity qvel:
+    div_q = sum_j weight_j (u_j - u_q) . grad_q W_qj over the listed neighbours j, i.e.
+    -(1/rho_q) d rho_q/dt of the continuity equation (3.8) with weight = m / rho (the
+    difference form: zero for a uniform velocity, whatever the particle order)."""
+    out = np.zeros(nq)
+    for q in numba.prange(nq):
+        xq = qpos[q, 0]
+        yq = qpos[q, 1]
+        uq = qvel[q, 0]
+        vq = qvel[q, 1]
+        a = 0.0
+        for k in range(start[q], start[q + 1]):
+            j = idx[k]
+            dx = xq - pos[j, 0]
+            dy = yq - pos[j, 1]
+            f = weight[j] * grad_factor(math.sqrt(dx * dx + dy * dy), h)
+            a += f * ((vel[j, 0] - uq) * dx + (vel[j, 1] - vq) * dy)
+        out[q] = a
+    return out
+
+
+@numba.njit(cache=True, parallel=True)
 def concentration_gradient(lists, n, h, out):
     """grad C_a = sum_b (m_b/rho_b) grad_a W_ab over fluid and ghosts, from the full list
     (zero on a perfect, complete lattice); particle shifting moves particles down this

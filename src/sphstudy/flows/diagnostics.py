@@ -1,18 +1,44 @@
 """Measurements: node density (5.3), kinetic energy, profiles, Ghia errors, vortex centre."""
 import numpy as np
 
-from ..core.pairs import kernel_sums
+from ..core.pairs import divergence_sums, kernel_sums
 from ..core.cells import POINTS, neighbour_list
 
 
-def _sums(sim, qpts, weight, values):
-    """Kernel sums of the current particles (fluid + ghosts) at the query points."""
+def _neighbours(sim, qpts):
+    """The particles (fluid + ghosts) within 2h of each query point: (start, idx)."""
     pos_all = sim.lists.all.pos
     lo, hi = sim.lo, sim.hi
     r = 2.0 * sim.h
     start, idx, _ = neighbour_list(qpts, qpts.shape[0], pos_all, pos_all.shape[0],
                                    lo[0] - r, lo[1] - r, hi[0] + r, hi[1] + r, r, POINTS)
-    return kernel_sums(qpts, qpts.shape[0], start, idx, pos_all, weight, values, sim.h)
+    return start, idx
+
+
+def _sums(sim, qpts, weight, values):
+    """Kernel sums of the current particles (fluid + ghosts) at the query points."""
+    start, idx = _neighbours(sim, qpts)
+    return kernel_sums(qpts, qpts.shape[0], start, idx, sim.lists.all.pos, weight, values,
+                       sim.h)
+
+
+def velocity_divergence(sim):
+    """The SPH velocity divergence at every fluid particle, sum_b V_b (u_b - u_a) .
+    grad_a W_ab over fluid and ghosts (the ghosts with their kinematic velocity, as in
+    (3.8)), in U/L: how far the particle velocity is from incompressible, in the discrete
+    operator both methods use."""
+    everyone = sim.lists.all
+    n = sim.n
+    qpts = np.ascontiguousarray(everyone.pos[:n])
+    start, idx = _neighbours(sim, qpts)
+    return divergence_sums(qpts, np.ascontiguousarray(everyone.vk[:n]), n, start, idx,
+                           everyone.pos, everyone.vk, everyone.m / everyone.rho, sim.h)
+
+
+def divergence_stats(sim):
+    """RMS and max of |velocity_divergence| over the fluid, in U/L."""
+    d = velocity_divergence(sim)
+    return float(np.sqrt(np.mean(d * d))), float(np.max(np.abs(d)))
 
 
 def node_density(sim):

@@ -15,6 +15,10 @@ VARIABLES = {
     "density_mean": ("mean node density (5.3) / rho0", "1"),
     "density_rms": ("RMS of node density fluctuation (5.3) / rho0", "1"),
     "kinetic_energy": ("kinetic energy of the fluid", "rho0 U^2 L^2"),
+    "divergence_rms": ("RMS over the fluid particles of the SPH velocity divergence "
+                       "sum_b V_b (u_b - u_a) . grad_a W_ab (ghosts included, as in (3.8))",
+                       "U/L"),
+    "divergence_max": ("max over the fluid particles of |SPH velocity divergence|", "U/L"),
     "steady_indicator": ("relative change of kinetic energy per unit time", "U/L"),
     "poisson_iterations": ("Poisson solver iterations in the last step", "1"),
     "poisson_residual": ("Poisson solver final relative residual in the last step", "1"),

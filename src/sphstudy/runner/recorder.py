@@ -44,7 +44,8 @@ class Recorder:
         self.sim = sim
         self.steady_window = diagnostics.STEADY_WINDOW * sim.prm["t_end"]
         self.steady_since = None        # since when the indicator has been below stop_at_steady
-        self.series = {"t_sample": [], "density_mean": [], "density_rms": [], "kinetic_energy": []}
+        self.series = {"t_sample": [], "density_mean": [], "density_rms": [], "kinetic_energy": [],
+                       "divergence_rms": [], "divergence_max": []}
         self.extra = {}
         self.out_t, self.profiles, self.coords = [], [], {}
         # the particle state at each output time (parameter snapshots), else None
@@ -53,8 +54,10 @@ class Recorder:
     def __call__(self, sim, is_output):
         sim.refresh_ghosts()
         mean, rms = diagnostics.density_stats(sim)
+        div_rms, div_max = diagnostics.divergence_stats(sim)
         for k, v in (("t_sample", sim.t), ("density_mean", mean), ("density_rms", rms),
-                     ("kinetic_energy", diagnostics.kinetic_energy(sim))):
+                     ("kinetic_energy", diagnostics.kinetic_energy(sim)),
+                     ("divergence_rms", div_rms), ("divergence_max", div_max)):
             self.series[k].append(v)
         for k, v in sim.method.sample(sim).items():
             self.extra.setdefault(k, []).append(v)

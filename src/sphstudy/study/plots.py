@@ -81,6 +81,31 @@ def density_history(runs, title):
     return fig
 
 
+def divergence(runs, title):
+    """How incompressible each method is: the RMS over the particles of the SPH velocity
+    divergence (``diagnostics.velocity_divergence``) and, beside it, the node density RMS
+    (5.3), against time; one column per method, one line per N (and option set)."""
+    methods = _methods(runs)
+    fig, axes = plt.subplots(2, len(methods), figsize=(6 * len(methods), 7), squeeze=False,
+                             sharey="row")
+    for col, m in enumerate(methods):
+        for ds in sorted((d for d in runs if d.attrs["method"] == m),
+                         key=lambda d: (d.attrs["variant"], d.attrs["n_particles"])):
+            lab = f"N={ds.attrs['n_particles']}" + (
+                "" if ds.attrs["variant"] == "paper" else f", {ds.attrs['variant']}") + (
+                "" if ds.attrs["status"] == "completed" else " (diverged)")
+            t = ds["t_sample"].values[1:]                  # at rest at t = 0: no log point
+            axes[0, col].semilogy(t, ds["divergence_rms"].values[1:], label=lab)
+            axes[1, col].semilogy(t, ds["density_rms"].values[1:], label=lab)
+        axes[0, col].set_title(f"({'abcdefgh'[col]}) {title}: {m.upper()}")
+        axes[0, col].set_ylabel("RMS of SPH div u over the particles / (U/L)")
+        axes[1, col].set_ylabel("node density RMS (5.3) / rho0")
+        axes[1, col].set_xlabel(T), axes[0, col].legend(fontsize=7)
+        axes[1, col].legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
 def cpu_time(runs, title):
     """Figs. 6 and 11: CPU time to t_end against N for both methods (the title gives
     t_end; the ISPH legend entry its Poisson solver)."""

@@ -1,0 +1,87 @@
+"""The velocity divergence every run records (``divergence_rms``, ``divergence_max``): the
+fast sum against a brute-force one over all pairs, and its exact values for linear fields on
+the lattice."""
+import numpy as np
+import pytest
+
+from sphstudy.core.kernel import SIGMA
+from sphstudy.flows.diagnostics import divergence_stats, velocity_divergence
+from sphstudy.runner.loop import Simulation
+from sphstudy.runner.params import resolve
+
+
+def _sim(n=400, method="wcsph", scene="cavity"):
+    sc, side, prm = resolve(scene, method, n, {})
+    return Simulation(sc, method, side, prm)
+
+
+def _brute_force(sim):
+    """sum_b V_b (u_b - u_a) . grad_a W_ab over every particle b (fluid and ghosts), the
+    quintic kernel's gradient written out (2.5), no neighbour list."""
+    every = sim.lists.all
+    pos, vel, vol = every.pos, every.vk, every.m / every.rho
+    r = pos[:sim.n, None, :] - pos[None, :, :]
+    q = np.sqrt(np.sum(r * r, axis=2)) / sim.h
+    f = np.where(q < 2, -5 * SIGMA / sim.h ** 4 * np.clip(1 - q / 2, 0, None) ** 3, 0.0)
+    du = vel[None, :, :] - vel[:sim.n, None, :]
+    return np.sum(vol[None, :] * f * np.sum(du * r, axis=2), axis=1)
+
+
+def _set_velocity(sim, u):
+    sim.fluid.vel[:] = u(sim.fluid.pos)
+    sim.refresh_ghosts()
+
+
+def test_fast_divergence_is_the_brute_force_sum():
+    sim = _sim()
+    rng = np.random.default_rng(4)
+    pos = sim.fluid.pos + rng.uniform(-0.2, 0.2, sim.fluid.pos.shape) * sim.dx
+    sim.load_state(pos, rng.normal(size=pos.shape), rng.uniform(0.9, 1.1, sim.n))
+    sim.refresh_ghosts()
+    fast, slow = velocity_divergence(sim), _brute_force(sim)
+    assert np.allclose(fast, slow, rtol=0, atol=1e-12 * np.abs(slow).max())
+    rms, top = divergence_stats(sim)
+    assert rms == pytest.approx(np.sqrt(np.mean(slow ** 2)), rel=1e-12)
+    assert top == pytest.approx(np.abs(slow).max(), rel=1e-12)
+
+
+@pytest.mark.parametrize("field,expected", [
+    (lambda p: np.zeros_like(p), 0.0),                               # at rest
+    (lambda p: np.column_stack([p[:, 0], -p[:, 1]]), 0.0),           # a straining flow
+    (lambda p: np.column_stack([-p[:, 1], p[:, 0]]), 0.0),           # a rotation
+    (lambda p: np.column_stack([p[:, 0], p[:, 1]]), 2.0),            # an expansion
+])
+def test_divergence_of_linear_fields_in_the_interior(field, expected):
+    """Away from the walls (beyond the kernel's reach 2h) the lattice is complete and
+    symmetric: a divergence-free linear field has SPH divergence 0 to round-off, and the
+    expansion (x, y) has -sum_b V_b F(r_ab) r_ab^2 over the lattice's offsets, 2 to the
+    lattice sum's consistency (computed here from the offsets: 1.9984 at h = 2 dx)."""
+    sim = _sim(1600)
+    _set_velocity(sim, field)
+    d = velocity_divergence(sim)
+    x, y = sim.fluid.pos[:, 0], sim.fluid.pos[:, 1]
+    inner = (np.minimum.reduce([x, y, 1 - x, 1 - y]) > 2 * sim.h + sim.dx)
+    assert inner.sum() > 400
+    k = np.arange(-8, 9) * sim.dx
+    r2 = (k[:, None] ** 2 + k[None, :] ** 2).ravel()
+    q = np.sqrt(r2) / sim.h
+    f = np.where(q < 2, -5 * SIGMA / sim.h ** 4 * np.clip(1 - q / 2, 0, None) ** 3, 0.0)
+    lattice = -np.sum(sim.dx ** 2 * f * r2)                    # V_b = m / rho0 = dx^2
+    assert abs(lattice - 2.0) < 2e-3
+    exact = expected * lattice / 2.0
+    assert np.abs(d[inner] - exact).max() < 1e-12
+    if expected == 0 and field(np.ones((1, 2))).any():
+        assert np.abs(d[~inner]).max() > 1e-3      # the walls' images do not follow the field
+
+
+def test_every_run_file_records_the_divergence():
+    import sphstudy
+    for method in ("wcsph", "isph"):
+        ds = sphstudy.run("cavity", method, 100, t_end=0.2, n_samples=4, threads=1)
+        for name in ("divergence_rms", "divergence_max"):
+            var = ds[name]
+            assert var.dims == ("t_sample",) and var.attrs["units"] == "1"
+            assert var.attrs["long_name"].endswith("in units of U/L")
+        assert ds["divergence_rms"].values[0] == 0.0                  # at rest
+        assert (ds["divergence_max"].values >= ds["divergence_rms"].values).all()
+        assert ds["divergence_rms"].values[-1] > 0
