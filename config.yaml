@@ -76,6 +76,10 @@ campaigns:                  # studies beyond the paper; list values are swept (o
     base: {scene: cavity, method: isph}   # the paper leaves open (paper mode: min p = 0);
     grids:                  # p_b = 0 is the study's run
       - {n: [1600, 3600], background_pressure: [0, 0.03, 0.1, 0.3, 1]}
+  hdx:                      # `snakemake --cores 2 hdx`: h / dx, which the paper does not state
+    base: {n: 1600}         # (h = 2 dx, the study's, reuses its runs)
+    grids:
+      - {scene: [couette, cavity], method: [wcsph, isph], h_factor: [1.3, 1.5, 2.0, 2.5]}
 resources:                  # per run, for cluster executors (workflow/profiles/slurm)
   runtime_min: 240
   mem_mb: 2000

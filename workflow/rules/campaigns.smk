@@ -1,14 +1,15 @@
 # Studies beyond the paper (config `campaigns:`): one run file per point of each campaign,
 # a table and a figure per campaign. Targets: stability, time_vs_error, variants,
-# convergence, poiseuille (e.g. `snakemake --cores 2 stability`).
+# convergence, poiseuille, gauge, hdx (e.g. `snakemake --cores 2 stability`).
 from sphstudy.study.campaigns import set_args
 
 TABLES = {"stability": "stability.csv", "time_vs_error": "benchmarks/time_vs_error.csv",
           "variants": "variants.csv", "convergence": "convergence.csv",
-          "poiseuille": "poiseuille.csv", "gauge": "gauge.csv"}
+          "poiseuille": "poiseuille.csv", "gauge": "gauge.csv", "hdx": "hdx.csv"}
 CAMPAIGN_FIGURES = {"stability": "stability_map", "time_vs_error": "time_vs_error",
                     "variants": "variants_ghia", "convergence": "convergence",
-                    "poiseuille": "poiseuille_convergence", "gauge": "pressure_gauge"}
+                    "poiseuille": "poiseuille_convergence", "gauge": "pressure_gauge",
+                    "hdx": "smoothing_length"}
 
 PEER = f"{RESULTS}/benchmarks/peer.csv"
 

@@ -99,6 +99,7 @@ properties:
       convergence: {$ref: "#/$defs/campaign"}
       poiseuille: {$ref: "#/$defs/campaign"}
       gauge: {$ref: "#/$defs/campaign"}
+      hdx: {$ref: "#/$defs/campaign"}
   reference:                # the finite-difference cavity reference (sphstudy reference)
     type: object
     additionalProperties: false

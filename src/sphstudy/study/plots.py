@@ -515,6 +515,48 @@ def pressure_gauge(df, runs):
     return fig
 
 
+def smoothing_length(df, runs):
+    """The choice of h / dx, which the paper does not state: against it, (a) the Couette
+    node density RMS (5.3) and max deviation (6.7) at t_end, (b) the cavity's centreline
+    rms against the spectral solution (Ghia's at another Re) and its node density RMS,
+    both methods."""
+    fig, (ac, ak) = plt.subplots(1, 2, figsize=(12, 4.8))
+    styles = {"wcsph": ("C0", "o"), "isph": ("C1", "s")}
+    for method, (colour, marker) in styles.items():
+        for scene, ax in (("couette", ac), ("cavity", ak)):
+            d = df[(df.scene == scene) & (df.method == method)].sort_values("h_factor")
+            if d.empty:
+                continue
+            ok = d[~d.diverged]
+            if scene == "couette":
+                ax.semilogy(ok.h_factor, ok.max_error, "-" + marker, color=colour,
+                            label=f"{method.upper()} max deviation (6.7) / U")
+            else:
+                ruler = _ruler(ok)
+                for c, ls in (("u", "-"), ("v", ":")):
+                    ax.semilogy(ok.h_factor, ok[f"{ruler}_{c}_rms"], ls + marker,
+                                color=colour, mfc=colour if c == "u" else "none",
+                                label=f"{method.upper()} {c} rms against {RULERS[ruler]} / U")
+            ax.semilogy(ok.h_factor, ok.density_rms_final, "--", marker=marker,
+                        color=colour, alpha=0.6, label=f"{method.upper()} node density RMS")
+            for h in d[d.diverged].h_factor:
+                ax.axvline(h, color=colour, lw=0.8, ls=":")
+    n = int(df.n_particles.iloc[0]) if len(df) else 0
+    ac.set_title(f"(a) Couette, N = {n}, t = {_end(df, 'couette')}")
+    ak.set_title(f"(b) lid-driven cavity, N = {n}, t = {_end(df, 'cavity')}")
+    for ax in (ac, ak):
+        ax.set_xlabel("h / dx"), ax.legend(fontsize=7)
+        ax.set_ylabel("error / U; node density RMS (5.3) / rho0")
+    fig.tight_layout()
+    return fig
+
+
+def _end(df, scene):
+    ends = df[df.scene == scene].t_reached
+    return f"{ends.max():g}" if len(ends) else "?"
+
+
 CAMPAIGN_PLOTS = {"stability": stability_map, "time_vs_error": time_vs_error,
                   "variants": variants_ghia, "convergence": convergence,
-                  "poiseuille": convergence, "gauge": pressure_gauge}
+                  "poiseuille": convergence, "gauge": pressure_gauge,
+                  "hdx": smoothing_length}
