@@ -65,7 +65,8 @@ def parser():
                    help="print the time step and step count the run would take, and stop")
     r.add_argument("--t-end", dest="t_end", help="end time (scene default)")
     r.add_argument("--dt", help="fixed time step (default: dt_mode)")
-    r.add_argument("--threads", help="numba threads (default or 0: all cores)")
+    r.add_argument("--threads", help="numba threads (default 1; 0: all cores); results are "
+                                     "bitwise the same on any number")
     r.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="any parameter (sphstudy params lists them)")
     r.add_argument("--quiet", action="store_true", help="no progress bar")

@@ -63,7 +63,10 @@ PARAMETERS = {
     "snapshots": (False, "store the particle state (x, y, u, v, rho, p) at every output time "
                          "as x_out ... p_out (t_out, particle), for animations and "
                          "sphstudy export"),
-    "threads": (0, "numba threads (0: all cores)"),
+    # one by default: a second thread buys little on an idle machine and costs more than it
+    # gives when another process holds a core (docs/output.md, Threads)
+    "threads": (1, "numba threads (0: all cores); results are bitwise the same on any "
+                   "number"),
     "variant": ("paper", "name of the option set (a label in the output, no physics)"),
 }
 DEFAULTS = {key: default for key, (default, _) in PARAMETERS.items()}
