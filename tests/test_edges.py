@@ -103,6 +103,8 @@ def test_refused_before_any_work(tmp_path, fake_run, args, name):
 
 @pytest.mark.parametrize("args,name", [(["--t-end", "1e300"], "t_end = 1e+300 takes"),
                                        (["--re", "1e-300"], "steps of dt"),
+                                       # a subnormal Re: nu = inf, dt = 0 (ZeroDivisionError)
+                                       (["--re", "2.2250738585e-313"], "inf steps of dt = 0"),
                                        (["--re", "nan"], "Re must be")])
 def test_reference_bounds_before_any_work(tmp_path, args, name):
     """`sphstudy reference --t-end 1e300` printed NumPy's 'Maximum allowed size exceeded'."""

@@ -49,9 +49,10 @@ def check_run(m, re, t_end, sample_dt=0.5, out_every=5.0):
         raise ValueError(f"Re must be a finite number > 0, got {re}")
     if not all(0 < v < math.inf for v in (t_end, sample_dt, out_every)):
         raise ValueError("t_end, sample_dt and out_every must be finite numbers > 0")
-    dt = time_step(1.0 / m, 1.0 / re)
-    if t_end / dt > MAX_STEPS or t_end / sample_dt > MAX_SAMPLES:
-        raise ValueError(f"t_end = {t_end:g} takes {t_end / dt:.2g} steps of dt = {dt:.3g} "
+    dt = time_step(1.0 / m, 1.0 / re)       # 0.0 for a subnormal Re (nu overflows)
+    steps = t_end / dt if dt > 0 else math.inf
+    if steps > MAX_STEPS or t_end / sample_dt > MAX_SAMPLES:
+        raise ValueError(f"t_end = {t_end:g} takes {steps:.2g} steps of dt = {dt:.3g} "
                          f"and {t_end / sample_dt:.2g} samples (at most {MAX_STEPS:.0e} and "
                          f"{MAX_SAMPLES:.0e})")
 
