@@ -321,3 +321,33 @@ def test_a_stop_swallowed_by_a_callback_from_c_is_asked_for_again(capsys, monkey
         sys.unraisablehook(other)
         assert seen == [other]
     assert sys.unraisablehook == before and timers.STOP.exception is None
+
+
+def test_compiling_is_left_out_of_the_run_times(monkeypatch):
+    """numba's compiling (a first run of new code: 30 to 90 s in its first step) is not the
+    method's cost: a run's cpu_time_s and loop phase times leave it out, compile_cpu_s
+    records it. Here each step call 'compiles' for 1 s of CPU (a numba:compile event
+    around a busy loop), and the run itself takes well under a second."""
+    import time
+
+    from numba.core import event
+
+    from sphstudy.methods import METHODS
+    from sphstudy.runner import timers
+    cls = type(METHODS["wcsph"])
+    real = cls.advance
+
+    def advance(self, sim, n_steps, dt):
+        with event.trigger_event("numba:compile"):
+            t = time.process_time()
+            while time.process_time() - t < 1.0:
+                pass
+        return real(self, sim, n_steps, dt)
+
+    monkeypatch.setattr(cls, "advance", advance)
+    ds = simulate.run("cavity", "wcsph", 100, t_end=0.05, n_samples=2, threads=1)
+    a = ds.attrs
+    calls = len(ds["t_sample"]) - 1
+    assert calls == 2 and a["compile_cpu_s"] >= 1.0 * calls - 1e-3
+    assert a["cpu_time_s"] < 1.0
+    assert sum(a[k] for k in timers.NAMES if k in a) < 1.0

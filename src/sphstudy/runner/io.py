@@ -54,9 +54,10 @@ REFERENCES = (
 def annotate(ds, title):
     """The Dataset as CF-1.8 asks (``compliance-checker --test=cf:1.8``; docs/output.md):
     long_name and units on every variable of VARIABLES (units "1", the scale in the
-    long_name), 32-bit integers, no _FillValue on coordinates, attribute names of letters,
-    digits and _; and the global attributes Conventions, title, history, source,
-    references, date_created and comment."""
+    long_name), 32-bit integers, no _FillValue on coordinates; and the global attributes
+    Conventions, title, history, source, references, date_created and comment. (Attribute
+    names of letters, digits and _ are the writers' part: tests/test_output.py checks
+    them, as it checks the rest.)"""
     for name in list(ds.variables):
         if name in VARIABLES:
             long_name, scale = VARIABLES[name]
@@ -67,10 +68,6 @@ def annotate(ds, title):
             ds[name].encoding["dtype"] = "int32"
         if name in ds.coords:
             ds[name].encoding["_FillValue"] = None
-    bad = [key for key in ds.attrs if not key.replace("_", "").isalnum()
-           or not key[0].isalpha()]
-    if bad:
-        raise ValueError(f"attribute names must be letters, digits and _: {bad}")
     from ..provenance import __version__, source_digest
     created = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
     ds.attrs.update(

@@ -301,10 +301,11 @@ def integrate(sim, t_end, t_out, n_samples, on_sample, progress=None, resumed=Fa
             continue
         k = steps_between(sim.t, t_next, dt_max)
         dt = (t_next - sim.t) / k
-        t0, c0 = time.perf_counter(), time.process_time()
+        t0, c0, k0 = time.perf_counter(), time.process_time(), timers.COMPILE.cpu
         status, done = sim.method.advance(sim, k, dt)
         sim.loop_wall += time.perf_counter() - t0
-        sim.loop_cpu += time.process_time() - c0
+        # not numba's compiling, which the first call of new code does (timers.COMPILE)
+        sim.loop_cpu += time.process_time() - c0 - (timers.COMPILE.cpu - k0)
         sim.steps += done
         sim.t = t_next if done == k else sim.t + done * dt
         if progress is not None:

@@ -66,7 +66,7 @@ def run(scene="couette", method="wcsph", n=1600, progress=False, checkpoint=None
 
 def _run(sc, method, side, prm, progress, checkpoint, checkpoint_every, signals):
     """``run`` once its parameters are resolved, under its signal handlers."""
-    cpu0, wall0 = time.process_time(), time.perf_counter()
+    cpu0, wall0, compile0 = time.process_time(), time.perf_counter(), timers.COMPILE.cpu
     if progress and _cold_cache(method):
         print(f"sphstudy: compiling the {method} step loops (the first run of this code: "
               "about a minute; cached after)", file=sys.stderr)
@@ -78,15 +78,19 @@ def _run(sc, method, side, prm, progress, checkpoint, checkpoint_every, signals)
     key = repr((sc.name, method, side, sorted(kv for kv in prm.items() if kv[0] != "threads")))
     blob = None if checkpoint is None else ckpt.load(checkpoint, key)
     resumed = blob is not None
-    before = {"cpu_time_s": 0.0, "wall_time_s": 0.0}    # spent before the checkpoint
-    if resumed:
+    before = {"cpu_time_s": 0.0, "wall_time_s": 0.0, "compile_cpu_s": 0.0}  # before the
+    if resumed:                                                                 # checkpoint
         ckpt.restore(blob, sim, rec)
-        before = blob["spent"]
+        before = {"compile_cpu_s": 0.0, **blob["spent"]}
 
     def spent():
-        """The run's CPU and wall seconds so far, those before its checkpoint included."""
-        return {"cpu_time_s": before["cpu_time_s"] + time.process_time() - cpu0,
-                "wall_time_s": before["wall_time_s"] + time.perf_counter() - wall0}
+        """The run's CPU and wall seconds so far, those before its checkpoint included;
+        the CPU seconds without numba's compiling (``timers.COMPILE``), which is
+        ``compile_cpu_s`` (the wall seconds include it)."""
+        compiling = timers.COMPILE.cpu - compile0
+        return {"cpu_time_s": before["cpu_time_s"] + time.process_time() - cpu0 - compiling,
+                "wall_time_s": before["wall_time_s"] + time.perf_counter() - wall0,
+                "compile_cpu_s": before["compile_cpu_s"] + compiling}
 
     on_chunk = _checkpointer(checkpoint, checkpoint_every, sim, rec, key, spent, signals)
     bar = _Progress(prm["t_end"]) if progress else None

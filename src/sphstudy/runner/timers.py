@@ -14,6 +14,7 @@ import time
 
 import numba
 import numpy as np
+from numba.core import event
 
 from .. import numba_cache  # noqa: F401  (before any compiled function: see numba_cache)
 
@@ -28,6 +29,30 @@ class _Stop:
 
 
 STOP = _Stop()
+
+
+class _CompileClock(event.Listener):
+    """The CPU seconds this process has spent in numba compiling (the outermost
+    "numba:compile" events: a cache miss; loading from the cache is not one). A first run
+    of new code compiles for 30 to 90 s inside its first step; the run's times leave that
+    out (``COMPILE.cpu`` read before and after) and record it as ``compile_cpu_s``."""
+
+    def __init__(self):
+        self.cpu, self._depth, self._t0 = 0.0, 0, 0.0
+
+    def on_start(self, ev):
+        if self._depth == 0:
+            self._t0 = time.process_time()
+        self._depth += 1
+
+    def on_end(self, ev):
+        self._depth -= 1
+        if self._depth == 0:
+            self.cpu += time.process_time() - self._t0
+
+
+COMPILE = _CompileClock()
+event.register("numba:compile", COMPILE)
 
 
 def now():

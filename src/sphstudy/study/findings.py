@@ -28,7 +28,7 @@ import pandas as pd
 # The tables the document may quote: key in the template -> path under the results folder
 TABLES = {"summary": "summary.csv", "series": "series.csv", "lattice": "lattice.csv",
           "variants": "variants.csv", "gauge": "gauge.csv", "convergence": "convergence.csv",
-          "poiseuille": "poiseuille.csv", "stability": "stability.csv",
+          "poiseuille": "poiseuille.csv", "stability": "stability.csv", "hdx": "hdx.csv",
           "time_vs_error": "benchmarks/time_vs_error.csv", "peer": "benchmarks/peer.csv",
           "poisson_solvers": "benchmarks/poisson_solvers.csv",
           "throughput": "benchmarks/throughput.csv", "study_time": "benchmarks/study_time.csv"}

@@ -125,7 +125,7 @@ def cpu_time(runs, title):
     return fig
 
 
-def _reference_points(au, av, re):
+def reference_points(au, av, re):
     """Ghia et al.'s centreline points at Re, and at Re = 1000 the spectral solution's, on
     the axis of u(y) and that of v(x) (either None: not drawn)."""
     for ax, table in ((au, "u"), (av, "v")):
@@ -153,7 +153,7 @@ def cavity_ghia(runs, method):
         av.plot(ds["x_line"], ds["v_horizontal"].values[-1],
                 label=f"N={ds.attrs['n_particles']}")
     if re is not None and tabulated(re):
-        _reference_points(au, av, re)
+        reference_points(au, av, re)
     au.set_xlabel("u(x = 0.5) / U"), au.set_ylabel(Y), au.legend()
     av.set_xlabel(X), av.set_ylabel("v(y = 0.5) / U"), av.legend()
     t = runs[0].attrs["t_end"] if runs else 0
@@ -416,7 +416,7 @@ def variants_ghia(df, runs, peer=None):
         label = f"{ds.attrs['method'].upper()} {ds.attrs.get('variant', 'paper')}"
         au.plot(ds["u_vertical"].values[-1], ds["y_line"], label=label)
         av.plot(ds["x_line"], ds["v_horizontal"].values[-1], label=label)
-    _reference_points(au, av, 1000)
+    reference_points(au, av, 1000)
     n = cav["n_particles"].max() if len(cav) else 0
     au.set_title(f"cavity Re = 1000, N = {n}, t = 55")
     au.set_xlabel("u(x = 0.5) / U"), au.set_ylabel(Y)

@@ -6,10 +6,10 @@ snapshot at the output time nearest ``--time``. A reference file (``sphstudy ref
 has no particles: its figure has the profiles and the time series."""
 import numpy as np
 
-from ..study.plots import T, X, Y, _reference_points
+from ..study.plots import T, X, Y, reference_points
 from ..flows.reference import tabulated
 
-# --field: name -> (label, values of a Dataset's particle variables, by their suffix)
+# --field: name -> (colour bar label, the values from a getter of particle variables)
 FIELDS = {
     "speed": ("|u| / U", lambda get: np.hypot(get("u"), get("v"))),
     "u": ("u / U", lambda get: get("u")),
@@ -89,7 +89,7 @@ def _centreline(ax, ds, name):
         ax.set_xlabel(X), ax.set_ylabel("v(y = 0.5) / U")
     re = ds.attrs.get("Re")
     if re is not None and tabulated(re):
-        _reference_points(*((ax, None) if name == "u_vertical" else (None, ax)), re)
+        reference_points(*((ax, None) if name == "u_vertical" else (None, ax)), re)
     ax.set_title(f"centreline, t = {ds['t_out'].values[-1]:g}")
     ax.legend(fontsize=7)
 
