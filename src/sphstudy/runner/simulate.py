@@ -78,10 +78,11 @@ def _run(sc, method, side, prm, progress, checkpoint, checkpoint_every, signals)
     key = repr((sc.name, method, side, sorted(kv for kv in prm.items() if kv[0] != "threads")))
     blob = None if checkpoint is None else ckpt.load(checkpoint, key)
     resumed = blob is not None
-    before = {"cpu_time_s": 0.0, "wall_time_s": 0.0, "compile_cpu_s": 0.0}  # before the
-    if resumed:                                                                 # checkpoint
+    # the times spent before the checkpoint (a checkpoint of other code is set aside)
+    before = {"cpu_time_s": 0.0, "wall_time_s": 0.0, "compile_cpu_s": 0.0}
+    if resumed:
         ckpt.restore(blob, sim, rec)
-        before = {"compile_cpu_s": 0.0, **blob["spent"]}
+        before = blob["spent"]
 
     def spent():
         """The run's CPU and wall seconds so far, those before its checkpoint included;
