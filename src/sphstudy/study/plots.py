@@ -62,48 +62,45 @@ def couette_profiles(runs):
     return fig
 
 
+def _histories(runs, title, rows, log=False):
+    """Time series of the runs, one column per method (WCSPH (a), ISPH (b), as in the
+    paper), one row per (variable, y label) of ``rows``, one line per run; with ``log`` on
+    a log axis, from the first sample after t = 0 (at rest there: no log point)."""
+    methods = _methods(runs)
+    fig, axes = plt.subplots(len(rows), len(methods), figsize=(6 * len(methods),
+                                                               3.5 * len(rows)), squeeze=False)
+    first = 1 if log else 0
+    for col, m in enumerate(methods):
+        for ds in (d for d in runs if d.attrs["method"] == m):
+            lab = f"N={ds.attrs['n_particles']}" + (
+                "" if ds.attrs["variant"] == "paper"
+                else f", {ds.attrs['variant']}") + (
+                "" if ds.attrs["status"] == "completed" else " (diverged)")
+            t = ds["t_sample"].values[first:]
+            for ax, (name, _) in zip(axes[:, col], rows):
+                (ax.semilogy if log else ax.plot)(t, ds[name].values[first:], label=lab)
+        axes[0, col].set_title(f"({'abcdefgh'[col]}) {title}: {m.upper()}")
+        for ax, (_, ylabel) in zip(axes[:, col], rows):
+            ax.set_ylabel(ylabel), ax.legend()
+        axes[-1, col].set_xlabel(T)
+    fig.tight_layout()
+    return fig
+
+
 def density_history(runs, title):
     """Figs. 5 and 10: mean node density and its RMS (5.3) against time, one column per
     method, WCSPH (a) and ISPH (b) as in the paper."""
-    methods = _methods(runs)
-    fig, axes = plt.subplots(2, len(methods), figsize=(6 * len(methods), 7), squeeze=False)
-    for col, m in enumerate(methods):
-        for ds in (d for d in runs if d.attrs["method"] == m):
-            lab = f"N={ds.attrs['n_particles']}" + ("" if ds.attrs["status"] == "completed"
-                                                    else " (diverged)")
-            axes[0, col].plot(ds["t_sample"], ds["density_mean"], label=lab)
-            axes[1, col].plot(ds["t_sample"], ds["density_rms"], label=lab)
-        axes[0, col].set_title(f"({'abcdefgh'[col]}) {title}: {m.upper()}")
-        axes[0, col].set_ylabel("node density mean <rho> / rho0")
-        axes[1, col].set_ylabel("node density RMS (5.3) / rho0")
-        axes[1, col].set_xlabel(T), axes[0, col].legend(), axes[1, col].legend()
-    fig.tight_layout()
-    return fig
+    return _histories(runs, title, [("density_mean", "node density mean <rho> / rho0"),
+                                    ("density_rms", "node density RMS (5.3) / rho0")])
 
 
 def divergence(runs, title):
     """How incompressible each method is: the RMS over the particles of the SPH velocity
     divergence (``diagnostics.velocity_divergence``) and, beside it, the node density RMS
     (5.3), against time; one column per method, one line per N (and option set)."""
-    methods = _methods(runs)
-    fig, axes = plt.subplots(2, len(methods), figsize=(6 * len(methods), 7), squeeze=False,
-                             sharey="row")
-    for col, m in enumerate(methods):
-        for ds in sorted((d for d in runs if d.attrs["method"] == m),
-                         key=lambda d: (d.attrs["variant"], d.attrs["n_particles"])):
-            lab = f"N={ds.attrs['n_particles']}" + (
-                "" if ds.attrs["variant"] == "paper" else f", {ds.attrs['variant']}") + (
-                "" if ds.attrs["status"] == "completed" else " (diverged)")
-            t = ds["t_sample"].values[1:]                  # at rest at t = 0: no log point
-            axes[0, col].semilogy(t, ds["divergence_rms"].values[1:], label=lab)
-            axes[1, col].semilogy(t, ds["density_rms"].values[1:], label=lab)
-        axes[0, col].set_title(f"({'abcdefgh'[col]}) {title}: {m.upper()}")
-        axes[0, col].set_ylabel("RMS of SPH div u over the particles / (U/L)")
-        axes[1, col].set_ylabel("node density RMS (5.3) / rho0")
-        axes[1, col].set_xlabel(T), axes[0, col].legend(fontsize=7)
-        axes[1, col].legend(fontsize=7)
-    fig.tight_layout()
-    return fig
+    return _histories(runs, title,
+                      [("divergence_rms", "RMS of SPH div u over the particles / (U/L)"),
+                       ("density_rms", "node density RMS (5.3) / rho0")], log=True)
 
 
 def cpu_time(runs, title):
