@@ -145,10 +145,14 @@ def test_view_writes_the_figure_of_a_run(files, tmp_path):
         assert r.returncode == 0, r.stderr
         height, width, _ = matplotlib.image.imread(png).shape
         assert width > 2 * height > 500          # a row of panels
-    from sphstudy.tools.view import particles, snapshot_time
+    from sphstudy.tools.view import shown
     with xr.open_dataset(files["cavity"]) as ds:
-        assert snapshot_time(ds, 0.4) == 0.5 and snapshot_time(ds, None) is None
-        assert np.array_equal(particles(ds, 0.4)("x"), ds["x_out"].values[0])
+        t, state, at_end = shown(ds, 0.4)
+        assert t == 0.5 and not at_end
+        assert np.array_equal(state["x"], ds["x_out"].values[0])
+        t, state, at_end = shown(ds, None)
+        assert t == ds.attrs["t_reached"] and at_end
+        assert np.array_equal(state["x"], ds["x"].values)
 
 
 def test_export_writes_vtk_files_meshio_reads_back(files, tmp_path):

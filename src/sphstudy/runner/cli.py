@@ -136,8 +136,9 @@ def _warn(message):
     print(f"sphstudy: warning: {_one_line(message)}", file=sys.stderr)
 
 
-def _check_out(path):
-    """0, or --out's reason as one line and exit status 2: checked before any work."""
+def _check_out(path, replace, how="--force replaces it"):
+    """0, or --out's reason as one line and exit status 2: checked before any work. An
+    existing file is refused unless ``replace`` (the line says ``how`` it would be)."""
     from .io import check_writable
     if not str(path).endswith(".nc"):
         return _fail(f"--out must name a netCDF file, FILE.nc; got {path!r}")
@@ -145,6 +146,8 @@ def _check_out(path):
         check_writable(path)
     except OSError as err:
         return _fail(f"--out: {err}")
+    if os.path.exists(path) and not replace:
+        return _fail(f"--out {path} exists: {how}")
     return 0
 
 
@@ -175,10 +178,8 @@ def reference(args):
         check_run(args.cells, args.re, args.t_end)      # before any work
     except ValueError as err:
         return _fail(err)
-    if status := _check_out(args.out):
+    if status := _check_out(args.out, args.force):
         return status
-    if os.path.exists(args.out) and not args.force:
-        return _fail(f"--out {args.out} exists: --force replaces it")
     ds = solve(args.cells, args.re, args.t_end)
     if status := _write(ds, args.out):
         return status
@@ -266,14 +267,17 @@ def export(args):
     except ImportError:
         return _fail("export needs meshio: pip install 'sphstudy[vtk]' (or pip install meshio)")
     from ..tools.export import vtk
+    from ..tools.states import NoParticles
     if os.path.exists(args.vtk) and not os.path.isdir(args.vtk):
         return _fail(f"--vtk {args.vtk} is a file, not a folder")
     try:
         ds = _open_run(args.file)
         stem = os.path.splitext(os.path.basename(args.file))[0]
         paths = vtk(ds, args.vtk, stem)
+    except NoParticles as err:
+        return _fail(f"{args.file}: {err}")
     except ValueError as err:
-        return _fail(f"{args.file}: {err}" if "no particles" in str(err) else err)
+        return _fail(err)
     except OSError as err:
         return _fail(f"--vtk: cannot write in {args.vtk} ({err.strerror or err})",
                      EXIT["failed"])
@@ -363,11 +367,9 @@ def _main(argv):
         resolve(args.scene, args.method, args.n, params)   # fail fast, before any work
     except ValueError as err:
         return _fail(err)
-    if status := _check_out(args.out):
+    if status := _check_out(args.out, args.force or args.resume, "--force replaces it "
+                            "(--resume continues its run from a checkpoint, or redoes it)"):
         return status
-    if os.path.exists(args.out) and not (args.force or args.resume):
-        return _fail(f"--out {args.out} exists: --force replaces it (--resume continues "
-                     "its run from a checkpoint, or redoes it)")
     from . import checkpoint
     from .io import Busy, check_writable, lock
     ckpt = checkpoint.path_for(args.out)

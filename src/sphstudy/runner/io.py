@@ -38,9 +38,11 @@ VARIABLES = {
     "rho": ("particle density / rho0 at the end", "1"),
     "p": ("particle pressure at the end", "rho0 U^2"),
 }
-# the particle state at each output time, with parameter snapshots = true
+# the particle variables of a run file: the state at the end, and with parameter
+# snapshots = true the state at each output time as <name>_out (t_out, particle)
+PARTICLE = ("x", "y", "u", "v", "rho", "p")
 SNAPSHOT = {f"{name}_out": (VARIABLES[name][0].replace("at the end", "at the output time"),
-                            VARIABLES[name][1]) for name in ("x", "y", "u", "v", "rho", "p")}
+                            VARIABLES[name][1]) for name in PARTICLE}
 VARIABLES.update(SNAPSHOT)
 
 CONVENTIONS = "CF-1.8"

@@ -11,22 +11,7 @@ from xml.sax.saxutils import quoteattr
 import numpy as np
 
 from ..runner.io import atomic
-
-
-class NoParticles(ValueError):
-    """The file holds no particles (a reference file, or not a run file)."""
-
-
-def states(ds):
-    """(time, {name: values}) of every particle state the file holds, in time order."""
-    names = ("x", "y", "u", "v", "rho", "p")
-    if not all(name in ds for name in names):
-        raise NoParticles("the file holds no particles (x, y, u, v, rho, p): a run file of "
-                          "sphstudy run is needed")
-    if "x_out" in ds:
-        return [(float(t), {n: ds[f"{n}_out"].values[k] for n in names})
-                for k, t in enumerate(ds["t_out"].values)]
-    return [(float(ds.attrs.get("t_reached", 0.0)), {n: ds[n].values for n in names})]
+from .states import states
 
 
 def vtk(ds, folder, stem):

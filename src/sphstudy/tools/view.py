@@ -6,35 +6,27 @@ snapshot at the output time nearest ``--time``. A reference file (``sphstudy ref
 has no particles: its figure has the profiles and the time series."""
 import numpy as np
 
-from ..study.plots import T, X, Y, reference_points
 from ..flows.reference import tabulated
+from ..study.plots import T, X, Y, reference_points
+from .states import final_state, states
 
-# --field: name -> (colour bar label, the values from a getter of particle variables)
+# --field: name -> (colour bar label, its values from a particle state {name: values})
 FIELDS = {
-    "speed": ("|u| / U", lambda get: np.hypot(get("u"), get("v"))),
-    "u": ("u / U", lambda get: get("u")),
-    "v": ("v / U", lambda get: get("v")),
-    "p": ("p / (rho0 U^2)", lambda get: get("p")),
-    "rho": ("rho / rho0", lambda get: get("rho")),
+    "speed": ("|u| / U", lambda st: np.hypot(st["u"], st["v"])),
+    "u": ("u / U", lambda st: st["u"]),
+    "v": ("v / U", lambda st: st["v"]),
+    "p": ("p / (rho0 U^2)", lambda st: st["p"]),
+    "rho": ("rho / rho0", lambda st: st["rho"]),
 }
 
 
-def snapshot_time(ds, time):
-    """The output time of the snapshot shown for ``time`` (None: the final state)."""
+def shown(ds, time=None):
+    """(t, {name: values}, at the end) of the particles drawn: the final state, or in a file
+    with snapshots the one at the output time nearest ``time``."""
     if time is None or "x_out" not in ds:
-        return None
-    t_out = ds["t_out"].values
-    return float(t_out[np.argmin(np.abs(t_out - time))])
-
-
-def particles(ds, time=None):
-    """A function name -> the particles' values of that variable: the final state, or the
-    snapshot at the output time nearest ``time`` (``snapshot_time``)."""
-    t = snapshot_time(ds, time)
-    if t is None:
-        return lambda name: ds[name].values
-    k = int(np.argmin(np.abs(ds["t_out"].values - t)))
-    return lambda name: ds[f"{name}_out"].values[k]
+        return (*final_state(ds), True)
+    t, state = min(states(ds), key=lambda s: abs(s[0] - time))
+    return t, state, False
 
 
 def figure(ds, field="speed", time=None):
@@ -68,14 +60,12 @@ def figure(ds, field="speed", time=None):
 
 def _particles(fig, ax, ds, field, time):
     label, values = FIELDS[field]
-    get = particles(ds, time)
-    t = snapshot_time(ds, time)
-    sc = ax.scatter(get("x"), get("y"), c=values(get), s=max(1.0, 4e3 / get("x").size),
-                    cmap="viridis", linewidths=0)
+    t, state, at_end = shown(ds, time)
+    sc = ax.scatter(state["x"], state["y"], c=values(state),
+                    s=max(1.0, 4e3 / state["x"].size), cmap="viridis", linewidths=0)
     fig.colorbar(sc, ax=ax, label=label)
     ax.set_aspect("equal"), ax.set_xlabel(X), ax.set_ylabel(Y)
-    when = f"t = {t:g}" if t is not None else f"t = {ds.attrs.get('t_reached', np.nan):g} (end)"
-    ax.set_title(f"particles, {when}")
+    ax.set_title(f"particles, t = {t:g}" + (" (end)" if at_end else ""))
 
 
 def _centreline(ax, ds, name):
