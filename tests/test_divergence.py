@@ -4,10 +4,11 @@ the lattice."""
 import numpy as np
 import pytest
 
-from sphstudy.core.kernel import SIGMA
 from sphstudy.flows.diagnostics import divergence_stats, velocity_divergence
 from sphstudy.runner.loop import Simulation
 from sphstudy.runner.params import resolve
+
+from reference_sums import grad_factor
 
 
 def _sim(n=400, method="wcsph", scene="cavity"):
@@ -16,13 +17,12 @@ def _sim(n=400, method="wcsph", scene="cavity"):
 
 
 def _brute_force(sim):
-    """sum_b V_b (u_b - u_a) . grad_a W_ab over every particle b (fluid and ghosts), the
-    quintic kernel's gradient written out (2.5), no neighbour list."""
+    """sum_b V_b (u_b - u_a) . grad_a W_ab over every particle b (fluid and ghosts), with
+    the plain kernel gradient of the reference sums, no neighbour list."""
     every = sim.lists.all
     pos, vel, vol = every.pos, every.vk, every.m / every.rho
     r = pos[:sim.n, None, :] - pos[None, :, :]
-    q = np.sqrt(np.sum(r * r, axis=2)) / sim.h
-    f = np.where(q < 2, -5 * SIGMA / sim.h ** 4 * np.clip(1 - q / 2, 0, None) ** 3, 0.0)
+    f = grad_factor(np.sqrt(np.sum(r * r, axis=2)), sim.h)
     du = vel[None, :, :] - vel[:sim.n, None, :]
     return np.sum(vol[None, :] * f * np.sum(du * r, axis=2), axis=1)
 
@@ -64,8 +64,7 @@ def test_divergence_of_linear_fields_in_the_interior(field, expected):
     assert inner.sum() > 400
     k = np.arange(-8, 9) * sim.dx
     r2 = (k[:, None] ** 2 + k[None, :] ** 2).ravel()
-    q = np.sqrt(r2) / sim.h
-    f = np.where(q < 2, -5 * SIGMA / sim.h ** 4 * np.clip(1 - q / 2, 0, None) ** 3, 0.0)
+    f = grad_factor(np.sqrt(r2), sim.h)
     lattice = -np.sum(sim.dx ** 2 * f * r2)                    # V_b = m / rho0 = dx^2
     assert abs(lattice - 2.0) < 2e-3
     exact = expected * lattice / 2.0
