@@ -80,6 +80,20 @@ campaigns:                  # studies beyond the paper; list values are swept (o
     base: {n: 1600}         # (h = 2 dx, the study's, reuses its runs)
     grids:
       - {scene: [couette, cavity], method: [wcsph, isph], h_factor: [1.3, 1.5, 2.0, 2.5]}
+  sound:                    # `snakemake --cores 2 sound`: WCSPH c / U at the paper's dt and at
+    base: {scene: cavity, method: wcsph}   # each c's own CFL step (c = 10 reuses the study's)
+    grids:
+      - {n: 1600, c_factor: [10, 20, 40, 80, 160], dt_mode: [paper, cfl]}
+      - {n: 3600, c_factor: [10, 20, 40, 80], dt_mode: [cfl]}   # paper dt: 28 CPU min per c
+  walls:                    # `snakemake --cores 2 walls`: the wall safety net (guard.reflect)
+    base: {scene: cavity}   # on (the study's runs) and off, and Monaghan's wall force
+    grids:
+      - {method: [wcsph, isph], n: [1600, 3600], wall_reflect: [true, false]}
+      - {method: [wcsph, isph], n: [1600, 3600], wall_force: [1.0]}
+  solvers:                  # `snakemake --cores 2 solvers`: ISPH on the paper's SOR beside the
+    base: {method: isph}    # spectral solve; Figs. 6 and 11 draw both
+    grids:
+      - {scene: [couette, cavity], n: [400, 1600, 3600], poisson_solver: [spectral, sor]}
 resources:                  # per run, for cluster executors (workflow/profiles/slurm)
   runtime_min: 240
   mem_mb: 2000

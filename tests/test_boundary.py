@@ -98,14 +98,19 @@ def test_reflection_safety_net_mirrors_and_records_how_hard_it_acted():
     vel = np.array([[-0.4, 0.1], [0.2, 0.8], [0.3, 0.3], [0.5, 0.0]])
     walls = np.array([True, False, True, True])     # left, right (open), bottom, top
     stats = np.zeros(4)
-    reflect(pos, vel, 4, lo, hi, walls, stats)
+    pid = np.array([3, 0, 1, 2])                    # ids: the record is by particle id
+    hit = np.zeros(4, np.int8)
+    reflect(pos, vel, pid, 4, lo, hi, walls, stats, hit)
+    reflect(np.array([[-0.01, 0.5]]), np.zeros((1, 2)), pid, 1, lo, hi, walls, stats, hit)
     np.testing.assert_allclose(pos, [[0.01, 0.5], [0.5, 0.97], [0.5, 0.5], [1.2, 0.5]])
     np.testing.assert_allclose(vel, [[0.4, 0.1], [0.2, -0.8], [0.3, 0.3], [0.5, 0.0]])
-    a = reflection_attributes(stats, dx=0.02, U=2.0)
-    assert a["wall_reflections"] == 2
+    assert hit.tolist() == [1, 0, 0, 1]             # particle 3 went out twice: one particle
+    a = reflection_attributes(stats, hit, dx=0.02, U=2.0)
+    assert a["wall_reflections"] == 3 and a["wall_reflected_particles"] == 2
     np.testing.assert_allclose([a["wall_reflection_speed_mean"], a["wall_reflection_speed_max"],
-                                a["wall_reflection_depth_max"]], [0.3, 0.4, 1.5])
-    assert reflection_attributes(np.zeros(4), 0.02, 1.0)["wall_reflection_speed_mean"] == 0.0
+                                a["wall_reflection_depth_max"]], [0.2, 0.4, 1.5])
+    no = reflection_attributes(np.zeros(4), np.zeros(3, np.int8), 0.02, 1.0)
+    assert no["wall_reflection_speed_mean"] == 0.0 and no["wall_reflected_particles"] == 0
 
 
 def test_a_box_narrower_than_twice_the_reach_gets_images_across_both_walls():

@@ -84,3 +84,37 @@ def test_every_run_file_records_the_divergence():
         assert ds["divergence_rms"].values[0] == 0.0                  # at rest
         assert (ds["divergence_max"].values >= ds["divergence_rms"].values).all()
         assert ds["divergence_rms"].values[-1] > 0
+        if method == "isph":           # and the grid's, at the Poisson grid cells
+            assert ds["grid_divergence_rms"].values[0] == 0.0
+            assert ds["grid_divergence_rms"].values[-1] > 0
+            assert ds["grid_divergence_max"].attrs["long_name"].endswith("in units of U/L")
+
+
+def test_grid_divergence_of_smooth_fields():
+    """ISPH's grid divergence (``isph.grid_divergence``, recorded as grid_divergence_*) of
+    u = (sin pi x, 0) is pi cos pi x at the cell centres, to the Shepard smoothing over h
+    away from the walls; of the divergence-free (sin pi x cos pi y, -cos pi x sin pi y),
+    tangential at every wall, it is zero to the same order."""
+    from sphstudy.methods.isph import grid_divergence
+    sim = _sim(1600, "isph")
+    sim.method.prime(sim)
+    st = sim.method_state
+    g = st.grid
+
+    def div_of(u):
+        _set_velocity(sim, u)
+        return grid_divergence(sim.lists, sim.n, st.cells, g, sim.domain, sim.physics,
+                               2.0 * sim.h + sim.skin)
+
+    d = div_of(lambda p: np.column_stack([np.sin(np.pi * p[:, 0]), 0 * p[:, 0]]))
+    x = g.nodes[:, 0].reshape(g.ngy, g.ngx)
+    y = g.nodes[:, 1].reshape(g.ngy, g.ngx)
+    inner = np.minimum.reduce([x, y, 1 - x, 1 - y]) > 2 * sim.h
+    exact = np.pi * np.cos(np.pi * x)
+    err = np.abs(d - exact)[inner].max() / np.pi
+    assert err < 0.01
+    free = div_of(lambda p: np.column_stack([
+        np.sin(np.pi * p[:, 0]) * np.cos(np.pi * p[:, 1]),
+        -np.cos(np.pi * p[:, 0]) * np.sin(np.pi * p[:, 1])]))
+    assert np.abs(free[inner]).max() / np.pi < 1e-3
+    assert np.sqrt(np.mean(free ** 2)) < 0.1 * np.sqrt(np.mean(d ** 2))

@@ -5,11 +5,13 @@ from sphstudy.study.campaigns import set_args
 
 TABLES = {"stability": "stability.csv", "time_vs_error": "benchmarks/time_vs_error.csv",
           "variants": "variants.csv", "convergence": "convergence.csv",
-          "poiseuille": "poiseuille.csv", "gauge": "gauge.csv", "hdx": "hdx.csv"}
+          "poiseuille": "poiseuille.csv", "gauge": "gauge.csv", "hdx": "hdx.csv",
+          "sound": "sound.csv", "walls": "walls.csv", "solvers": "solvers.csv"}
 CAMPAIGN_FIGURES = {"stability": "stability_map", "time_vs_error": "time_vs_error",
                     "variants": "variants_ghia", "convergence": "convergence",
                     "poiseuille": "poiseuille_convergence", "gauge": "pressure_gauge",
-                    "hdx": "smoothing_length"}
+                    "hdx": "smoothing_length", "sound": "sound_speed",
+                    "walls": "wall_safety_net", "solvers": "poisson_cost"}
 
 PEER = f"{RESULTS}/benchmarks/peer.csv"
 

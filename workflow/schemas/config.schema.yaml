@@ -100,6 +100,9 @@ properties:
       poiseuille: {$ref: "#/$defs/campaign"}
       gauge: {$ref: "#/$defs/campaign"}
       hdx: {$ref: "#/$defs/campaign"}
+      sound: {$ref: "#/$defs/campaign"}
+      walls: {$ref: "#/$defs/campaign"}
+      solvers: {$ref: "#/$defs/campaign"}
   reference:                # the finite-difference cavity reference (sphstudy reference)
     type: object
     additionalProperties: false

@@ -314,6 +314,27 @@ def add_body_force(acc, n, force):
 
 
 @numba.njit(cache=True)
+def add_wall_force(acc, pos, n, lo, hi, wall_on, d_coef, r0):
+    """acc[:n] += the Lennard-Jones boundary force of Monaghan (1994, J. Comput. Phys. 110,
+    399, eq. (4.4); p1 = 12, p2 = 4) of every wall within r0, as a function of the
+    distance r to the wall plane (the limit of boundary particles placed densely along
+    it): D/r ((r0/r)^12 - (r0/r)^4) along the inward normal, zero from r0 on. D = d_coef
+    (a squared speed); nothing for a particle past the wall (the safety net's case)."""
+    for a in range(n):
+        for ax in range(2):
+            for side in range(2):
+                if not wall_on[2 * ax + side]:
+                    continue
+                r = pos[a, ax] - lo[ax] if side == 0 else hi[ax] - pos[a, ax]
+                if r <= 0.0 or r >= r0:
+                    continue
+                q = r0 / r
+                q4 = q * q * q * q
+                f = d_coef / r * (q4 * q4 * q4 - q4)
+                acc[a, ax] += f if side == 0 else -f
+
+
+@numba.njit(cache=True)
 def shift_particles(pos, n, d, grad_c):
     """Particle shifting (Xu, Stansby & Laurence 2009; Skillen et al. 2013): move each
     particle down the concentration gradient, x -= d grad C, d = shifting h U dt (so the

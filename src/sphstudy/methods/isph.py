@@ -36,8 +36,8 @@ import numpy as np
 
 from ..core.cells import Rows, row_members
 from ..core.lists import maybe_rebuild, refresh
-from ..core.pairs import (F_COMPUTE, F_LOAD, F_STORE, add_body_force, concentration_gradient,
-                          pair_buffer, pair_rates, shift_particles)
+from ..core.pairs import (F_COMPUTE, F_LOAD, F_STORE, add_body_force, add_wall_force,
+                          concentration_gradient, pair_buffer, pair_rates, shift_particles)
 from ..runner import guard, timers
 from ..runner.loop import Method
 from ..runner.timers import INTERACTIONS, NEIGHBOURS, OTHER, POISSON, lap
@@ -54,11 +54,12 @@ in place, the spectral eigenbases (``poisson.spectral_setup``) and SOR's omega, 
 and iteration cap."""
 
 Options = namedtuple("Options", "skin ke_max density_relax sph_divergence shift_coef "
-                                "sph_gradient p_back")
+                                "sph_gradient p_back walls")
 Options.__doc__ = """The projection loop's settings: the Verlet skin, the guard's energy bound,
 the density source's relaxation per step (0: off), the source of (4.7) (SPH divergence, else
 the grid's), the shifting coefficient (shifting U), the correction (SPH gradient (3.12),
-else the grid's) and the background pressure p_b rho0 U^2."""
+else the grid's), the background pressure p_b rho0 U^2 and the wall treatment
+(``loop.Walls``)."""
 
 Work = namedtuple("Work", "acc_v buf")
 Work.__doc__ = """Scratch of the step loop: the predictor's acceleration and the pair sums'
@@ -82,12 +83,38 @@ def _maybe_rebuild(force_rebuild, fluid, lists, cells, domain, h, skin, full):
 
 
 @numba.njit(cache=True)
+def grid_divergence(lists, n, cells, grid, domain, phys, rc):
+    """The grid's divergence of the velocities vk in ``lists`` (the particles by row of
+    cells rc in ``cells``), per cell (ngy, ngx), in U/L: the face balance of the Shepard
+    node velocities, zero normal velocity on wall faces (``poisson.face_divergence``) --
+    the source of (4.7) with ``isph_divergence: grid``, and of u^n the run's record of how
+    far the velocity is from divergence-free at the grid scale."""
+    ngx, ngy = grid.ngx, grid.ngy
+    lo = domain.lo
+    pos_all = lists.all.pos
+    vol = lists.all.m / lists.all.rho
+    # Shepard node velocities from the fluid and its periodic copies (the same fluid
+    # across a periodic edge), not the wall images: mirrored ghosts would cancel the
+    # normal velocity of the particles next to a wall, hiding from the face balance
+    # the very flux into the wall it must remove
+    mirror = lists.ghosts.mirror
+    for k in range(pos_all.shape[0] - n):
+        if mirror[k, 0] != 0 or mirror[k, 1] != 0:
+            vol[n + k] = 0.0
+    s0, s, _ = grid_sums(grid.nodes, ngx, ngy, pos_all, cells, lo[1] - rc, rc, vol,
+                         lists.all.vk, phys.h, moments=False)
+    ug = (s[:, 0] / s0).reshape(ngy, ngx)
+    vg = (s[:, 1] / s0).reshape(ngy, ngx)
+    return face_divergence(ug, vg, grid.dgx, grid.dgy, domain.periodic[0], domain.periodic[1])
+
+
+@numba.njit(cache=True)
 def poisson_source(lists, n, cells, grid, domain, phys, rc, dt, opts):
     """Step 2 for the velocities in ``lists`` (refreshed with u*; the particles by row of
     cells rc in ``cells``): the right-hand side of (4.7), rho0 div u* / dt, at the grid
     nodes, mean removed."""
-    nodes, ngx, ngy, dgx, dgy = grid.nodes, grid.ngx, grid.ngy, grid.dgx, grid.dgy
-    lo, px, py = domain.lo, domain.periodic[0], domain.periodic[1]
+    nodes, ngx, ngy = grid.nodes, grid.ngx, grid.ngy
+    lo = domain.lo
     h, rho0 = phys.h, phys.rho0
     pos_all = lists.all.pos
     ntot = pos_all.shape[0]
@@ -100,19 +127,7 @@ def poisson_source(lists, n, cells, grid, domain, phys, rc, dt, opts):
                              lists.all.vk, h, moments=True)
         div = node_divergence(s0, s, g).reshape(ngy, ngx)
     else:
-        # Shepard node velocities from the fluid and its periodic copies (the same fluid
-        # across a periodic edge), not the wall images: mirrored ghosts would cancel the
-        # normal velocity of the particles next to a wall, hiding from the face balance
-        # the very flux into the wall it must remove
-        mirror = lists.ghosts.mirror
-        for k in range(ntot - n):
-            if mirror[k, 0] != 0 or mirror[k, 1] != 0:
-                vol[n + k] = 0.0
-        s0, s, _ = grid_sums(nodes, ngx, ngy, pos_all, cells, lo[1] - rc, rc, vol,
-                             lists.all.vk, h, moments=False)
-        ug = (s[:, 0] / s0).reshape(ngy, ngx)
-        vg = (s[:, 1] / s0).reshape(ngy, ngx)
-        div = face_divergence(ug, vg, dgx, dgy, px, py)
+        div = grid_divergence(lists, n, cells, grid, domain, phys, rc)
     rhs = div * (rho0 / dt)
     if opts.density_relax > 0.0:
         # Pozorski & Wawrenczuk (2002) second, density-invariant source: pushes the node
@@ -209,6 +224,9 @@ def _advance(n_steps, dt, fluid, lists, cells, domain, phys, grid, opts, work, t
             concentration_gradient(lists, n, h, shift)
         if phys.has_force:
             add_body_force(acc_v, n, phys.force)
+        if opts.walls.force > 0.0:
+            add_wall_force(acc_v, pos, n, domain.lo, domain.hi, domain.wall_on,
+                           opts.walls.force, opts.walls.reach)
         for a in range(n):
             ustar[a, 0] = vel[a, 0] + dt * acc_v[a, 0]
             ustar[a, 1] = vel[a, 1] + dt * acc_v[a, 1]
@@ -244,7 +262,9 @@ def _advance(n_steps, dt, fluid, lists, cells, domain, phys, grid, opts, work, t
             pos[a, 1] += dt * vel[a, 1]
         if opts.shift_coef > 0.0:
             shift_particles(pos, n, opts.shift_coef * h * dt, shift)
-        guard.reflect(pos, vel, n, domain.lo, domain.hi, domain.wall_on, tally.reflections)
+        if opts.walls.reflect:
+            guard.reflect(pos, vel, fluid.pid, n, domain.lo, domain.hi, domain.wall_on,
+                          tally.reflections, tally.reflected)
         if (step + 1) % GUARD_EVERY == 0 or step == n_steps - 1:
             status = guard.check(pos, vel, rho, m, n, domain.lo, domain.hi, domain.periodic,
                                  phys.rho0, 1.0, opts.ke_max)
@@ -312,7 +332,7 @@ class ISPH(Method):
         return Options(sim.skin, sim.ke_max, prm["density_correction"],
                        prm["isph_divergence"] == "sph", prm["shifting"] * U,
                        prm["isph_gradient"] == "sph",
-                       prm["background_pressure"] * sim.rho0 * U ** 2)
+                       prm["background_pressure"] * sim.rho0 * U ** 2, sim.walls)
 
     def advance(self, sim, n_steps, dt):
         st = sim.method_state
@@ -323,8 +343,15 @@ class ISPH(Method):
         return status, done
 
     def sample(self, sim):
+        """The last solve's iterations and residual, and the grid divergence of u^n
+        (``grid_divergence``: RMS and max over the cells, U/L); the recorder has refreshed
+        the ghosts."""
         st = sim.method_state
-        return {"poisson_iterations": st.last_iters, "poisson_residual": st.last_res}
+        div = grid_divergence(sim.lists, sim.n, st.cells, st.grid, sim.domain, sim.physics,
+                              2.0 * sim.h + sim.skin)
+        return {"poisson_iterations": st.last_iters, "poisson_residual": st.last_res,
+                "grid_divergence_rms": float(np.sqrt(np.mean(div * div))),
+                "grid_divergence_max": float(np.max(np.abs(div)))}
 
     def attributes(self, sim):
         grid = sim.method_state.grid

@@ -42,8 +42,8 @@ from ..core.eos import tait
 from ..core.kernel import w
 from ..core.lattice import acoustic_dt_limit, viscous_rate_max
 from ..core.lists import maybe_rebuild, refresh
-from ..core.pairs import (F_COMPUTE, add_body_force, concentration_gradient, kernel_sums,
-                          pair_buffer, pair_rates, shift_particles)
+from ..core.pairs import (F_COMPUTE, add_body_force, add_wall_force, concentration_gradient,
+                          kernel_sums, pair_buffer, pair_rates, shift_particles)
 from ..runner import guard, timers
 from ..runner.loop import Method
 from ..runner.timers import INTERACTIONS, NEIGHBOURS, OTHER, lap
@@ -57,11 +57,11 @@ PREV_ACC, PREV_VEL, PREV_DRHO, PREV2_ACC, PREV2_VEL, PREV2_DRHO = 0, 2, 4, 5, 7,
 HIST = 10
 
 Options = namedtuple("Options", "c gamma skin summation full rho_dev_max ke_max diffusion "
-                                "shift_coef")
+                                "shift_coef walls")
 Options.__doc__ = """The WCSPH step loops' settings: sound speed c and Tait exponent of (4.1),
 the Verlet skin, summation density (else continuity), whether the full list is kept, the
-guard's density and energy bounds, the delta-SPH coefficient 2 delta h c (or None) and the
-shifting coefficient (shifting U)."""
+guard's density and energy bounds, the delta-SPH coefficient 2 delta h c (or None), the
+shifting coefficient (shifting U) and the wall treatment (``loop.Walls``)."""
 
 Rates = namedtuple("Rates", "acc_p acc_v drho")
 Rates.__doc__ = """KDK's stored rates: the pressure acceleration a_p^n, the viscous (and body
@@ -145,12 +145,17 @@ def _advance(n_steps, dt, fluid, rates, lists, domain, phys, opts, work, tally):
         t0 = lap(on, tacc, INTERACTIONS, t0)
         if phys.has_force:
             add_body_force(acc_v, n, phys.force)
+        if opts.walls.force > 0.0:
+            add_wall_force(acc_v, xh, n, domain.lo, domain.hi, domain.wall_on,
+                           opts.walls.force, opts.walls.reach)
         for i in range(n):
             for d in range(2):
                 pos[i, d] += dt * uh[i, d]
         if opts.shift_coef > 0.0:
             shift_particles(pos, n, opts.shift_coef * h * dt, work.shift)
-        guard.reflect(pos, vel, n, domain.lo, domain.hi, domain.wall_on, tally.reflections)
+        if opts.walls.reflect:
+            guard.reflect(pos, vel, fluid.pid, n, domain.lo, domain.hi, domain.wall_on,
+                          tally.reflections, tally.reflected)
         if opts.summation:
             refresh(pos, vel, rho, p, n, lists, domain)
             _summation(rho, n, lists, h)
@@ -220,6 +225,9 @@ def _advance_ab3(n_steps, dt, fluid, history, lists, domain, phys, opts, work, t
         t0 = lap(on, tacc, INTERACTIONS, t0)
         if phys.has_force:
             add_body_force(acc, n, phys.force)
+        if opts.walls.force > 0.0:
+            add_wall_force(acc, pos, n, domain.lo, domain.hi, domain.wall_on,
+                           opts.walls.force, opts.walls.reach)
         c0, c1, c2 = ab_weights(int(levels[0]), dt, levels[1], levels[2])
         for i in range(n):
             for d in range(2):
@@ -239,7 +247,9 @@ def _advance_ab3(n_steps, dt, fluid, history, lists, domain, phys, opts, work, t
         levels[0] = min(levels[0] + 1.0, 2.0)
         levels[2] = levels[1]
         levels[1] = dt
-        guard.reflect(pos, vel, n, domain.lo, domain.hi, domain.wall_on, tally.reflections)
+        if opts.walls.reflect:
+            guard.reflect(pos, vel, fluid.pid, n, domain.lo, domain.hi, domain.wall_on,
+                          tally.reflections, tally.reflected)
         if (step + 1) % GUARD_EVERY == 0 or step == n_steps - 1:
             status = guard.check(pos, vel, rho, m, n, domain.lo, domain.hi, domain.periodic,
                                  phys.rho0, opts.rho_dev_max, opts.ke_max)
@@ -315,7 +325,7 @@ class WCSPH(Method):
         """The loops' ``Options`` for this run."""
         st, prm = sim.method_state, sim.prm
         return Options(st.c, prm["gamma"], sim.skin, st.summation, self.full_list(prm),
-                       prm["rho_dev_max"], sim.ke_max, st.diffusion, st.shift_coef)
+                       prm["rho_dev_max"], sim.ke_max, st.diffusion, st.shift_coef, sim.walls)
 
     def prime(self, sim):
         """The integrator for this dt, a fresh neighbour list and, for KDK, the initial

@@ -27,7 +27,7 @@ from ..provenance import source_digest
 from .io import atomic
 
 STATE = ("fluid", "uniform_mass", "lists", "skin", "t", "steps", "reflection_stats",
-         "phase_time", "loop_wall", "loop_cpu", "dt", "status", "method_state")
+         "reflected", "phase_time", "loop_wall", "loop_cpu", "dt", "status", "method_state")
 TREE = "__tree__"
 
 

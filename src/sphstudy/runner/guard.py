@@ -36,10 +36,12 @@ COUNT, SPEED_SUM, SPEED_MAX, DEPTH_MAX = 0, 1, 2, 3   # the entries of reflectio
 
 
 @numba.njit(cache=True)
-def reflect(pos, vel, n, lo, hi, wall_on, stats):
+def reflect(pos, vel, pid, n, lo, hi, wall_on, stats, hit):
     """Mirror back any particle that stepped through a wall (normal velocity reversed),
     adding to ``stats`` (float array of 4, see ``reflection_attributes``) how many did, the
-    normal speeds reversed and how far past the wall they were.
+    normal speeds reversed and how far past the wall they were, and marking in ``hit``
+    (by particle id ``pid``) each particle it acted on: without the net, each of those
+    would have left the box (parameter ``wall_reflect``).
 
     Ghost images hold particles off walls by pressure, but the kernel gradient vanishes at
     r = 0, so a particle driven into a wall (the lid corners of the cavity) meets a
@@ -59,17 +61,19 @@ def reflect(pos, vel, n, lo, hi, wall_on, stats):
             pos[i, ax] = 2.0 * wall - pos[i, ax]
             speed = abs(vel[i, ax])
             vel[i, ax] = -vel[i, ax]
+            hit[pid[i]] = 1
             stats[COUNT] += 1.0
             stats[SPEED_SUM] += speed
             stats[SPEED_MAX] = max(stats[SPEED_MAX], speed)
             stats[DEPTH_MAX] = max(stats[DEPTH_MAX], depth)
 
 
-def reflection_attributes(stats, dx, U):
-    """The output attributes of ``reflect``'s stats: how often the safety net acted and how
-    hard (normal speed reversed, in units of the scene's U; depth past the wall, in dx)."""
+def reflection_attributes(stats, hit, dx, U):
+    """The output attributes of ``reflect``'s record: how often the safety net acted, on
+    how many particles (those that would have left the box without it) and how hard
+    (normal speed reversed, in units of the scene's U; depth past the wall, in dx)."""
     count = int(stats[COUNT])
-    return {"wall_reflections": count,
+    return {"wall_reflections": count, "wall_reflected_particles": int(hit.sum()),
             "wall_reflection_speed_mean": stats[SPEED_SUM] / count / U if count else 0.0,
             "wall_reflection_speed_max": stats[SPEED_MAX] / U,
             "wall_reflection_depth_max": stats[DEPTH_MAX] / dx}

@@ -19,6 +19,10 @@ VARIABLES = {
                        "sum_b V_b (u_b - u_a) . grad_a W_ab (ghosts included, as in (3.8))",
                        "U/L"),
     "divergence_max": ("max over the fluid particles of |SPH velocity divergence|", "U/L"),
+    "grid_divergence_rms": ("RMS over the Poisson grid cells of the face divergence of the "
+                            "Shepard node velocity (ISPH)", "U/L"),
+    "grid_divergence_max": ("max over the Poisson grid cells of |face divergence of the "
+                            "Shepard node velocity| (ISPH)", "U/L"),
     "steady_indicator": ("relative change of kinetic energy per unit time", "U/L"),
     "poisson_iterations": ("Poisson solver iterations in the last step", "1"),
     "poisson_residual": ("Poisson solver final relative residual in the last step", "1"),

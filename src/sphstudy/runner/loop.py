@@ -25,7 +25,12 @@ VISCOUS = {"cleary": (CLEARY, 0.03), "morris": (MORRIS, 0.125)}
 CORNERS = {"paper": CORNER_PAPER, "lid": CORNER_LID}
 MAX_SKIN = 0.5   # the Verlet skin is at most this times h (``Simulation.verlet_skin``)
 
-Tally = namedtuple("Tally", "reflections phase_time")
+Walls = namedtuple("Walls", "reflect force reach")
+Walls.__doc__ = """The wall treatment beyond the ghost images, as the step loops take it: the
+safety net on (``guard.reflect``), and the wall force's D (0: off) and reach r0
+(``pairs.add_wall_force``; parameters wall_reflect, wall_force, wall_force_reach)."""
+
+Tally = namedtuple("Tally", "reflections reflected phase_time")
 Tally.__doc__ = """What a step loop adds up for the output: the wall safety net's record
 (``guard.reflect``) and the sampled seconds per phase (``timers``)."""
 
@@ -195,6 +200,7 @@ class Simulation(Scales):
         self.status = "completed"
         self.stopped_steady_at = -1.0      # the time stop_at_steady ended the run, if it did
         self.reflection_stats = np.zeros(4)   # guard.reflect: the wall safety net's record
+        self.reflected = np.zeros(n, np.int8)  # and the particles (by id) it acted on
         self.phase_time = np.zeros(4)      # sampled seconds per phase (timers.py)
         self.loop_wall = self.loop_cpu = 0.0   # wall and CPU seconds in the step loop so far
         self.method_state = self.method.setup(self)
@@ -207,9 +213,16 @@ class Simulation(Scales):
                        self.force, bool(np.any(self.force != 0.0)), self.uniform_mass)
 
     @property
+    def walls(self):
+        """The step loops' ``Walls`` of this run."""
+        prm = self.prm
+        return Walls(bool(prm["wall_reflect"]), prm["wall_force"] * self.scene.U ** 2,
+                     prm["wall_force_reach"] * self.dx)
+
+    @property
     def tally(self):
         """The arrays the step loops add their record to (``Tally``)."""
-        return Tally(self.reflection_stats, self.phase_time)
+        return Tally(self.reflection_stats, self.reflected, self.phase_time)
 
     def verlet_skin(self, dt):
         """8 U dt within [skin_factor h, h/2]: a particle at the reference speed crosses half

@@ -55,6 +55,12 @@ PARAMETERS = {
     "background_pressure": (0.0, "ISPH with the sph gradient: p_b / (rho0 U^2) added above "
                                  "min p"),
     "grid_factor": (0.5, "Poisson grid nodes per side / particles per side (0.5: N/4 nodes)"),
+    "wall_reflect": (True, "the wall safety net: mirror back a particle that stepped through a "
+                           "wall (off: the run stops there, 'particle outside the domain')"),
+    "wall_force": (0.0, "Monaghan (1994) Lennard-Jones wall force, D / U^2 (1 typical; 0: "
+                        "off), on top of the ghost images"),
+    "wall_force_reach": (0.5, "the wall force's reach r0 / dx (0.5: the lattice's first row "
+                              "feels none)"),
     "rho_dev_max": (0.2, "guard: the run stops once |rho/rho0 - 1| exceeds this (WCSPH)"),
     "ke_factor": (4.0, "guard: the run stops once E exceeds this times M U^2 / 2"),
     "stop_at_steady": (0.0, "end once the steady-state indicator (the slope of E over the "
@@ -70,7 +76,7 @@ PARAMETERS = {
     "variant": ("paper", "name of the option set (a label in the output, no physics)"),
 }
 DEFAULTS = {key: default for key, (default, _) in PARAMETERS.items()}
-BOOLEAN = {"viscous_normalise", "snapshots"}
+BOOLEAN = {"viscous_normalise", "snapshots", "wall_reflect"}
 CHOICES = {"viscous": tuple(VISCOUS), "density": ("continuity", "summation"),
            "corner": tuple(CORNERS), "dt_mode": ("paper", "cfl"),
            "poisson_solver": ("spectral", "sor"), "isph_divergence": ("grid", "sph"),
@@ -96,7 +102,9 @@ RANGES = {
                      "visc_cfl", "skin_factor", "poisson_tol", "rho_dev_max", "ke_factor"),
                   _POSITIVE),
     **dict.fromkeys(("background_pressure", "stop_at_steady", "delta", "shifting",
-                     "density_correction", "threads"), _NONNEGATIVE),
+                     "density_correction", "threads", "wall_force"), _NONNEGATIVE),
+    "wall_force_reach": ((">", 0, ""), ("<=", 2, "beyond 2 dx the force reaches into the "
+                                                 "fluid's second row and pushes it at rest")),
     "eta2_factor": ((">", 0, "(3.13) divides by r^2 + eta^2, and r = 0 at a wall"),
                     ("<=", 1, "eta is a small regulariser: eta^2 = h^2 already changes the "
                               "operator")),

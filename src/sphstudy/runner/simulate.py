@@ -120,7 +120,7 @@ def _run(sc, method, side, prm, progress, checkpoint, checkpoint_every, signals)
         "description": sc.description, "resumed": str(resumed),
         "stopped_at_steady": sim.stopped_steady_at,
         "variant": prm["variant"],
-        **guard.reflection_attributes(sim.reflection_stats, sim.dx, sc.U),
+        **guard.reflection_attributes(sim.reflection_stats, sim.reflected, sim.dx, sc.U),
     }
     attrs.update(sim.method.attributes(sim))
     attrs.update(timers.split(sim.phase_time, sim.loop_cpu, sim.method.phases))
