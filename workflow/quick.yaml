@@ -48,3 +48,16 @@ campaigns:                  # tiny versions of the campaigns, same rules
     base: {scene: cavity, method: isph, n: 256}
     grids:
       - {background_pressure: [0, 1]}
+  sound:
+    base: {scene: cavity, method: wcsph, n: 256}
+    grids:
+      - {c_factor: [10, 40], dt_mode: [paper, cfl], t_end: 0.05}
+  walls:
+    base: {scene: cavity, n: 256}
+    grids:
+      - {method: [wcsph, isph], wall_reflect: [true, false]}
+      - {method: [wcsph, isph], wall_force: [1.0]}
+  solvers:
+    base: {method: isph}
+    grids:
+      - {scene: [couette, cavity], n: [256, 400], poisson_solver: [spectral, sor]}

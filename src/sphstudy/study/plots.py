@@ -78,10 +78,16 @@ def _histories(runs, title, rows, log=False):
                 "" if ds.attrs["status"] == "completed" else " (diverged)")
             t = ds["t_sample"].values[first:]
             for ax, (name, _) in zip(axes[:, col], rows):
-                (ax.semilogy if log else ax.plot)(t, ds[name].values[first:], label=lab)
+                if name in ds:            # a method's own series (ISPH's grid divergence)
+                    (ax.semilogy if log else ax.plot)(t, ds[name].values[first:], label=lab)
         axes[0, col].set_title(f"({'abcdefgh'[col]}) {title}: {m.upper()}")
         for ax, (_, ylabel) in zip(axes[:, col], rows):
-            ax.set_ylabel(ylabel), ax.legend()
+            ax.set_ylabel(ylabel)
+            if ax.lines:
+                ax.legend()
+            else:
+                ax.text(0.5, 0.5, f"not a series of {m.upper()}", transform=ax.transAxes,
+                        ha="center", color="grey")
         axes[-1, col].set_xlabel(T)
     fig.tight_layout()
     return fig
@@ -96,28 +102,39 @@ def density_history(runs, title):
 
 def divergence(runs, title):
     """How incompressible each method is: the RMS over the particles of the SPH velocity
-    divergence (``diagnostics.velocity_divergence``) and, beside it, the node density RMS
-    (5.3), against time; one column per method, one line per N (and option set)."""
+    divergence (``diagnostics.velocity_divergence``), for ISPH that over its Poisson grid
+    cells (``isph.grid_divergence``), and the node density RMS (5.3), against time; one
+    column per method, one line per N (and option set)."""
     return _histories(runs, title,
                       [("divergence_rms", "RMS of SPH div u over the particles / (U/L)"),
+                       ("grid_divergence_rms", "RMS of grid div u over the cells / (U/L)"),
                        ("density_rms", "node density RMS (5.3) / rho0")], log=True)
 
 
+def _solver(ds):
+    return str(ds.attrs.get("poisson_solver", "")) if ds.attrs["method"] == "isph" else ""
+
+
 def cpu_time(runs, title):
-    """Figs. 6 and 11: CPU time to t_end against N for both methods (the title gives
-    t_end; the ISPH legend entry its Poisson solver)."""
-    fig, ax = plt.subplots(figsize=(6, 4.5))
-    for m in _methods(runs):
-        sel = sorted((d for d in runs if d.attrs["method"] == m),
+    """Figs. 6 and 11: CPU time to t_end against N, one line per method and, for ISPH, per
+    Poisson solver (the spectral solve and the paper's SOR, where both were run), with
+    ISPH's CPU time in the Poisson solve dashed beneath its total (the title gives t_end)."""
+    fig, ax = plt.subplots(figsize=(6.5, 4.8))
+    lines = sorted({(d.attrs["method"], _solver(d)) for d in runs},
+                   key=lambda ms: (_methods(runs).index(ms[0]), ms[1]))
+    for k, (m, solver) in enumerate(lines):
+        sel = sorted((d for d in runs if d.attrs["method"] == m and _solver(d) == solver),
                      key=lambda d: d.attrs["n_particles"])
         n = [d.attrs["n_particles"] for d in sel]
-        solvers = sorted({str(d.attrs.get("poisson_solver", "")) for d in sel} - {""})
-        label = m.upper() + (f" ({', '.join(solvers)} Poisson solver)"
-                             if m == "isph" and solvers else "")
-        ax.plot(n, [d.attrs["cpu_time_s"] for d in sel], "o-", label=label)
+        label = m.upper() + (f", {solver} Poisson solver" if solver else "")
+        (line,) = ax.plot(n, [d.attrs["cpu_time_s"] for d in sel], "o-", color=f"C{k}",
+                          label=label)
+        if solver:
+            ax.plot(n, [d.attrs.get("cpu_poisson_s", np.nan) for d in sel], "s--",
+                    color=line.get_color(), mfc="none", label=f"{label}: the solve alone")
     ax.set_xlabel("N (fluid particles)"), ax.set_ylabel("CPU time to t_end [s]")
     ax.set_title(f"{title}, {_times(runs)}")
-    ax.set_yscale("log"), ax.legend()
+    ax.set_yscale("log"), ax.legend(fontsize=7)
     fig.tight_layout()
     return fig
 
@@ -548,6 +565,140 @@ def smoothing_length(df, runs):
     return fig
 
 
+def implied_sound_speed(df):
+    """{N: the c / U whose CFL step, dt = cfl h / (c + U), is the paper's dt}, from the
+    sound-speed table: each CFL row's (c + U) dt_CFL over a paper-dt row's dt, less U
+    (U = 1), averaged over the CFL rows of that N (they agree to round-off)."""
+    out = {}
+    for n, d in df[df.scene == "cavity"].groupby("n_particles"):
+        paper, cfl = d[d.dt_mode == "paper"], d[d.dt_mode == "cfl"]
+        dt_paper = paper.dt.astype(float).iloc[0] if len(paper) else 3.25e-5
+        out[int(n)] = float(np.mean((cfl.c_factor.astype(float) + 1.0)
+                                    * cfl.dt.astype(float) / dt_paper - 1.0))
+    return out
+
+
+def sound_speed(df, runs):
+    """WCSPH cavity against c / U at the paper's dt and at each c's own CFL step: (a) the
+    larger of the u and v rms errors against the spectral solution, (b) the node density
+    RMS (5.3) at t_end, (c) CPU time; one line per N and time-step rule, the c whose CFL
+    step is the paper's dt marked for each N."""
+    fig, axes = plt.subplots(1, 3, figsize=(16, 4.8))
+    implied = implied_sound_speed(df)
+    for k, ((n, mode), d) in enumerate(df.groupby(["n_particles", "dt_mode"])):
+        d = d.sort_values("c_factor")
+        ok = d[~d.diverged]
+        c = ok.c_factor.astype(float)
+        style = dict(color=f"C{sorted(implied).index(n) if n in implied else k}",
+                     ls="-" if mode == "paper" else "--", marker="o" if mode == "paper" else "s")
+        label = f"N = {n}, " + ("the paper's dt" if mode == "paper" else "CFL step")
+        axes[0].loglog(c, _ruler_rms(ok, _ruler(ok)), label=label, **style)
+        axes[1].loglog(c, ok.density_rms_final.astype(float), label=label, **style)
+        axes[2].loglog(c, ok.cpu_time_s.astype(float), label=label, **style)
+        for cd in d[d.diverged].c_factor:
+            axes[0].plot(float(cd), 0.3, "x", color=style["color"], ms=9)
+    for n, c in implied.items():
+        for ax in axes:
+            ax.axvline(c, color=f"C{sorted(implied).index(n)}", lw=0.8, ls=":")
+        axes[0].text(c, 0.02, f" paper's dt is the\n CFL step of c = {c:.0f} U\n (N = {n})",
+                     fontsize=7, color=f"C{sorted(implied).index(n)}", va="bottom")
+    ruler = RULERS[_ruler(df[~df.diverged])]
+    axes[0].set_ylabel(f"max(u, v) rms against {ruler} / U")
+    axes[1].set_ylabel("node density RMS (5.3) / rho0 at t_end")
+    axes[2].set_ylabel("CPU time to t_end [s]")
+    for ax, t in zip(axes, ("(a) error", "(b) density", "(c) cost")):
+        ax.set_xlabel("c / U"), ax.set_title(f"{t}, WCSPH cavity, t = {_end(df, 'cavity')}")
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+def _wall_case(row):
+    if str(row.get("wall_reflect", "True")) in ("False", "0", "0.0"):
+        return "net off"
+    if float(row.get("wall_force", 0.0) or 0.0) > 0:
+        return "wall force"
+    return "net on (paper mode)"
+
+
+def wall_safety_net(df, runs):
+    """The wall safety net (``guard.reflect``) in the cavity: per method and N, (a) the
+    error against the spectral solution with the net (paper mode), without it (a cross at
+    the time the run stopped: a particle left the cavity) and with Monaghan's wall force
+    instead; (b) how often the net acted and on how many particles."""
+    fig, (ae, ar) = plt.subplots(1, 2, figsize=(13, 4.8))
+    df = df.assign(case=[_wall_case(r) for _, r in df.iterrows()])
+    groups = [(m, n) for m in ("wcsph", "isph") for n in sorted(df.n_particles.unique())
+              if len(df[(df.method == m) & (df.n_particles == n)])]
+    cases = ("net on (paper mode)", "net off", "wall force")
+    ruler = _ruler(df[~df.diverged])
+    for j, case in enumerate(cases):
+        for k, (m, n) in enumerate(groups):
+            r = df[(df.method == m) & (df.n_particles == n) & (df.case == case)]
+            if r.empty:
+                continue
+            r = r.iloc[0]
+            x = k + (j - 1) * 0.27
+            if r.diverged:
+                ae.plot(x, 0.3, "x", color=f"C{j}", ms=10)
+                ae.text(x, 0.3, f" t = {r.t_diverged:.3g}", fontsize=7, rotation=90,
+                        va="bottom")
+            else:
+                ae.bar(x, max(float(r[f"{ruler}_u_rms"]), float(r[f"{ruler}_v_rms"])), 0.27,
+                       color=f"C{j}", label=case if k == 0 else None)
+        if j != 1:
+            for k, (m, n) in enumerate(groups):
+                r = df[(df.method == m) & (df.n_particles == n) & (df.case == case)]
+                if r.empty or r.iloc[0].diverged:
+                    continue
+                r = r.iloc[0]
+                x = k + (j - 1) * 0.2
+                ar.bar(x - 0.05, max(float(r.wall_reflections), 0.5), 0.1, color=f"C{j}",
+                       label=f"{case}: reflections" if k == 0 else None)
+                ar.bar(x + 0.05, max(float(r.wall_reflected_particles), 0.5), 0.1,
+                       color=f"C{j}", alpha=0.5,
+                       label=f"{case}: particles reflected" if k == 0 else None)
+    ticks = [f"{m.upper()} N={n}" for m, n in groups]
+    ae.plot([], [], "x", color="C1", label="net off: stopped, a particle left the cavity")
+    for ax in (ae, ar):
+        ax.set_xticks(range(len(groups)), ticks), ax.set_yscale("log")
+        ax.legend(fontsize=7)
+    ae.set_ylabel(f"max(u, v) rms against {RULERS[ruler]} / U at t_end")
+    ar.set_ylabel("count over the run (0 drawn at 0.5)")
+    ae.set_title(f"(a) cavity error, t = {_end(df, 'cavity')}")
+    ar.set_title("(b) the safety net's uses")
+    fig.tight_layout()
+    return fig
+
+
+def poisson_cost(df, runs):
+    """ISPH's Poisson solve, the paper's SOR against the spectral solve: (a) CPU time to
+    t_end (solid) and in the solve (dashed) against N, Couette and cavity; (b) the solve's
+    share of the run's CPU time and SOR's mean iterations per step."""
+    fig, (at, ash) = plt.subplots(1, 2, figsize=(13, 4.8))
+    for k, ((scene, solver), d) in enumerate(df.groupby(["scene", "poisson_solver"])):
+        d = d[~d.diverged].sort_values("n_particles")
+        n = d.n_particles.astype(int)
+        style = dict(color=f"C{k}", marker="o" if solver == "spectral" else "s")
+        label = f"{scene}, {solver}"
+        at.loglog(n, d.cpu_time_s.astype(float), "-", label=f"{label}: run", **style)
+        at.loglog(n, d.cpu_poisson_s.astype(float), "--", mfc="none",
+                  label=f"{label}: the solve", **style)
+        share = d.cpu_poisson_s.astype(float) / d.cpu_time_s.astype(float)
+        ash.semilogx(n, 100 * share, "-", label=label, **style)
+        if solver == "sor":
+            for x, y, it in zip(n, 100 * share, d.poisson_iterations_mean.astype(float)):
+                ash.annotate(f"{it:.0f} it.", (x, y), fontsize=7, xytext=(3, 3),
+                             textcoords="offset points")
+    at.set_xlabel("N (fluid particles)"), at.set_ylabel("CPU time [s]")
+    ash.set_xlabel("N (fluid particles)")
+    ash.set_ylabel("Poisson solve / run CPU time [%] (SOR: mean iterations per step)")
+    at.set_title("(a) ISPH: the run and its Poisson solve"), at.legend(fontsize=7)
+    ash.set_title("(b) the solve's share"), ash.legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
 def _end(df, scene):
     ends = df[df.scene == scene].t_reached
     return f"{ends.max():g}" if len(ends) else "?"
@@ -556,4 +707,5 @@ def _end(df, scene):
 CAMPAIGN_PLOTS = {"stability": stability_map, "time_vs_error": time_vs_error,
                   "variants": variants_ghia, "convergence": convergence,
                   "poiseuille": convergence, "gauge": pressure_gauge,
-                  "hdx": smoothing_length}
+                  "hdx": smoothing_length, "sound": sound_speed, "walls": wall_safety_net,
+                  "solvers": poisson_cost}

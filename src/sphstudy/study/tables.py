@@ -10,8 +10,9 @@ COLUMNS = ["scene", "method", "n_particles", "status", "dt", "n_steps", "t_reach
            "max_error", "ghia_u_rms", "ghia_u_max", "ghia_v_rms", "ghia_v_max",
            "botella_u_rms", "botella_u_max", "botella_v_rms", "botella_v_max",
            "fd_u_rms", "fd_v_rms", "fd_ke_error", "vortex_x", "vortex_y", "steady_indicator_final",
-           "wall_reflections", "wall_reflection_speed_max", "wall_reflection_depth_max",
-           "integrator"]
+           "wall_reflections", "wall_reflected_particles", "wall_reflection_speed_max",
+           "wall_reflection_depth_max", "divergence_rms_final", "grid_divergence_rms_final",
+           "cpu_poisson_s", "poisson_iterations_mean", "integrator"]
 
 
 def summary_row(path, reference=None):
@@ -25,6 +26,11 @@ def summary_row(path, reference=None):
         done = a["status"] == "completed"
         row["density_rms_final"] = float(ds["density_rms"].values[-1]) if done else np.nan
         row["density_mean_final"] = float(ds["density_mean"].values[-1]) if done else np.nan
+        for var in ("divergence_rms", "grid_divergence_rms"):
+            if done and var in ds:
+                row[f"{var}_final"] = float(ds[var].values[-1])
+        if "poisson_iterations" in ds:     # the solve's iterations, over the samples after t = 0
+            row["poisson_iterations_mean"] = float(ds["poisson_iterations"].values[1:].mean())
         if "steady_indicator_final" in a:   # recomputed: one definition for old files too
             row["steady_indicator_final"] = float(diagnostics.steady_rate(
                 ds["t_sample"].values, ds["kinetic_energy"].values,
