@@ -17,6 +17,9 @@ if FIGURE_FILES:
         input:
             runs=run_files(),
             reference=reference_files(),
+            # ISPH on the other Poisson solver, for Figs. 6 and 11 (campaign solvers)
+            solvers=[f for f in campaign_files("solvers") if f not in run_files()]
+            if "solvers" in CAMPAIGNS else [],
         output:
             [report(path, category="paper figures",
                     caption=f"../report/{os.path.splitext(os.path.basename(path))[0]}.rst")

@@ -600,8 +600,10 @@ def sound_speed(df, runs):
     for n, c in implied.items():
         for ax in axes:
             ax.axvline(c, color=f"C{sorted(implied).index(n)}", lw=0.8, ls=":")
-        axes[0].text(c, 0.02, f" paper's dt is the\n CFL step of c = {c:.0f} U\n (N = {n})",
-                     fontsize=7, color=f"C{sorted(implied).index(n)}", va="bottom")
+        axes[0].text(c, 0.03 + 0.2 * sorted(implied).index(n),
+                     f" the paper's dt is the\n CFL step of c = {c:.0f} U\n (N = {n})",
+                     fontsize=7, color=f"C{sorted(implied).index(n)}", va="bottom",
+                     ha="right", transform=axes[0].get_xaxis_transform())
     ruler = RULERS[_ruler(df[~df.diverged])]
     axes[0].set_ylabel(f"max(u, v) rms against {ruler} / U")
     axes[1].set_ylabel("node density RMS (5.3) / rho0 at t_end")
