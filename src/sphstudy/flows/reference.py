@@ -76,5 +76,26 @@ def botella(table):
     return c, df[table].to_numpy(float), (c > 0.0) & (c < 1.0)
 
 
+def global_values():
+    """{quantity: value} of the steady Re = 1000 flow (package data
+    ``data/re1000_global.csv``, with its sources): the stream-function minimum psi_min
+    (lid +x), the primary-vortex centre (vortex_x, vortex_y) and the vorticity magnitude
+    there, from Botella & Peyret (1998), and the kinetic energy 1/2 int |u|^2 dA of Bruneau
+    & Saad (2006)."""
+    df = _table("re1000_global.csv")
+    return dict(zip(df["quantity"], df["value"].astype(float)))
+
+
+def global_errors(psi_min, vortex_x, vortex_y, kinetic_energy):
+    """A Re = 1000 cavity state's whole-field errors against ``global_values``: psi_min and
+    the kinetic energy relative (psi_min_error, ke_error: value / reference - 1) and the
+    distance of the primary-vortex centre from the reference one (vortex_distance, in L)."""
+    ref = global_values()
+    return {"psi_min_error": psi_min / ref["psi_min"] - 1.0,
+            "ke_error": kinetic_energy / ref["kinetic_energy"] - 1.0,
+            "vortex_distance": float(np.hypot(vortex_x - ref["vortex_x"],
+                                              vortex_y - ref["vortex_y"]))}
+
+
 # Primary-vortex centre at Re = 1000 (Ghia et al. 1982, Table V)
 VORTEX_RE1000 = (0.5313, 0.5625)

@@ -4,12 +4,15 @@ import pandas as pd
 import xarray as xr
 
 from ..flows import diagnostics
+from ..flows.reference import BOTELLA_RE, global_errors
 
 COLUMNS = ["scene", "method", "n_particles", "status", "dt", "n_steps", "t_reached",
            "cpu_time_s", "wall_time_s", "density_rms_final", "density_mean_final",
            "max_error", "ghia_u_rms", "ghia_u_max", "ghia_v_rms", "ghia_v_max",
            "botella_u_rms", "botella_u_max", "botella_v_rms", "botella_v_max",
-           "fd_u_rms", "fd_v_rms", "fd_ke_error", "vortex_x", "vortex_y", "steady_indicator_final",
+           "fd_u_rms", "fd_v_rms", "fd_ke_error", "vortex_x", "vortex_y", "vortex_psi",
+           "kinetic_energy_final", "psi_min_error", "ke_error", "vortex_distance",
+           "steady_indicator_final",
            "wall_reflections", "wall_reflected_particles", "wall_reflection_speed_max",
            "wall_reflection_depth_max", "divergence_rms_final", "grid_divergence_rms_final",
            "cpu_poisson_s", "poisson_iterations_mean", "integrator"]
@@ -37,6 +40,11 @@ def summary_row(path, reference=None):
                 diagnostics.STEADY_WINDOW * a["t_end"]))
         if done and "u_vertical" in ds:    # from the profiles: files older than the ruler
             row.update(diagnostics.ruler_errors(ds, a["Re"]))
+        if done:
+            row["kinetic_energy_final"] = float(ds["kinetic_energy"].values[-1])
+        if done and "vortex_psi" in a and float(a["Re"]) == BOTELLA_RE:
+            row.update(global_errors(a["vortex_psi"], a["vortex_x"], a["vortex_y"],
+                                     row["kinetic_energy_final"]))
         if reference is not None and done and "u_vertical" in ds:
             row.update(diagnostics.reference_errors(ds, reference))
         row["variant"] = a.get("variant", "paper")
