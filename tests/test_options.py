@@ -107,3 +107,27 @@ def test_determinism_across_runs_and_threads(method):
                  "u_vertical"):
         assert np.array_equal(a[name].values, b[name].values, equal_nan=True), name
         assert np.array_equal(a[name].values, c[name].values, equal_nan=True), name
+
+
+def test_jitter_makes_seeded_realisations_of_the_lattice():
+    """``jitter``: the initial lattice perturbed by up to jitter dx, the same for the same
+    seed, another for another; the density nodes (5.3) stay the regular lattice; off by
+    default (paper mode is the lattice) and a seed without jitter is refused."""
+    from sphstudy.runner.loop import Simulation
+    from sphstudy.runner.params import ParameterError, resolve
+
+    def sim(**p):
+        sc, side, prm = resolve("cavity", "isph", 400, p)
+        return Simulation(sc, "isph", side, prm)
+    lattice = sim()
+    a, b, c = sim(jitter=1e-3, seed=1), sim(jitter=1e-3, seed=1), sim(jitter=1e-3, seed=2)
+    d = a.fluid.pos - lattice.fluid.pos
+    assert 0 < np.abs(d).max() <= 1e-3 * a.dx and abs(d.mean()) < 1e-4 * a.dx
+    np.testing.assert_array_equal(a.fluid.pos, b.fluid.pos)
+    assert not np.array_equal(a.fluid.pos, c.fluid.pos)
+    np.testing.assert_array_equal(a.nodes, lattice.nodes)
+    np.testing.assert_array_equal(a.fluid.pos_ref, a.fluid.pos)
+    with pytest.raises(ParameterError, match="seed = 3 does nothing without jitter"):
+        resolve("cavity", "isph", 400, {"seed": 3})
+    with pytest.raises(ParameterError, match="jitter must be < 0.5"):
+        resolve("cavity", "isph", 400, {"jitter": 0.5})

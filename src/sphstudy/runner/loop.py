@@ -178,8 +178,12 @@ class Simulation(Scales):
 
     def __init__(self, scene, method, n_side, prm):
         super().__init__(scene, method, n_side, prm)
-        pos, dx = scene.lattice(n_side)
+        lattice, dx = scene.lattice(n_side)
         n = self.n
+        pos = lattice.copy()
+        if prm["jitter"] > 0.0:      # a realisation of the ensemble: the lattice, perturbed
+            rng = np.random.default_rng(prm["seed"])
+            pos += prm["jitter"] * dx * rng.uniform(-1.0, 1.0, pos.shape)
         self.skin = min(prm["skin_factor"], MAX_SKIN) * self.h   # integrate() sets its own
         self.lo = np.zeros(2)
         self.hi = np.array([scene.L, scene.L])
@@ -193,7 +197,7 @@ class Simulation(Scales):
                            p=np.zeros(n), m=m, pid=np.arange(n), pos_ref=pos.copy())
         self.uniform_mass = m[0]           # one mass for all (else None): no mass per pair
         self.build_lists()
-        self.nodes = pos.copy()            # as many regular nodes as particles (5.3)
+        self.nodes = lattice               # as many regular nodes as particles (5.3)
         self.ke_max = prm["ke_factor"] * 0.5 * m.sum() * scene.U ** 2
         self.t = 0.0
         self.steps = 0

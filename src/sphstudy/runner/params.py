@@ -71,6 +71,10 @@ PARAMETERS = {
                          "sphstudy export"),
     # one by default: a second thread buys little on an idle machine and costs more than it
     # gives when another process holds a core (docs/output.md, Threads)
+    "jitter": (0.0, "initial lattice perturbed by up to this times dx in x and y, uniformly "
+                    "(0: the lattice; a tiny value, e.g. 1e-6, makes a realisation of an "
+                    "ensemble)"),
+    "seed": (0, "seed of the jitter's random numbers (numpy default_rng)"),
     "threads": (1, "numba threads (0: all cores); results are bitwise the same on any "
                    "number"),
     "variant": ("paper", "name of the option set (a label in the output, no physics)"),
@@ -81,7 +85,7 @@ CHOICES = {"viscous": tuple(VISCOUS), "density": ("continuity", "summation"),
            "corner": tuple(CORNERS), "dt_mode": ("paper", "cfl"),
            "poisson_solver": ("spectral", "sor"), "isph_divergence": ("grid", "sph"),
            "isph_gradient": ("grid", "sph"), "integrator": ("auto", "kdk", "ab3")}
-INTEGER = {"n_samples", "poisson_max_iter", "threads"}
+INTEGER = {"n_samples", "poisson_max_iter", "threads", "seed"}
 # The parameters that do something for one method only. Given to the other method with a
 # value other than its default, one is refused (``resolve``): it would do nothing there, yet
 # be recorded in the output as if it had. ``sphstudy params`` marks them.
@@ -102,7 +106,9 @@ RANGES = {
                      "visc_cfl", "skin_factor", "poisson_tol", "rho_dev_max", "ke_factor"),
                   _POSITIVE),
     **dict.fromkeys(("background_pressure", "stop_at_steady", "delta", "shifting",
-                     "density_correction", "threads", "wall_force"), _NONNEGATIVE),
+                     "density_correction", "threads", "wall_force", "seed"), _NONNEGATIVE),
+    "jitter": ((">=", 0, ""), ("<", 0.5, "a particle could leave its lattice cell, and the "
+                                         "first row the cavity")),
     "wall_force_reach": ((">", 0, ""), ("<=", 2, "beyond 2 dx the force reaches into the "
                                                  "fluid's second row and pushes it at rest")),
     "eta2_factor": ((">", 0, "(3.13) divides by r^2 + eta^2, and r = 0 at a wall"),
@@ -266,6 +272,9 @@ def resolve(scene, method, n, params):
     if prm["delta"] > 0.0 and prm["density"] == "summation":
         raise ParameterError("delta > 0 needs density=continuity (delta-SPH diffuses the "
                              "continuity rate; summation density has none)")
+    if prm["seed"] and not prm["jitter"]:
+        raise ParameterError(f"seed = {prm['seed']} does nothing without jitter > 0 (the "
+                             "lattice is not perturbed)")
     for key in params:
         if METHOD_OF.get(key, method) != method and prm[key] != DEFAULTS[key]:
             raise ParameterError(f"{key} does nothing for --method {method} (only "

@@ -29,6 +29,7 @@ import pandas as pd
 TABLES = {"summary": "summary.csv", "series": "series.csv", "lattice": "lattice.csv",
           "variants": "variants.csv", "gauge": "gauge.csv", "convergence": "convergence.csv",
           "poiseuille": "poiseuille.csv", "stability": "stability.csv", "hdx": "hdx.csv",
+          "sound": "sound.csv", "walls": "walls.csv", "solvers": "solvers.csv",
           "time_vs_error": "benchmarks/time_vs_error.csv", "peer": "benchmarks/peer.csv",
           "poisson_solvers": "benchmarks/poisson_solvers.csv",
           "throughput": "benchmarks/throughput.csv", "study_time": "benchmarks/study_time.csv"}
