@@ -58,7 +58,10 @@ def test_changing_one_method_parameter_reruns_only_that_method(quick_study, tmp_
     assert r.returncode == 0, r.stderr[-2000:]
     text = r.stdout + r.stderr
     cmds = [line for line in text.splitlines() if "sphstudy run --quiet" in line]
-    assert len(cmds) == 4 and all("--method isph" in c for c in cmds), cmds
+    # the 4 ISPH runs of the study and the 4 on the other Poisson solver that Figs. 6 and 11
+    # draw (campaign solvers); no WCSPH run
+    assert len(cmds) == 8 and all("--method isph" in c for c in cmds), cmds
+    assert sum("poisson_solver=sor" in c for c in cmds) == 4, cmds
     assert "rule summary" in text and "rule figures" in text
 
 
