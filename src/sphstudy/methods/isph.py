@@ -118,13 +118,12 @@ def poisson_source(lists, n, cells, grid, domain, phys, rc, dt, opts):
     h, rho0 = phys.h, phys.rho0
     pos_all = lists.all.pos
     ntot = pos_all.shape[0]
-    vol = lists.all.m / lists.all.rho
     if opts.sph_divergence:
         # (3.8) at the nodes over the fluid and all its images, with their kinematic
         # velocities: a wall's images carry the fluid's normal velocity reversed, so a flux
         # into the wall shows as convergence at the nodes beside it
-        s0, s, g = grid_sums(nodes, ngx, ngy, pos_all, cells, lo[1] - rc, rc, vol,
-                             lists.all.vk, h, moments=True)
+        s0, s, g = grid_sums(nodes, ngx, ngy, pos_all, cells, lo[1] - rc, rc,
+                             lists.all.m / lists.all.rho, lists.all.vk, h, moments=True)
         div = node_divergence(s0, s, g).reshape(ngy, ngx)
     else:
         div = grid_divergence(lists, n, cells, grid, domain, phys, rc)

@@ -69,12 +69,12 @@ PARAMETERS = {
     "snapshots": (False, "store the particle state (x, y, u, v, rho, p) at every output time "
                          "as x_out ... p_out (t_out, particle), for animations and "
                          "sphstudy export"),
-    # one by default: a second thread buys little on an idle machine and costs more than it
-    # gives when another process holds a core (docs/output.md, Threads)
     "jitter": (0.0, "initial lattice perturbed by up to this times dx in x and y, uniformly "
                     "(0: the lattice; a tiny value, e.g. 1e-6, makes a realisation of an "
                     "ensemble)"),
     "seed": (0, "seed of the jitter's random numbers (numpy default_rng)"),
+    # one by default: a second thread buys little on an idle machine and costs more than it
+    # gives when another process holds a core (docs/output.md, Threads)
     "threads": (1, "numba threads (0: all cores); results are bitwise the same on any "
                    "number"),
     "variant": ("paper", "name of the option set (a label in the output, no physics)"),

@@ -572,7 +572,8 @@ def implied_sound_speed(df):
     out = {}
     for n, d in df[df.scene == "cavity"].groupby("n_particles"):
         paper, cfl = d[d.dt_mode == "paper"], d[d.dt_mode == "cfl"]
-        dt_paper = paper.dt.astype(float).iloc[0] if len(paper) else 3.25e-5
+        dt_paper = (paper.dt.astype(float).iloc[0] if len(paper)
+                    else SCENES["cavity"].paper_dt["wcsph"])
         out[int(n)] = float(np.mean((cfl.c_factor.astype(float) + 1.0)
                                     * cfl.dt.astype(float) / dt_paper - 1.0))
     return out
@@ -645,21 +646,17 @@ def wall_safety_net(df, runs):
                 ae.plot(x, 0.3, "x", color=f"C{j}", ms=10)
                 ae.text(x, 0.3, f" t = {r.t_diverged:.3g}", fontsize=7, rotation=90,
                         va="bottom")
-            else:
-                ae.bar(x, max(float(r[f"{ruler}_u_rms"]), float(r[f"{ruler}_v_rms"])), 0.27,
-                       color=f"C{j}", label=case if k == 0 else None)
-        if j != 1:
-            for k, (m, n) in enumerate(groups):
-                r = df[(df.method == m) & (df.n_particles == n) & (df.case == case)]
-                if r.empty or r.iloc[0].diverged:
-                    continue
-                r = r.iloc[0]
-                x = k + (j - 1) * 0.2
-                ar.bar(x - 0.05, max(float(r.wall_reflections), 0.5), 0.1, color=f"C{j}",
-                       label=f"{case}: reflections" if k == 0 else None)
-                ar.bar(x + 0.05, max(float(r.wall_reflected_particles), 0.5), 0.1,
-                       color=f"C{j}", alpha=0.5,
-                       label=f"{case}: particles reflected" if k == 0 else None)
+                continue
+            ae.bar(x, max(float(r[f"{ruler}_u_rms"]), float(r[f"{ruler}_v_rms"])), 0.27,
+                   color=f"C{j}", label=case if k == 0 else None)
+            if case == "net off":
+                continue
+            x = k + (j - 1) * 0.2
+            ar.bar(x - 0.05, max(float(r.wall_reflections), 0.5), 0.1, color=f"C{j}",
+                   label=f"{case}: reflections" if k == 0 else None)
+            ar.bar(x + 0.05, max(float(r.wall_reflected_particles), 0.5), 0.1,
+                   color=f"C{j}", alpha=0.5,
+                   label=f"{case}: particles reflected" if k == 0 else None)
     ticks = [f"{m.upper()} N={n}" for m, n in groups]
     ae.plot([], [], "x", color="C1", label="net off: stopped, a particle left the cavity")
     for ax in (ae, ar):
