@@ -47,13 +47,12 @@ def rates(lists, n, h, nu, eta2, cleary, diffusion):
 def fast_rates(lists, n, h, nu, eta2, form, diffusion, uniform_mass):
     """The solver's kernel (``core.pairs.pair_rates``), term by term, in the same layout
     (diffusion and uniform_mass: None or a value, as there)."""
-    buf = np.zeros((4, n, 3))
     drho, pres, visc, unused = np.zeros(n), np.zeros((n, 2)), np.zeros((n, 2)), np.zeros(n)
     phys = Physics(h, nu, eta2, form, 1.0, np.zeros(2), False, uniform_mass)
-    pair_rates(lists, n, phys, drho, np.zeros((n, 2)), buf, f_mode=F_COMPUTE, continuity=True,
+    pair_rates(lists, n, phys, drho, np.zeros((n, 2)), f_mode=F_COMPUTE, continuity=True,
                viscous=False, pressure=False, diffusion=diffusion, uniform_mass=uniform_mass)
-    pair_rates(lists, n, phys, unused, pres, buf, f_mode=F_COMPUTE, continuity=False,
+    pair_rates(lists, n, phys, unused, pres, f_mode=F_COMPUTE, continuity=False,
                viscous=False, pressure=True, diffusion=None, uniform_mass=uniform_mass)
-    pair_rates(lists, n, phys, unused, visc, buf, f_mode=F_COMPUTE, continuity=False,
+    pair_rates(lists, n, phys, unused, visc, f_mode=F_COMPUTE, continuity=False,
                viscous=True, pressure=False, diffusion=None, uniform_mass=uniform_mass)
     return drho, pres, visc

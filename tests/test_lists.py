@@ -113,26 +113,29 @@ def test_grid_sums_are_the_node_gather(n, seed, ng, moved):
 
 def test_kept_kernel_gradients_give_the_same_sums():
     """A pass that reads back the kernel gradients kept by the pass before it (F_STORE then
-    F_LOAD, as an ISPH step does at fixed positions) adds up bitwise what computing them
-    gives; without the kept values it would read NaN."""
+    F_LOAD, as an ISPH step does at fixed positions) adds up what computing them gives, to
+    round-off (the loop is compiled with reassociation: a computed F may be multiplied in
+    another order than a loaded one); keeping them changes nothing (bitwise); without the
+    kept values it would read NaN."""
     sim = _sim("isph", {}, steps=30)
     lists, n = sim.lists, sim.n
     lists.all.p[:] = np.random.default_rng(1).random(len(lists.all.p))    # pressures to sum
-    buf = sim.method_state.work.buf
 
     def rates(f_mode, viscous):
         """The viscous or the pressure term alone."""
         acc = np.zeros((n, 2))
-        pair_rates(lists, n, sim.physics, np.zeros(0), acc, buf, f_mode=f_mode,
+        pair_rates(lists, n, sim.physics, np.zeros(0), acc, f_mode=f_mode,
                    continuity=False, viscous=viscous, pressure=not viscous, diffusion=None,
                    uniform_mass=sim.uniform_mass)
         return acc
 
-    lists.f_pair[:] = np.nan
+    lists.slots.f[:] = np.nan
     assert np.array_equal(rates(F_STORE, True), rates(F_COMPUTE, True))
     computed = rates(F_COMPUTE, False)
     assert np.abs(computed).max() > 0
-    assert np.array_equal(rates(F_LOAD, False), computed)
+    loaded = rates(F_LOAD, False)
+    assert np.all(np.isfinite(loaded))
+    assert np.allclose(loaded, computed, rtol=1e-13, atol=1e-13 * np.abs(computed).max())
 
 
 FAST_WCSPH = {"dt_mode": "cfl", "dt_factor": 1.6, "c_factor": 5}

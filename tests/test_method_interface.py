@@ -8,14 +8,14 @@ import pytest
 import sphstudy
 from sphstudy.core.eos import tait
 from sphstudy.core.lists import maybe_rebuild, refresh
-from sphstudy.core.pairs import F_COMPUTE, pair_buffer, pair_rates
+from sphstudy.core.pairs import F_COMPUTE, pair_rates
 from sphstudy.methods import METHODS, register
 from sphstudy.runner import guard
 from sphstudy.runner.loop import Method
 
 
 @numba.njit
-def _euler_steps(n_steps, dt, fluid, lists, domain, phys, c, skin, buf):
+def _euler_steps(n_steps, dt, fluid, lists, domain, phys, c, skin):
     """Explicit-Euler WCSPH: every rate (3.8), (3.12), (3.13) at x^n from one pair pass,
     then x, u and rho advanced by dt each (Tait (4.1) for p)."""
     n = fluid.pos.shape[0]
@@ -25,7 +25,7 @@ def _euler_steps(n_steps, dt, fluid, lists, domain, phys, c, skin, buf):
         lists, _ = maybe_rebuild(False, fluid, (), (), lists, domain, phys.h, skin, False)
         tait(fluid.rho, fluid.p, n, phys.rho0, c, 7.0)
         refresh(fluid.pos, fluid.vel, fluid.rho, fluid.p, n, lists, domain)
-        pair_rates(lists, n, phys, drho, acc, buf, f_mode=F_COMPUTE, continuity=True,
+        pair_rates(lists, n, phys, drho, acc, f_mode=F_COMPUTE, continuity=True,
                    viscous=True, pressure=True, diffusion=None, uniform_mass=phys.uniform_mass)
         for i in range(n):
             for d in range(2):
@@ -42,8 +42,7 @@ class ExplicitEuler(Method):
     """The least a scheme must say: its state, its signal speed and how it advances."""
 
     def setup(self, sim):
-        return {"c": sim.prm["c_factor"] * sim.scene.U, "buf": pair_buffer(sim.n),
-                "calls": 0}
+        return {"c": sim.prm["c_factor"] * sim.scene.U, "calls": 0}
 
     def signal_speed(self, sim):
         return sim.method_state["c"]
@@ -52,7 +51,7 @@ class ExplicitEuler(Method):
         st = sim.method_state
         st["calls"] += 1
         sim.lists, status, done = _euler_steps(n_steps, dt, sim.fluid, sim.lists, sim.domain,
-                                               sim.physics, st["c"], sim.skin, st["buf"])
+                                               sim.physics, st["c"], sim.skin)
         return status, done
 
     def attributes(self, sim):

@@ -16,6 +16,7 @@ from sphstudy.runner import cli
 from sphstudy.core.ghosts import Domain
 from sphstudy.study.config import error as config_error
 from sphstudy.core.kernel import w
+from sphstudy.core.cells import LANES
 from sphstudy.core.lists import rebuild
 
 from reference_sums import fast_rates, rates
@@ -54,9 +55,10 @@ def test_pair_forces_conserve_linear_momentum_in_periodic_box(n, seed, h):
 @given(st.integers(30, 150), st.integers(0, 2**31 - 1), st.sampled_from([0, 1]),
        st.booleans(), st.booleans())
 def test_pair_loop_equals_plain_formulas(n, seed, form, walls, unit):
-    """The solver's half-list loop (each pair once, both partners updated, fluid partners
-    before ghosts) gives the sums of the plain formulas (numpy gather over full lists) for
-    every term, ghosts included, with per-particle masses and with the unit-mass path."""
+    """The solver's pair loop (each pair once, in runs of cell-sorted slots, both partners
+    updated, a ghost's own sums dropped) gives the sums of the plain formulas (numpy gather
+    over full lists) for every term, ghosts included, with per-particle masses and with the
+    unit-mass path."""
     rng = np.random.default_rng(seed)
     pos = 0.02 + 0.96 * rng.random((n, 2))
     vel = rng.normal(size=(n, 2))
@@ -140,19 +142,31 @@ def test_random_config_values_give_one_line_or_pass(path, value):
 
 
 @FAST
-@given(st.integers(20, 200), st.integers(0, 2**31 - 1), st.booleans())
-def test_half_list_built_directly_is_the_full_list_halved(n, seed, walls):
-    """The rebuild without the full list (HALF mode) lists exactly the pairs, in the same
-    order, that halving the full list gives: the pair sums are bitwise the same."""
+@given(st.integers(20, 200), st.integers(0, 2**31 - 1), st.booleans(), st.floats(0.12, 0.3))
+def test_runs_hold_every_pair_within_rc_once(n, seed, walls, rc):
+    """The pair loop's runs (``cells.cell_runs``, fluid and ghosts together) hold every pair
+    closer than rc exactly once, each run a multiple of LANES long, and every other slot
+    they take in is farther than rc or empty: the loop adds each pair's terms once."""
     rng = np.random.default_rng(seed)
     pos = rng.random((n, 2))
     domain = Domain(np.zeros(2), np.ones(2), np.array([not walls, not walls]),
                     np.array([walls] * 4), np.zeros((4, 2)), 0)
-    args = (pos, np.zeros((n, 2)), np.ones(n), np.zeros(n), np.full(n, 1.0 / n), n, domain,
-            0.21)
-    full, half = rebuild(*args, True), rebuild(*args, False)
-    assert np.array_equal(full.half.start, half.half.start)
-    assert np.array_equal(full.half.idx, half.half.idx)
-    assert np.array_equal(full.half.mid, half.half.mid)
-    assert half.full.idx.size == 0
-    assert full.full.idx.size == 2 * full.half.idx.size - np.sum(full.half.idx >= n)
+    lists = rebuild(pos, np.zeros((n, 2)), np.ones(n), np.zeros(n), np.full(n, 1.0 / n), n,
+                    domain, rc, False)
+    everyone, runs = lists.all.pos, lists.runs
+    seen = {}
+    for s in range(len(runs.order)):
+        for first, last, _ in runs.runs[s]:
+            assert (last - first) % LANES == 0
+            for t in range(first, last):
+                a, b = runs.order[s], runs.order[t]
+                assert a >= 0 and t > s
+                if b >= 0 and np.sum((everyone[a] - everyone[b]) ** 2) < rc * rc:
+                    key = (min(a, b), max(a, b))
+                    seen[key] = seen.get(key, 0) + 1
+    d2 = np.sum((everyone[:, None] - everyone[None]) ** 2, axis=2)
+    a, b = np.nonzero(np.triu(d2 < rc * rc, 1))
+    assert set(seen) == set(zip(a.tolist(), b.tolist()))
+    assert set(seen.values()) == {1}
+    assert np.array_equal(np.sort(runs.order[runs.order >= 0]), np.arange(len(everyone)))
+    assert np.array_equal(runs.order[runs.slot], np.arange(len(everyone)))

@@ -7,6 +7,7 @@ scans the (2 SUB + 1)^2 block of cells around it. The list is built with a radiu
 rc = 2h + skin and reused until some particle has moved more than skin/2 (a Verlet list),
 which keeps in the list every pair with r < 2h at the positions checked (``lists.py``).
 """
+import math
 from collections import namedtuple
 
 import numba
@@ -237,3 +238,69 @@ def row_members(pos, npart, lo_x, lo_y, hi_x, hi_y, rc):
     inv, _, ncy = _cells(lo_x, lo_y, hi_x, hi_y, rc)
     members, rows = bin_particles(pos, npart, lo_x, lo_y, inv, 1, ncy)
     return Rows(rows, members)
+
+
+LANES = 4    # the pair loop's runs are padded to a multiple of this: the SIMD width in doubles
+CHUNKS = 4   # fixed slot ranges of the pair loop, each summing into its own buffer
+
+Runs = namedtuple("Runs", "order slot runs candidates")
+Runs.__doc__ = """The particles in cell order for the pair loop (``cell_runs``): slot s holds
+particle order[s] (-1: an empty slot), particle a sits in slot[a]; the half-shell partners
+of slot s are the slots runs[s, d, 0] <= t < runs[s, d, 1], d = 0 .. SUB (its own row of
+cells from s + 1 on, then the SUB rows above), and a pass that keeps one value per
+candidate keeps that of t at runs[s, d, 2] + t - runs[s, d, 0] (``candidates`` in all)."""
+
+
+@numba.njit(cache=True)
+def cell_runs(pos, npart, lo_x, lo_y, hi_x, hi_y, rc):
+    """``Runs`` of pos[:npart] for a pair loop over contiguous runs of partners.
+
+    The particles are sorted by cell (side rc/SUB, row-major) into slots, each row of cells
+    followed by LANES - 1 empty slots. The partners of slot s within rc lie in SUB + 1
+    runs of consecutive slots: its own row of cells from s + 1 to the cell of x + rc, and
+    in each of the SUB rows above, the cells within sqrt(rc^2 - dy_min^2) of x (dy_min
+    the height of that row above the particle). Every pair within rc is in exactly one run
+    (of its lower slot); the others of a run are farther than rc. Each run is lengthened
+    to a multiple of LANES: the slots it takes on lie past the run's last cell, or are the
+    row's empty slots, so they are farther than rc as well (or empty) and add exact zeros,
+    and the vectorised loop has no scalar remainder."""
+    inv, ncx, ncy = _cells(lo_x, lo_y, hi_x, hi_y, rc)
+    a = 1.0 / inv
+    part, cstart = bin_particles(pos, npart, lo_x, lo_y, inv, ncx, ncy)
+    pad = LANES - 1
+    nslot = npart + ncy * pad
+    order = np.full(nslot, -1, np.int64)
+    slot = np.empty(npart, np.int64)
+    for c in range(ncx * ncy):
+        shift = (c // ncx) * pad
+        for k in range(cstart[c], cstart[c + 1]):
+            order[k + shift] = part[k]
+            slot[part[k]] = k + shift
+    runs = np.zeros((nslot, SUB + 1, 3), np.int64)
+    rc2 = rc * rc
+    for k in range(npart):
+        i = part[k]
+        s = slot[i]
+        x = pos[i, 0]
+        y = pos[i, 1]
+        cy = _axis_cell(y, lo_y, inv, ncy)
+        for d in range(SUB + 1):
+            r = cy + d
+            if r >= ncy:
+                break
+            dy = max(lo_y + r * a - y, 0.0) if d > 0 else 0.0
+            if dy >= rc:
+                break
+            ext = math.sqrt(rc2 - dy * dy)
+            c0 = _axis_cell(x - ext, lo_x, inv, ncx) + ncx * r
+            c1 = _axis_cell(x + ext, lo_x, inv, ncx) + ncx * r
+            first = s + 1 if d == 0 else cstart[c0] + r * pad
+            last = max(cstart[c1 + 1] + r * pad, first)
+            runs[s, d, 0] = first
+            runs[s, d, 1] = first + (last - first + pad) // LANES * LANES
+    total = 0
+    for s in range(nslot):
+        for d in range(SUB + 1):
+            runs[s, d, 2] = total
+            total += runs[s, d, 1] - runs[s, d, 0]
+    return Runs(order, slot, runs, total)

@@ -26,6 +26,18 @@ def w(r, h):
 @numba.njit(cache=True, inline="always")
 def grad_factor(r, h):
     """F(r) = W'(r)/r, so that grad_a W_ab = F(|r_ab|) r_ab; zero for r >= 2h."""
-    q = r * (1.0 / h)
-    t = max(1.0 - 0.5 * q, 0.0)
-    return -5.0 * SIGMA / (h * h * h * h) * t * t * t
+    return grad_factor_of(r, 1.0 / h, grad_coef(h))
+
+
+@numba.njit(cache=True, inline="always")
+def grad_coef(h):
+    """-35 / (4 pi h^4), the factor of F."""
+    return -5.0 * SIGMA / (h * h * h * h)
+
+
+@numba.njit(cache=True, inline="always")
+def grad_factor_of(r, inv_h, coef):
+    """F(r) from 1/h and ``grad_coef(h)``, for loops compiled with reassociation (which may
+    otherwise move a division by h into the loop)."""
+    t = max(1.0 - 0.5 * (r * inv_h), 0.0)
+    return coef * (t * t * t)

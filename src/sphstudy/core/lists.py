@@ -1,9 +1,10 @@
 """Neighbour lists with a Verlet skin, shared by every method: when to rebuild, and the rebuild.
 
 A rebuild sorts the fluid by cell (cache locality), lists the ghosts of every particle within
-rc = 2h + skin of the box edges, and builds the fluid neighbour list of radius rc as a half
-list (each pair once, for the symmetric pair loop) and, where an option needs it, in full (every
-partner of each particle: summation density, shifting). Between
+rc = 2h + skin of the box edges, and sorts fluid and ghosts together by cell into the runs
+of the symmetric pair loop (``cells.cell_runs``: each pair within rc once, in runs of
+consecutive slots) and, where an option needs it, builds the full neighbour list of radius
+rc (every partner of each particle: summation density, shifting). Between
 rebuilds the same ghosts and pairs are reused; only their values are refreshed
 (``ghosts.update_ghosts``). A rebuild is due when some particle has moved more than skin/2
 since the last one, so no pair closer than 2h at the checked positions is missed. KDK sums
@@ -16,7 +17,7 @@ from collections import namedtuple
 import numba
 import numpy as np
 
-from .cells import FULL, HALF, cell_order, neighbour_list
+from .cells import CHUNKS, FULL, cell_order, cell_runs, neighbour_list
 from .ghosts import Ghosts, Particles, make_ghosts, update_ghosts, wrap
 
 Fluid = namedtuple("Fluid", "pos vel rho p m pid pos_ref")
@@ -28,11 +29,36 @@ Pairs = namedtuple("Pairs", "start idx mid")
 Pairs.__doc__ = """A neighbour list in compressed rows: the partners of fluid particle i are
 idx[start[i]:start[i+1]], its fluid partners first, its ghosts from mid[i]."""
 
-Lists = namedtuple("Lists", "ghosts all half full p_rho2 f_pair")
+Slots = namedtuple("Slots", "vals sums f")
+Slots.__doc__ = """The pair loop's copy of every particle in slot order (``cells.Runs``): vals,
+one contiguous row per quantity (rows SX ... SM of ``pairs``: position, kinematic and no-slip
+velocity, the same for a fluid particle, density, p/rho^2, mass), which the vectorised
+loop reads in runs; an empty slot sits far away at rest. Then its sums (chunk, d rho/dt |
+a_x | a_y, slot) and F_ab of every candidate (``pairs.pair_rates``, f_mode)."""
+
+Lists = namedtuple("Lists", "ghosts all runs slots full")
 Lists.__doc__ = """What a rebuild makes: the ``Ghosts``, the ``Particles`` (fluid rows, then
-ghosts) the sums read, the half list (each fluid pair once, every fluid-ghost pair), the full
-list (every partner of each particle; empty unless asked for), and the scratch of
-``pairs.pair_rates``: p/rho^2 of every particle and F_ab of every listed pair."""
+ghosts) the sums read, the pair loop's ``cells.Runs`` (each pair within rc once, fluid and
+ghosts alike) and its ``Slots``, and the full list (every partner of each particle, as
+``Pairs``; empty unless asked for)."""
+
+
+@numba.njit(cache=True)
+def _slots(runs, m):
+    """Fresh ``Slots`` for ``runs`` and the masses m of every particle: an empty slot is far
+    away (every real particle farther than any rc from it) with unit density, so its terms
+    are exact zeros."""
+    nslot = runs.order.shape[0]
+    vals = np.zeros((9, nslot))
+    for s in range(nslot):
+        a = runs.order[s]
+        if a >= 0:
+            vals[8, s] = m[a]
+        else:
+            vals[0, s] = 1e9
+            vals[1, s] = 1e9
+            vals[6, s] = 1.0
+    return Slots(vals, np.zeros((CHUNKS, 3, nslot)), np.empty(runs.candidates))
 
 
 @numba.njit(cache=True)
@@ -92,8 +118,8 @@ def sort_by_cell(arrays2, arrays1, iarr, n, lo, hi, rc):
 @numba.njit(cache=True)
 def rebuild(pos, vel, rho, p, m, n, domain, rc, full):
     """The ``Lists`` of the fluid state (pos, vel, rho, p, m)[:n] (domain:
-    ``ghosts.Domain``): the ghosts within rc of the box, their values, and the neighbour
-    lists of radius rc; the full list only if ``full``."""
+    ``ghosts.Domain``): the ghosts within rc of the box, their values, the pair loop's runs
+    of radius rc and the full neighbour list, only if ``full``."""
     lo, hi = domain.lo, domain.hi
     src, shift, mirror = make_ghosts(pos, n, lo, hi, domain.periodic, domain.wall_on, rc)
     ghosts = Ghosts(src, shift, mirror)
@@ -109,31 +135,7 @@ def rebuild(pos, vel, rho, p, m, n, domain, rc, full):
     box = (lo[0] - rc, lo[1] - rc, hi[0] + rc, hi[1] + rc)
     if full:
         start, idx, mid = neighbour_list(pos_all, n, pos_all, ntot, *box, rc, FULL)
-        hstart, hidx, hmid = half_list(start, idx, mid, n)
     else:
         start, idx, mid = np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0, np.int64)
-        hstart, hidx, hmid = neighbour_list(pos_all, n, pos_all, ntot, *box, rc, HALF)
-    return Lists(ghosts, everyone, Pairs(hstart, hidx, hmid), Pairs(start, idx, mid),
-                 np.empty(ntot), np.empty(hidx.shape[0]))
-
-
-@numba.njit(cache=True)
-def half_list(start, idx, mid, n):
-    """The pairs of the full list (fluid partners of row i before mid[i]) taken once:
-    fluid partners j > i, then every ghost; returns (start, idx, mid) of the half list."""
-    hstart = np.zeros(n + 1, np.int64)
-    hidx = np.empty(idx.shape[0], np.int64)
-    hmid = np.empty(n, np.int64)
-    k = 0
-    for i in range(n):
-        for s in range(start[i], mid[i]):
-            j = idx[s]
-            if j > i:
-                hidx[k] = j
-                k += 1
-        hmid[i] = k
-        for s in range(mid[i], start[i + 1]):
-            hidx[k] = idx[s]
-            k += 1
-        hstart[i + 1] = k
-    return hstart, hidx[:k], hmid
+    runs = cell_runs(pos_all, ntot, *box, rc)
+    return Lists(ghosts, everyone, runs, _slots(runs, m_all), Pairs(start, idx, mid))

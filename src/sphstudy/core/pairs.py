@@ -1,7 +1,7 @@
 """SPH pair sums of the governing equations (section 3), one gather loop each.
 
-Each pair (a, b) is visited once (``pair_rates``); its terms are added to a and, for a
-fluid b, with the opposite sign to b. Sums are taken in an order that does not depend on
+Each pair (a, b) is visited once (``pair_rates``); its terms are added to a and, with the
+opposite sign, to b. Sums are taken in an order that does not depend on
 the thread count (bitwise-reproducible results).
 
 Terms (grad_a W_ab = F_ab r_ab, see ``kernel.py``):
@@ -34,7 +34,8 @@ from collections import namedtuple
 import numba
 import numpy as np
 
-from .kernel import grad_factor, w
+from .cells import SUB
+from .kernel import grad_coef, grad_factor, grad_factor_of, w
 
 Physics = namedtuple("Physics", "h nu eta2 viscous_form rho0 force has_force uniform_mass")
 Physics.__doc__ = """The constants of a run's pair passes and body force, as the compiled loops take
@@ -87,34 +88,38 @@ def _pair(geom, vel, dens, nu, eta2, viscous_form, continuity, viscous, pressure
     return cont, dif, fx, fy
 
 
+# rows of ``lists.Slots.vals``
+SX, SY, SKX, SKY, SVX, SVY, SRHO, SPR, SM = range(9)
+
+
 @numba.njit(cache=True, inline="always")
-def _partner(k, j, values, mine, consts, f_mode, continuity, viscous, pressure, diffusion,
-             uniform_mass, ghost):
-    """Pair (i, j = idx[k]) of ``pair_rates``, j a ghost or not: i's gains (d rho/dt, a_x,
-    a_y), mass included, and j's per unit mass of i (d rho/dt, -a_x, -a_y). values = the
-    list's (pos, vk, vv, rho, p/rho^2, m, F per pair); mine = i's (x, y, u_x, u_y, rho,
-    p/rho^2); consts = (h, nu, eta2, viscous_form)."""
-    xi, yi, vix, viy, rhoi, pri = mine
-    pos, vk, vv, rho, pr, m, fk = values
-    h, nu, eta2, viscous_form = consts
-    dx = xi - pos[j, 0]
-    dy = yi - pos[j, 1]
+def _partner(t, k, vals, fk, mine, consts, f_mode, continuity, viscous, pressure, diffusion,
+             uniform_mass):
+    """Pair (s, t) of ``pair_rates``, slots s < t: s's gains (d rho/dt, a_x, a_y), mass
+    included, and t's per unit mass of s (d rho/dt, -a_x, -a_y); k is the pair's candidate
+    number in fk (F per candidate). vals: ``Slots.vals``; mine = s's (x, y, kx, ky, vx, vy,
+    rho, p/rho^2); consts = (h, nu, eta2, viscous_form, 1/h, grad_coef(h)); the flags as in
+    ``pair_rates`` (each an argument: in a tuple they would not stay constants). The
+    relative velocities are differences of both partners' kinematic and no-slip velocities,
+    so one formula serves a fluid and a ghost partner on either side (a fluid particle's two
+    are its velocity)."""
+    xi, yi, kxi, kyi, vxi, vyi, rhoi, pri = mine
+    h, nu, eta2, viscous_form, inv_h, coef = consts
+    dx = xi - vals[SX, t]
+    dy = yi - vals[SY, t]
     r2 = dx * dx + dy * dy
-    rhoj = rho[j]
+    rhoj = vals[SRHO, t]
     if f_mode == F_LOAD:
         fij = fk[k]
     else:
-        fij = grad_factor(math.sqrt(r2), h)
+        fij = grad_factor_of(math.sqrt(r2), inv_h, coef)
         if f_mode == F_STORE:
             fk[k] = fij
-    vx = vix - vv[j, 0]
-    vy = viy - vv[j, 1]
-    kx = vix - vk[j, 0] if ghost else vx
-    ky = viy - vk[j, 1] if ghost else vy
-    cont, dif, fx, fy = _pair((dx, dy, r2, fij), (kx, ky, vx, vy),
-                              (rhoi, rhoj, pri, pr[j]), nu, eta2, viscous_form, continuity,
-                              viscous, pressure, diffusion)
-    mj = 1.0 if uniform_mass is not None else m[j]
+    cont, dif, fx, fy = _pair((dx, dy, r2, fij), (kxi - vals[SKX, t], kyi - vals[SKY, t],
+                                                  vxi - vals[SVX, t], vyi - vals[SVY, t]),
+                              (rhoi, rhoj, pri, vals[SPR, t]), nu, eta2, viscous_form,
+                              continuity, viscous, pressure, diffusion)
+    mj = 1.0 if uniform_mass is not None else vals[SM, t]
     dsi = 0.0
     if continuity:
         dsi = mj * cont
@@ -124,99 +129,122 @@ def _partner(k, j, values, mine, consts, f_mode, continuity, viscous, pressure, 
     return dsi, mj * fx, mj * fy, cont, fx, fy
 
 
-def pair_buffer(n, chunks=4):
-    """Scratch space for ``pair_rates``: one (d rho/dt, a_x, a_y) row set per chunk."""
-    return np.zeros((chunks, n, 3))
+@numba.njit(cache=True, inline="always")
+def _row(at, runs, vals, fk, sums, consts, f_mode, continuity, viscous, pressure, diffusion,
+         uniform_mass):
+    """The pairs of slot s in ``pair_rates``, at = (s, c): its runs of partners t
+    (``cells.Runs.runs``: first, end, offset in fk), each pair's terms added to s and, with
+    the opposite sign, to t in chunk c's sums (``Slots.sums``)."""
+    s, c = at
+    mine = (vals[SX, s], vals[SY, s], vals[SKX, s], vals[SKY, s], vals[SVX, s], vals[SVY, s],
+            vals[SRHO, s], vals[SPR, s])
+    mi = 1.0 if uniform_mass is not None else vals[SM, s]
+    sd = 0.0
+    ax = 0.0
+    ay = 0.0
+    for d in range(SUB + 1):
+        # unsigned indices: no negative-index wrap, so the loads are contiguous
+        first = numba.uint64(runs[s, d, 0])
+        base = numba.uint64(runs[s, d, 2]) - first
+        for t in range(first, numba.uint64(runs[s, d, 1])):
+            dsi, axi, ayi, cj, fx, fy = _partner(t, base + t, vals, fk, mine, consts, f_mode,
+                                                 continuity, viscous, pressure, diffusion,
+                                                 uniform_mass)
+            sd += dsi
+            ax += axi
+            ay += ayi
+            if continuity:
+                sums[c, 0, t] += mi * cj
+            sums[c, 1, t] -= mi * fx
+            sums[c, 2, t] -= mi * fy
+    sums[c, 0, s] += sd
+    sums[c, 1, s] += ax
+    sums[c, 2, s] += ay
 
 
-@numba.njit(cache=True, parallel=True)
-def pair_rates(lists, n, phys, drho, acc, buf, f_mode, continuity, viscous, pressure,
-               diffusion, uniform_mass):
+# reassoc only: lets LLVM sum a run's terms in SIMD lanes (a fixed order for a given build
+# and CPU, the same on any number of threads); no contraction to FMA, no finite-math
+@numba.njit(cache=True, parallel=True, fastmath={"reassoc"})
+def pair_rates(lists, n, phys, drho, acc, f_mode, continuity, viscous, pressure, diffusion,
+               uniform_mass):
     """Fill drho[:n] (if ``continuity``) and acc[:n] with the selected terms of the module
     docstring, from ``lists`` (``lists.rebuild``) and the constants ``phys`` (``Physics``);
     ``diffusion`` is the delta-SPH coefficient 2 delta h c, or None (off).
 
-    The loop runs over the half list (``lists.half_list``: each fluid pair once, every
-    fluid-ghost pair; in each row the fluid partners first) and adds the pair terms to both
-    partners: half the kernel evaluations of a gather over full lists (tests/reference_sums.py
-    is that gather, in numpy, for the tests). A row's fluid partners take one velocity for
-    both ghost kinds and are updated in turn; its ghosts are not.
+    Fluid and ghosts are first copied into their slots (``lists.Slots``, cell order). Each
+    slot s then takes its partners in the runs of ``cells.cell_runs``: consecutive slots
+    t > s, each pair within rc once, whose terms go to both partners. The inner loop reads
+    contiguous rows, has no branch and no remainder (runs are padded to a multiple of
+    LANES with partners beyond rc, which add exact zeros), and LLVM vectorises it (packed
+    double sqrt, division and arithmetic; docs/architecture.md, "Pair loops"). A ghost's own
+    sums are dropped. tests/reference_sums.py is the plain gather over full lists, in
+    numpy, for the tests.
 
-    ``f_mode``: F_COMPUTE evaluates F_ab; F_STORE also keeps it in ``lists.f_pair``;
-    F_LOAD reads it back instead, for a second pass at the same positions (an ISPH step:
-    the sqrt and kernel are 45 % of a pressure pass), bitwise the same sums.
+    ``f_mode``: F_COMPUTE evaluates F_ab; F_STORE also keeps it in ``lists.slots.f``;
+    F_LOAD reads it back instead, for a second pass at the same positions (an ISPH step).
     ``uniform_mass``: ``phys.uniform_mass``, the mass of every particle, or None (the masses
-    of the list): with one mass the sums are taken per unit mass and scaled once per
+    of the slots): with one mass the sums are taken per unit mass and scaled once per
     particle.
 
     Callers name every selection by keyword (``continuity=True, viscous=False, ...``). The
     three term flags and f_mode must be constants (the loop is compiled for each
     combination); diffusion and uniform_mass select a variant by their type (None or a
     float), which numba does only for an argument of its own (so they are not read from
-    ``phys``): a runtime test in the loop cost 14 % of the pass. The fluid is cut into
-    buf.shape[0] fixed chunks, each adding into its own rows of buf; the rows are then
-    summed in chunk order. The chunks do not depend on the thread count, so neither do the
-    results (bitwise).
+    ``phys``). The slots are cut into CHUNKS fixed ranges, each adding into its own rows of
+    the slots' sums, which are then added in chunk order: the results do not depend on the
+    thread count (bitwise). The arrays reach the parallel loop one by one, not in tuples,
+    so that numba tells LLVM they do not alias (else it does not vectorise).
     """
     numba.literally(continuity)
     numba.literally(viscous)
     numba.literally(pressure)
     numba.literally(f_mode)
-    # a parallel loop takes arrays and numbers, not tuples that hold arrays: unpacked here
-    pos, vk, vv, rho, p, m = (lists.all.pos, lists.all.vk, lists.all.vv, lists.all.rho,
-                              lists.all.p, lists.all.m)
-    start, idx, mid = lists.half.start, lists.half.idx, lists.half.mid
-    pr, fk = lists.p_rho2, lists.f_pair
+    pos, vk, vv, rho, p = (lists.all.pos, lists.all.vk, lists.all.vv, lists.all.rho,
+                           lists.all.p)
+    order, slot, runs = lists.runs.order, lists.runs.slot, lists.runs.runs
+    vals, sums, fk = lists.slots.vals, lists.slots.sums, lists.slots.f
     h, nu, eta2, viscous_form = phys.h, phys.nu, phys.eta2, phys.viscous_form
-    if pressure:
-        for j in numba.prange(pos.shape[0]):
-            pr[j] = p[j] / (rho[j] * rho[j])
-    nchunk = buf.shape[0]
+    nslot = order.shape[0]
+    for s in numba.prange(nslot):
+        a = order[s]
+        if a >= 0:
+            vals[SX, s] = pos[a, 0]
+            vals[SY, s] = pos[a, 1]
+            vals[SKX, s] = vk[a, 0]
+            vals[SKY, s] = vk[a, 1]
+            vals[SVX, s] = vv[a, 0]
+            vals[SVY, s] = vv[a, 1]
+            vals[SRHO, s] = rho[a]
+            if pressure:
+                vals[SPR, s] = p[a] / (rho[a] * rho[a])
+    nchunk = sums.shape[0]
     for c in numba.prange(nchunk):
-        b = buf[c]
-        b[:n] = 0.0
-        values = (pos, vk, vv, rho, pr, m, fk)
-        consts = (h, nu, eta2, viscous_form)
-        for i in range(c * n // nchunk, (c + 1) * n // nchunk):
-            rhoi = rho[i]
-            mine = (pos[i, 0], pos[i, 1], vv[i, 0], vv[i, 1], rhoi, pr[i])
-            mi = 1.0 if uniform_mass is not None else m[i]
-            sd = 0.0
-            ax = 0.0
-            ay = 0.0
-            for k in range(start[i], mid[i]):          # fluid partners: both gain
-                j = idx[k]
-                dsi, axi, ayi, cj, fx, fy = _partner(
-                    k, j, values, mine, consts, f_mode, continuity, viscous, pressure,
-                    diffusion, uniform_mass, ghost=False)
-                sd += dsi
-                ax += axi
-                ay += ayi
-                if continuity:
-                    b[j, 0] += mi * cj
-                b[j, 1] -= mi * fx
-                b[j, 2] -= mi * fy
-            for k in range(mid[i], start[i + 1]):      # ghosts: only i gains
-                dsi, axi, ayi, _, _, _ = _partner(
-                    k, idx[k], values, mine, consts, f_mode, continuity, viscous,
-                    pressure, diffusion, uniform_mass, ghost=True)
-                sd += dsi
-                ax += axi
-                ay += ayi
-            b[i, 0] += sd
-            b[i, 1] += ax
-            b[i, 2] += ay
+        for k in range(3):
+            for t in range(nslot):
+                sums[c, k, t] = 0.0
+        for s in range(c * nslot // nchunk, (c + 1) * nslot // nchunk):
+            if order[s] < 0:
+                continue
+            # the operator as a constant of each copy of the row loop: a runtime one would
+            # have both evaluated in every SIMD lane and blended
+            if viscous and viscous_form == MORRIS:
+                _row((s, c), runs, vals, fk, sums, (h, nu, eta2, MORRIS, 1.0 / h, grad_coef(h)),
+                     f_mode, continuity, viscous, pressure, diffusion, uniform_mass)
+            else:
+                _row((s, c), runs, vals, fk, sums, (h, nu, eta2, CLEARY, 1.0 / h, grad_coef(h)),
+                     f_mode, continuity, viscous, pressure, diffusion, uniform_mass)
     scale = 1.0
     if uniform_mass is not None:
         scale = uniform_mass
     for i in numba.prange(n):
+        s = slot[i]
         sd = 0.0
         ax = 0.0
         ay = 0.0
         for c in range(nchunk):
-            sd += buf[c, i, 0]
-            ax += buf[c, i, 1]
-            ay += buf[c, i, 2]
+            sd += sums[c, 0, s]
+            ax += sums[c, 1, s]
+            ay += sums[c, 2, s]
         if continuity:
             drho[i] = scale * sd
         acc[i, 0] = scale * ax

@@ -37,7 +37,7 @@ import numpy as np
 from ..core.cells import Rows, row_members
 from ..core.lists import maybe_rebuild, refresh
 from ..core.pairs import (F_COMPUTE, F_LOAD, F_STORE, add_body_force, add_wall_force,
-                          concentration_gradient, pair_buffer, pair_rates, shift_particles)
+                          concentration_gradient, pair_rates, shift_particles)
 from ..runner import guard, timers
 from ..runner.loop import Method
 from ..runner.timers import INTERACTIONS, NEIGHBOURS, OTHER, POISSON, lap
@@ -61,9 +61,8 @@ the grid's), the shifting coefficient (shifting U), the correction (SPH gradient
 else the grid's), the background pressure p_b rho0 U^2 and the wall treatment
 (``loop.Walls``)."""
 
-Work = namedtuple("Work", "acc_v buf")
-Work.__doc__ = """Scratch of the step loop: the predictor's acceleration and the pair sums'
-buffer (``pairs.pair_buffer``)."""
+Work = namedtuple("Work", "acc_v")
+Work.__doc__ = """Scratch of the step loop: the predictor's acceleration."""
 
 
 @numba.njit(cache=True)
@@ -191,7 +190,7 @@ def _advance(n_steps, dt, fluid, lists, cells, domain, phys, grid, opts, work, t
     ``tally``. Returns (lists, cells, status, steps, last iterations, last residual, cap
     hits)."""
     pos, vel, rho, p, m = fluid.pos, fluid.vel, fluid.rho, fluid.p, fluid.m
-    acc_v, buf = work.acc_v, work.buf
+    acc_v = work.acc_v
     n = pos.shape[0]
     h = phys.h
     tacc = tally.phase_time
@@ -212,11 +211,11 @@ def _advance(n_steps, dt, fluid, lists, cells, domain, phys, grid, opts, work, t
         # the kernel gradients are kept for the pressure pass (3.12) only where it follows
         # (f_mode is a compile-time constant: one call per mode)
         if opts.sph_gradient:
-            pair_rates(lists, n, phys, drho, acc_v, buf, f_mode=F_STORE, continuity=False,
+            pair_rates(lists, n, phys, drho, acc_v, f_mode=F_STORE, continuity=False,
                        viscous=True, pressure=False, diffusion=None,
                        uniform_mass=phys.uniform_mass)
         else:
-            pair_rates(lists, n, phys, drho, acc_v, buf, f_mode=F_COMPUTE, continuity=False,
+            pair_rates(lists, n, phys, drho, acc_v, f_mode=F_COMPUTE, continuity=False,
                        viscous=True, pressure=False, diffusion=None,
                        uniform_mass=phys.uniform_mass)
         if opts.shift_coef > 0.0:
@@ -244,7 +243,7 @@ def _advance(n_steps, dt, fluid, lists, cells, domain, phys, grid, opts, work, t
             _particle_pressure(grid, domain, pos, n, p)
             p[:n] += opts.p_back - p[:n].min()
             refresh(pos, ustar, rho, p, n, lists, domain)
-            pair_rates(lists, n, phys, drho, corr, buf, f_mode=F_LOAD, continuity=False,
+            pair_rates(lists, n, phys, drho, corr, f_mode=F_LOAD, continuity=False,
                        viscous=False, pressure=True, diffusion=None,
                        uniform_mass=phys.uniform_mass)
             corr *= dt
@@ -315,7 +314,7 @@ class ISPH(Method):
                     np.zeros((ng, ng)), *spectral_setup(ng, ng, dgx, dgy, sim.periodic),
                     prm["sor_omega"] or sor_omega(ng, ng), prm["poisson_tol"],
                     int(prm["poisson_max_iter"]))
-        return State(grid=grid, work=Work(np.zeros((sim.n, 2)), pair_buffer(sim.n)))
+        return State(grid=grid, work=Work(np.zeros((sim.n, 2))))
 
     def prime(self, sim):
         """Fresh particle lists and rows of cells; each projection step starts from u^n

@@ -43,7 +43,7 @@ from ..core.kernel import w
 from ..core.lattice import acoustic_dt_limit, viscous_rate_max
 from ..core.lists import maybe_rebuild, refresh
 from ..core.pairs import (F_COMPUTE, add_body_force, add_wall_force, concentration_gradient,
-                          kernel_sums, pair_buffer, pair_rates, shift_particles)
+                          kernel_sums, pair_rates, shift_particles)
 from ..runner import guard, timers
 from ..runner.loop import Method
 from ..runner.timers import INTERACTIONS, NEIGHBOURS, OTHER, lap
@@ -72,9 +72,8 @@ History.__doc__ = """AB3's rates: the acceleration and density rate of this step
 last two steps in past (n, HIST: columns PREV_ACC ... PREV2_DRHO), and levels = (stored
 steps, the last two step sizes)."""
 
-Work = namedtuple("Work", "shift buf")
-Work.__doc__ = """Scratch of the step loops: the shifting concentration gradient and the pair
-sums' buffer (``pairs.pair_buffer``)."""
+Work = namedtuple("Work", "shift")
+Work.__doc__ = """Scratch of the step loops: the shifting concentration gradient."""
 
 
 @numba.njit(cache=True)
@@ -95,11 +94,11 @@ def _prime(fluid, rates, lists, domain, phys, opts, work):
                              domain, phys.h, opts.skin, opts.full)
     tait(fluid.rho, fluid.p, n, phys.rho0, opts.c, opts.gamma)
     refresh(fluid.pos, fluid.vel, fluid.rho, fluid.p, n, lists, domain)
-    pair_rates(lists, n, phys, rates.drho, rates.acc_v, work.buf, f_mode=F_COMPUTE,
+    pair_rates(lists, n, phys, rates.drho, rates.acc_v, f_mode=F_COMPUTE,
                continuity=True, viscous=True, pressure=False, diffusion=opts.diffusion,
                uniform_mass=phys.uniform_mass)
     add_body_force(rates.acc_v, n, phys.force)
-    pair_rates(lists, n, phys, rates.drho, rates.acc_p, work.buf, f_mode=F_COMPUTE,
+    pair_rates(lists, n, phys, rates.drho, rates.acc_p, f_mode=F_COMPUTE,
                continuity=False, viscous=False, pressure=True, diffusion=None,
                uniform_mass=phys.uniform_mass)
     return lists
@@ -135,11 +134,11 @@ def _advance(n_steps, dt, fluid, rates, lists, domain, phys, opts, work, tally):
         t0 = lap(on, tacc, OTHER, t0)
         refresh(xh, uh, rho, p, n, lists, domain)
         if opts.summation:
-            pair_rates(lists, n, phys, drho, acc_v, work.buf, f_mode=F_COMPUTE,
+            pair_rates(lists, n, phys, drho, acc_v, f_mode=F_COMPUTE,
                        continuity=False, viscous=True, pressure=False, diffusion=None,
                        uniform_mass=phys.uniform_mass)
         else:
-            pair_rates(lists, n, phys, drho, acc_v, work.buf, f_mode=F_COMPUTE,
+            pair_rates(lists, n, phys, drho, acc_v, f_mode=F_COMPUTE,
                        continuity=True, viscous=True, pressure=False,
                        diffusion=opts.diffusion, uniform_mass=phys.uniform_mass)
         t0 = lap(on, tacc, INTERACTIONS, t0)
@@ -165,7 +164,7 @@ def _advance(n_steps, dt, fluid, rates, lists, domain, phys, opts, work, tally):
         tait(rho, p, n, phys.rho0, opts.c, opts.gamma)
         t0 = lap(on, tacc, OTHER, t0)
         refresh(pos, vel, rho, p, n, lists, domain)
-        pair_rates(lists, n, phys, drho, acc_new, work.buf, f_mode=F_COMPUTE,
+        pair_rates(lists, n, phys, drho, acc_new, f_mode=F_COMPUTE,
                    continuity=False, viscous=False, pressure=True, diffusion=None,
                    uniform_mass=phys.uniform_mass)
         t0 = lap(on, tacc, INTERACTIONS, t0)
@@ -219,7 +218,7 @@ def _advance_ab3(n_steps, dt, fluid, history, lists, domain, phys, opts, work, t
         refresh(pos, vel, rho, p, n, lists, domain)
         if opts.shift_coef > 0.0:
             concentration_gradient(lists, n, h, work.shift)
-        pair_rates(lists, n, phys, drho, acc, work.buf, f_mode=F_COMPUTE, continuity=True,
+        pair_rates(lists, n, phys, drho, acc, f_mode=F_COMPUTE, continuity=True,
                    viscous=True, pressure=True, diffusion=opts.diffusion,
                    uniform_mass=phys.uniform_mass)
         t0 = lap(on, tacc, INTERACTIONS, t0)
@@ -299,7 +298,7 @@ class WCSPH(Method):
         return State(c=c, summation=prm["density"] == "summation",
                      diffusion=2.0 * prm["delta"] * sim.h * c if prm["delta"] > 0 else None,
                      shift_coef=prm["shifting"] * sim.scene.U,
-                     work=Work(np.zeros((sim.n, 2)), pair_buffer(sim.n)))
+                     work=Work(np.zeros((sim.n, 2))))
 
     def choose_integrator(self, sim):
         """'kdk' or 'ab3' for this run's dt: ``auto`` takes AB3 where omega_max dt and
