@@ -13,16 +13,22 @@ attribute that the new code no longer gives fails; new ones may be added. The ca
 SIGKILL after their first checkpoint, resumed with ``--resume``, and must give the
 recorded values of the uninterrupted run.
 
-The values (tests/data/bitwise_9854531.npz) were recorded from commit 9854531 on numba
-0.68.1 (llvmlite 0.50.0, NumPy 2.4.6, SciPy 1.17.1, Python 3.11.7, glibc 2.36, x86-64), from
-the folder tests/, with
+The values (tests/data/bitwise_dc304b4.npz) were recorded from commit dc304b4 on numba
+0.68.1 (llvmlite 0.50.0, NumPy 2.4.6, SciPy 1.17.1, Python 3.11.7, glibc 2.36, x86-64, LLVM
+host CPU znver3), from the folder tests/, with
 
-    PYTHONPATH=<a checkout of 9854531>/src python -c \
-        "from bitwise_cases import record; record('data/bitwise_9854531.npz')"
+    PYTHONPATH=<a checkout of dc304b4>/src python -c \
+        "from bitwise_cases import record; record('data/bitwise_dc304b4.npz')"
 
-They are machine-specific only to the extent that the libm is: the step loop is numba
-code without fastmath (no reassociation, no fused multiply-add), its sums are in a fixed
-order on any number of threads (run.py), and the solver avoids BLAS (the spectral Poisson
+Against the index-list pair loop before it (commit 9854531) the short cases moved at
+round-off (relative change of u and x at most 1e-10) and the two long cavity runs of the
+resume cases (N = 400 to t = 30 and 20) parted as round-off realisations do (final kinetic
+energy 1.2 % and 0.15 % apart; the difference grows from 1e-12 at t ~ 3 to 1e-2 at t ~ 10).
+
+They are machine-specific to the extent that the libm is, and the CPU target: the pair
+loop is compiled with reassociation only (no fused multiply-add, no finite-math), so LLVM
+may sum a run in SIMD lanes, and how many lanes it takes is its choice for the host CPU;
+its sums are in a fixed order on any number of threads (run.py), and the solver avoids BLAS (the spectral Poisson
 solve has its own fixed-order matrix product, poisson._matmul; BLAS is used only in
 lattice.py's stability estimates, which choose integrator=auto with a margin of 2). What
 can differ is how exp / pow / sin / cos are rounded by the C library (and by NumPy's own
@@ -38,6 +44,7 @@ import os
 import subprocess
 import sys
 
+import llvmlite.binding
 import numba
 import numpy as np
 import pytest
@@ -46,10 +53,11 @@ import xarray as xr
 from processes import wait_for
 from bitwise_cases import CASES, DATA, RESUME_CASES, cli_args, load, run_case, values
 
-# Bitwise equality is a claim about one toolchain: the compiler and the array library that
-# made the recorded values. Elsewhere the comparison says nothing about the code.
-RECORDED_WITH = {"numba": "0.68.1", "numpy": "2.4.6"}
-_HERE = {"numba": numba.__version__, "numpy": np.__version__}
+# Bitwise equality is a claim about one toolchain: the compiler, its CPU target and the
+# array library that made the recorded values. Elsewhere the comparison says nothing about the code.
+RECORDED_WITH = {"numba": "0.68.1", "numpy": "2.4.6", "cpu": "znver3"}
+_HERE = {"numba": numba.__version__, "numpy": np.__version__,
+         "cpu": llvmlite.binding.get_host_cpu_name()}
 pytestmark = [pytest.mark.slow,
               pytest.mark.skipif(_HERE != RECORDED_WITH, reason=f"values recorded with "
                                  f"{RECORDED_WITH}, this is {_HERE}")]
