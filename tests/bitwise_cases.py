@@ -29,11 +29,11 @@ DATA = os.path.join(os.path.dirname(os.path.abspath(__file__)), "data",
                     f"bitwise_{COMMIT}.npz")
 
 # An attribute whose name contains one of these is not compared: CPU and wall times,
-# library versions, the source digest, the number of threads and the date of writing (in
-# date_created and history) differ from run to run or machine to machine, or (the
-# digest) with every edit of the source. "wall_time" and not "wall": the wall_reflection_*
+# library versions, the source digest (in sphstudy_source and source), the number of
+# threads and the date of writing (in date_created and history) differ from run to run or
+# machine to machine, or (the digest) with every edit of the source. "wall_time" and not "wall": the wall_reflection_*
 # attributes are results (the guard's reflections).
-EXCLUDED = ("time_s", "version", "sphstudy_source", "threads", "cpu_", "wall_time",
+EXCLUDED = ("time_s", "version", "source", "threads", "cpu_", "wall_time",
             "date_created", "history")
 
 # The isph_best option set of the campaigns (isph_gradient=grid, shifting, morris)

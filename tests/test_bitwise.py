@@ -28,11 +28,12 @@ energy 1.2 % and 0.15 % apart; the difference grows from 1e-12 at t ~ 3 to 1e-2 
 They are machine-specific to the extent that the libm is, and the CPU target: the pair
 loop is compiled with reassociation only (no fused multiply-add, no finite-math), so LLVM
 may sum a run in SIMD lanes, and how many lanes it takes is its choice for the host CPU;
-its sums are in a fixed order on any number of threads (run.py), and the solver avoids BLAS (the spectral Poisson
-solve has its own fixed-order matrix product, poisson._matmul; BLAS is used only in
-lattice.py's stability estimates, which choose integrator=auto with a margin of 2). What
-can differ is how exp / pow / sin / cos are rounded by the C library (and by NumPy's own
-vectorised loops, in the exact Couette / Poiseuille solutions, ux_exact and max_error).
+its sums are in a fixed order on any number of threads (run.py), and the solver avoids BLAS
+(the spectral Poisson solve has its own fixed-order matrix product, poisson._matmul; BLAS
+is used only in lattice.py's stability estimates, which choose integrator=auto with a
+margin of 2). What can differ is how exp / pow / sin / cos are rounded by the C library
+(and by NumPy's own vectorised loops, in the exact Couette / Poiseuille solutions,
+ux_exact and max_error).
 If this test fails on a fresh machine with the recorded code itself, suspect the libm (or
 a numba / NumPy upgrade): rerecord there with the command above from a checkout of the
 recorded commit, never from the code under test.
@@ -54,7 +55,8 @@ from processes import wait_for
 from bitwise_cases import CASES, DATA, RESUME_CASES, cli_args, load, run_case, values
 
 # Bitwise equality is a claim about one toolchain: the compiler, its CPU target and the
-# array library that made the recorded values. Elsewhere the comparison says nothing about the code.
+# array library that made the recorded values. Elsewhere the comparison says nothing about
+# the code.
 RECORDED_WITH = {"numba": "0.68.1", "numpy": "2.4.6", "cpu": "znver3"}
 _HERE = {"numba": numba.__version__, "numpy": np.__version__,
          "cpu": llvmlite.binding.get_host_cpu_name()}

@@ -4,7 +4,7 @@ A rebuild sorts the fluid by cell (cache locality), lists the ghosts of every pa
 rc = 2h + skin of the box edges, and sorts fluid and ghosts together by cell into the runs
 of the symmetric pair loop (``cells.cell_runs``: each pair within rc once, in runs of
 consecutive slots) and, where an option needs it, builds the full neighbour list of radius
-rc (every partner of each particle: summation density, shifting). Between
+rc (every partner of each particle: summation density). Between
 rebuilds the same ghosts and pairs are reused; only their values are refreshed
 (``ghosts.update_ghosts``). A rebuild is due when some particle has moved more than skin/2
 since the last one, so no pair closer than 2h at the checked positions is missed. KDK sums
@@ -19,6 +19,7 @@ import numpy as np
 
 from .cells import CHUNKS, FULL, cell_order, cell_runs, neighbour_list
 from .ghosts import Ghosts, Particles, make_ghosts, update_ghosts, wrap
+from .pairs import SM, SRHO, SV, SX, SY
 
 Fluid = namedtuple("Fluid", "pos vel rho p m pid pos_ref")
 Fluid.__doc__ = """The fluid particles' state, n rows each: position, velocity, density,
@@ -31,8 +32,8 @@ idx[start[i]:start[i+1]], its fluid partners first, its ghosts from mid[i]."""
 
 Slots = namedtuple("Slots", "vals sums f")
 Slots.__doc__ = """The pair loop's copy of every particle in slot order (``cells.Runs``): vals,
-one contiguous row per quantity (rows SX ... SM of ``pairs``: position, kinematic and no-slip
-velocity, the same for a fluid particle, density, p/rho^2, mass), which the vectorised
+one contiguous row per quantity (rows SX ... SV of ``pairs``: position, kinematic and no-slip
+velocity, the same for a fluid particle, density, p/rho^2, mass, volume m/rho), which the vectorised
 loop reads in runs; an empty slot sits far away at rest. Then its sums (chunk, d rho/dt |
 a_x | a_y, slot) and F_ab of every candidate (``pairs.pair_rates``, f_mode)."""
 
@@ -49,15 +50,15 @@ def _slots(runs, m):
     away (every real particle farther than any rc from it) with unit density, so its terms
     are exact zeros."""
     nslot = runs.order.shape[0]
-    vals = np.zeros((9, nslot))
+    vals = np.zeros((SV + 1, nslot))
     for s in range(nslot):
         a = runs.order[s]
         if a >= 0:
-            vals[8, s] = m[a]
+            vals[SM, s] = m[a]
         else:
-            vals[0, s] = 1e9
-            vals[1, s] = 1e9
-            vals[6, s] = 1.0
+            vals[SX, s] = 1e9
+            vals[SY, s] = 1e9
+            vals[SRHO, s] = 1.0
     return Slots(vals, np.zeros((CHUNKS, 3, nslot)), np.empty(runs.candidates))
 
 

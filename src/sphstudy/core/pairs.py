@@ -88,8 +88,8 @@ def _pair(geom, vel, dens, nu, eta2, viscous_form, continuity, viscous, pressure
     return cont, dif, fx, fy
 
 
-# rows of ``lists.Slots.vals``
-SX, SY, SKX, SKY, SVX, SVY, SRHO, SPR, SM = range(9)
+# rows of ``lists.Slots.vals`` (SV, the volume m/rho, for the concentration gradient)
+SX, SY, SKX, SKY, SVX, SVY, SRHO, SPR, SM, SV = range(10)
 
 
 @numba.njit(cache=True, inline="always")
@@ -311,23 +311,61 @@ def divergence_sums(qpos, qvel, nq, start, idx, pos, vel, weight, h):
     return out
 
 
-@numba.njit(cache=True, parallel=True)
+@numba.njit(cache=True, inline="always")
+def _gradient_row(at, runs, vals, sums, consts):
+    """The pairs of slot s in ``concentration_gradient``, at = (s, c), consts = (1/h,
+    grad_coef(h)): s gains V_t F_st r_st and t loses V_s F_st r_st, in chunk c's sums."""
+    s, c = at
+    inv_h, coef = consts
+    xi = vals[SX, s]
+    yi = vals[SY, s]
+    vi = vals[SV, s]
+    gx = 0.0
+    gy = 0.0
+    for d in range(SUB + 1):
+        for t in range(numba.uint64(runs[s, d, 0]), numba.uint64(runs[s, d, 1])):
+            dx = xi - vals[SX, t]
+            dy = yi - vals[SY, t]
+            f = grad_factor_of(math.sqrt(dx * dx + dy * dy), inv_h, coef)
+            gx += vals[SV, t] * f * dx
+            gy += vals[SV, t] * f * dy
+            sums[c, 1, t] -= vi * f * dx
+            sums[c, 2, t] -= vi * f * dy
+    sums[c, 1, s] += gx
+    sums[c, 2, s] += gy
+
+
+@numba.njit(cache=True, parallel=True, fastmath={"reassoc"})
 def concentration_gradient(lists, n, h, out):
-    """grad C_a = sum_b (m_b/rho_b) grad_a W_ab over fluid and ghosts, from the full list
-    (zero on a perfect, complete lattice); particle shifting moves particles down this
-    gradient."""
+    """grad C_a = sum_b (m_b/rho_b) grad_a W_ab over fluid and ghosts (zero on a perfect,
+    complete lattice); particle shifting moves particles down this gradient. Each pair once,
+    in the runs of ``pair_rates`` (its slots' positions and volumes copied from ``lists.all``
+    first), antisymmetric: b gains -V_a F_ab r_ab."""
     pos, m, rho = lists.all.pos, lists.all.m, lists.all.rho
-    start, idx = lists.full.start, lists.full.idx
+    order, slot, runs = lists.runs.order, lists.runs.slot, lists.runs.runs
+    vals, sums = lists.slots.vals, lists.slots.sums
+    nslot = order.shape[0]
+    for s in numba.prange(nslot):
+        a = order[s]
+        if a >= 0:
+            vals[SX, s] = pos[a, 0]
+            vals[SY, s] = pos[a, 1]
+            vals[SV, s] = m[a] / rho[a]
+    nchunk = sums.shape[0]
+    for c in numba.prange(nchunk):
+        for k in range(1, 3):
+            for t in range(nslot):
+                sums[c, k, t] = 0.0
+        for s in range(c * nslot // nchunk, (c + 1) * nslot // nchunk):
+            if order[s] >= 0:
+                _gradient_row((s, c), runs, vals, sums, (1.0 / h, grad_coef(h)))
     for i in numba.prange(n):
+        s = slot[i]
         gx = 0.0
         gy = 0.0
-        for k in range(start[i], start[i + 1]):
-            j = idx[k]
-            dx = pos[i, 0] - pos[j, 0]
-            dy = pos[i, 1] - pos[j, 1]
-            c = m[j] / rho[j] * grad_factor(math.sqrt(dx * dx + dy * dy), h)
-            gx += c * dx
-            gy += c * dy
+        for c in range(nchunk):
+            gx += sums[c, 1, s]
+            gy += sums[c, 2, s]
         out[i, 0] = gx
         out[i, 1] = gy
 

@@ -66,12 +66,12 @@ Work.__doc__ = """Scratch of the step loop: the predictor's acceleration."""
 
 
 @numba.njit(cache=True)
-def _maybe_rebuild(force_rebuild, fluid, lists, cells, domain, h, skin, full):
+def _maybe_rebuild(force_rebuild, fluid, lists, cells, domain, h, skin):
     """The particle lists (``lists.maybe_rebuild``) and, with them, the fluid and ghosts
     by row of cells (``cells.row_members``: ``poisson.grid_sums`` takes the node sums from
     it). Only the state itself is sorted with the fluid: a projection step starts from u^n
-    alone and recomputes every rate."""
-    lists, rebuilt = maybe_rebuild(force_rebuild, fluid, (), (), lists, domain, h, skin, full)
+    alone and recomputes every rate. No full list: no ISPH sum needs one."""
+    lists, rebuilt = maybe_rebuild(force_rebuild, fluid, (), (), lists, domain, h, skin, False)
     if rebuilt:
         rc = 2.0 * h + skin
         lo, hi = domain.lo, domain.hi
@@ -204,8 +204,7 @@ def _advance(n_steps, dt, fluid, lists, cells, domain, phys, grid, opts, work, t
     for step in range(n_steps):
         on = step % timers.EVERY == 0
         t0 = timers.clock(on)
-        lists, cells = _maybe_rebuild(False, fluid, lists, cells, domain, h, opts.skin,
-                                      opts.shift_coef > 0.0)
+        lists, cells = _maybe_rebuild(False, fluid, lists, cells, domain, h, opts.skin)
         t0 = lap(on, tacc, NEIGHBOURS, t0)
         refresh(pos, vel, rho, p, n, lists, domain)
         # the kernel gradients are kept for the pressure pass (3.12) only where it follows
@@ -293,10 +292,6 @@ class ISPH(Method):
     plans_without_state = True          # no signal speed, no plan entries of its own
     phases = (timers.NEIGHBOURS, timers.INTERACTIONS, timers.POISSON, timers.OTHER)
 
-    def full_list(self, prm):
-        """The shifting concentration gradient needs the full neighbour list."""
-        return prm["shifting"] > 0.0
-
     def sums_at_checked_positions(self, sim):
         """Every particle and node sum of a projection step is taken at x^n."""
         return True
@@ -322,7 +317,7 @@ class ISPH(Method):
         st = sim.method_state
         sim.lists, st.cells = _maybe_rebuild(
             True, sim.fluid, sim.lists, Rows(np.zeros(1, np.int64), np.zeros(0, np.int64)),
-            sim.domain, sim.h, sim.skin, self.full_list(sim.prm))
+            sim.domain, sim.h, sim.skin)
 
     def options(self, sim):
         """The loop's ``Options`` for this run."""

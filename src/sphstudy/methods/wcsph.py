@@ -284,8 +284,8 @@ class WCSPH(Method):
         return sim.prm["c_factor"] * sim.scene.U
 
     def full_list(self, prm):
-        """Summation density (3.9) and shifting need the full neighbour list."""
-        return prm["density"] == "summation" or prm["shifting"] > 0.0
+        """Summation density (3.9) needs the full neighbour list."""
+        return prm["density"] == "summation"
 
     def sums_at_checked_positions(self, sim):
         """AB3 yes; KDK's first pass is at mid-step positions, which the skin must cover."""

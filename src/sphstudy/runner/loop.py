@@ -52,7 +52,7 @@ class Method:
     phases = (timers.NEIGHBOURS, timers.INTERACTIONS, timers.OTHER)   # what its loop laps
 
     def full_list(self, prm):
-        """Whether the run needs the full neighbour list beside the half list."""
+        """Whether the run needs the full neighbour list beside the pair loop's runs."""
         return False
 
     # Whether signal_speed and plan read only the parameters and constants, so that they
