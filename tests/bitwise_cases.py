@@ -11,8 +11,8 @@ for the kill to land mid-run. Their recorded values come from uninterrupted runs
 The values are recorded with the code of the commit they guard (COMMIT), never with the code
 under test. From this folder::
 
-    PYTHONPATH=<a checkout of dc304b4>/src python -c \
-        "from bitwise_cases import record; record('data/bitwise_dc304b4.npz')"
+    PYTHONPATH=<a checkout of e9a4ea0>/src python -c \
+        "from bitwise_cases import record; record('data/bitwise_e9a4ea0.npz')"
 
 Keys of the file: ``<case>/<variable>`` for every data variable and coordinate of the
 returned Dataset, and ``<case>/attrs``: one structured array, a field of its own dtype per
@@ -24,15 +24,15 @@ import time
 
 import numpy as np
 
-COMMIT = "dc304b4"
+COMMIT = "e9a4ea0"
 DATA = os.path.join(os.path.dirname(os.path.abspath(__file__)), "data",
                     f"bitwise_{COMMIT}.npz")
 
 # An attribute whose name contains one of these is not compared: CPU and wall times,
 # library versions, the source digest (in sphstudy_source and source), the number of
 # threads and the date of writing (in date_created and history) differ from run to run or
-# machine to machine, or (the digest) with every edit of the source. "wall_time" and not "wall": the wall_reflection_*
-# attributes are results (the guard's reflections).
+# machine to machine, or (the digest) with every edit of the source. "wall_time" and not
+# "wall": the wall_reflection_* attributes are results (the guard's reflections).
 EXCLUDED = ("time_s", "version", "source", "threads", "cpu_", "wall_time",
             "date_created", "history")
 

@@ -13,17 +13,18 @@ attribute that the new code no longer gives fails; new ones may be added. The ca
 SIGKILL after their first checkpoint, resumed with ``--resume``, and must give the
 recorded values of the uninterrupted run.
 
-The values (tests/data/bitwise_dc304b4.npz) were recorded from commit dc304b4 on numba
+The values (tests/data/bitwise_e9a4ea0.npz) were recorded from commit e9a4ea0 on numba
 0.68.1 (llvmlite 0.50.0, NumPy 2.4.6, SciPy 1.17.1, Python 3.11.7, glibc 2.36, x86-64, LLVM
 host CPU znver3), from the folder tests/, with
 
-    PYTHONPATH=<a checkout of dc304b4>/src python -c \
-        "from bitwise_cases import record; record('data/bitwise_dc304b4.npz')"
+    PYTHONPATH=<a checkout of e9a4ea0>/src python -c \
+        "from bitwise_cases import record; record('data/bitwise_e9a4ea0.npz')"
 
 Against the index-list pair loop before it (commit 9854531) the short cases moved at
-round-off (relative change of u and x at most 1e-10) and the two long cavity runs of the
-resume cases (N = 400 to t = 30 and 20) parted as round-off realisations do (final kinetic
-energy 1.2 % and 0.15 % apart; the difference grows from 1e-12 at t ~ 3 to 1e-2 at t ~ 10).
+round-off (relative change of u and x at most 1.2e-10, final kinetic energy at most 2e-11)
+and the two long cavity runs of the resume cases (N = 400 to t = 30 and 20) parted as
+round-off realisations do (final kinetic energy 1.2 % and 0.15 % apart; in the WCSPH one
+the difference grows from 1e-12 at t ~ 3 to 1e-2 at t ~ 10).
 
 They are machine-specific to the extent that the libm is, and the CPU target: the pair
 loop is compiled with reassociation only (no fused multiply-add, no finite-math), so LLVM
