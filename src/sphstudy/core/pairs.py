@@ -162,6 +162,16 @@ def _row(at, runs, vals, fk, sums, consts, f_mode, continuity, viscous, pressure
     sums[c, 2, s] += ay
 
 
+@numba.njit(cache=True, inline="always")
+def _chunk_total(sums, k, s):
+    """Quantity k of slot s summed over the chunks' rows of ``Slots.sums``, in chunk order
+    (the same whatever the thread count)."""
+    total = 0.0
+    for c in range(sums.shape[0]):
+        total += sums[c, k, s]
+    return total
+
+
 # reassoc only: lets LLVM sum a run's terms in SIMD lanes (a fixed order for a given build
 # and CPU, the same on any number of threads); no contraction to FMA, no finite-math
 @numba.njit(cache=True, parallel=True, fastmath={"reassoc"})
@@ -226,7 +236,8 @@ def pair_rates(lists, n, phys, drho, acc, f_mode, continuity, viscous, pressure,
             if order[s] < 0:
                 continue
             # the operator as a constant of each copy of the row loop: a runtime one would
-            # have both evaluated in every SIMD lane and blended
+            # have both evaluated in every SIMD lane and blended (1/h stays per slot: hoisted
+            # out, reassociation folded it otherwise and the sums moved at round-off)
             if viscous and viscous_form == MORRIS:
                 _row((s, c), runs, vals, fk, sums, (h, nu, eta2, MORRIS, 1.0 / h, grad_coef(h)),
                      f_mode, continuity, viscous, pressure, diffusion, uniform_mass)
@@ -238,17 +249,10 @@ def pair_rates(lists, n, phys, drho, acc, f_mode, continuity, viscous, pressure,
         scale = uniform_mass
     for i in numba.prange(n):
         s = slot[i]
-        sd = 0.0
-        ax = 0.0
-        ay = 0.0
-        for c in range(nchunk):
-            sd += sums[c, 0, s]
-            ax += sums[c, 1, s]
-            ay += sums[c, 2, s]
         if continuity:
-            drho[i] = scale * sd
-        acc[i, 0] = scale * ax
-        acc[i, 1] = scale * ay
+            drho[i] = scale * _chunk_total(sums, 0, s)
+        acc[i, 0] = scale * _chunk_total(sums, 1, s)
+        acc[i, 1] = scale * _chunk_total(sums, 2, s)
 
 
 @numba.njit(cache=True, parallel=True)
@@ -361,13 +365,8 @@ def concentration_gradient(lists, n, h, out):
                 _gradient_row((s, c), runs, vals, sums, (1.0 / h, grad_coef(h)))
     for i in numba.prange(n):
         s = slot[i]
-        gx = 0.0
-        gy = 0.0
-        for c in range(nchunk):
-            gx += sums[c, 1, s]
-            gy += sums[c, 2, s]
-        out[i, 0] = gx
-        out[i, 1] = gy
+        out[i, 0] = _chunk_total(sums, 1, s)
+        out[i, 1] = _chunk_total(sums, 2, s)
 
 
 @numba.njit(cache=True)
