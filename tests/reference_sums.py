@@ -3,7 +3,7 @@ formulas and independent of the solver's loops: the fast kernels are tested agai
 import numba
 import numpy as np
 
-from sphstudy.core.pairs import F_COMPUTE, Physics, pair_rates
+from sphstudy.core.pairs import F_COMPUTE, Diffusion, Physics, pair_rates
 from sphstudy.core.kernel import SIGMA
 
 
@@ -13,9 +13,10 @@ def grad_factor(r, h):
     return np.where(q < 2.0, -5.0 * SIGMA / h ** 4 * np.clip(1.0 - 0.5 * q, 0, None) ** 3, 0.0)
 
 
-def rates(lists, n, h, nu, eta2, cleary, diffusion):
+def rates(lists, n, h, nu, eta2, cleary, diffusion, of_pressure=False):
     """(d rho/dt, pressure acceleration, viscous acceleration) of the fluid particles by
-    gather over the full neighbour list (fluid and ghosts) of ``lists``."""
+    gather over the full neighbour list (fluid and ghosts) of ``lists``; the diffusion
+    term (coefficient ``diffusion``) diffuses p if ``of_pressure``, else rho."""
     pos, vk, vv, rho, p, m = lists.all
     start, idx = lists.full.start, lists.full.idx
     i = np.repeat(np.arange(n), np.diff(start[:n + 1]))
@@ -26,7 +27,8 @@ def rates(lists, n, h, nu, eta2, cleary, diffusion):
     grad = fij[:, None] * r
     mj = m[j][:, None]
     drho = m[j] * np.sum((vv[i] - vk[j]) * grad, axis=1)            # (3.8)
-    drho += diffusion * m[j] / rho[j] * (rho[i] - rho[j]) * fij      # delta-SPH
+    q = p if of_pressure else rho
+    drho += diffusion * m[j] / rho[j] * (q[i] - q[j]) * fij          # delta-SPH, EDAC
     pres = -mj * (p[i] / rho[i] ** 2 + p[j] / rho[j] ** 2)[:, None] * grad    # (3.12)
     u = vv[i] - vv[j]
     if cleary:                                                        # (3.13)
@@ -43,14 +45,20 @@ def rates(lists, n, h, nu, eta2, cleary, diffusion):
     return total(drho), total(pres), total(visc)
 
 
-@numba.njit
-def fast_rates(lists, n, h, nu, eta2, form, diffusion, uniform_mass):
+def fast_rates(lists, n, h, nu, eta2, form, diffusion, uniform_mass, of_pressure=False):
     """The solver's kernel (``core.pairs.pair_rates``), term by term, in the same layout
-    (diffusion and uniform_mass: None or a value, as there)."""
+    (diffusion, the coefficient of a ``Diffusion`` of p if ``of_pressure`` else of rho,
+    and uniform_mass: None or a value, as there)."""
+    dif = None if diffusion is None else Diffusion(float(diffusion), of_pressure)
+    return _fast_rates(lists, n, h, nu, eta2, form, dif, uniform_mass)
+
+
+@numba.njit
+def _fast_rates(lists, n, h, nu, eta2, form, dif, uniform_mass):
     drho, pres, visc, unused = np.zeros(n), np.zeros((n, 2)), np.zeros((n, 2)), np.zeros(n)
     phys = Physics(h, nu, eta2, form, 1.0, np.zeros(2), False, uniform_mass)
     pair_rates(lists, n, phys, drho, np.zeros((n, 2)), f_mode=F_COMPUTE, continuity=True,
-               viscous=False, pressure=False, diffusion=diffusion, uniform_mass=uniform_mass)
+               viscous=False, pressure=False, diffusion=dif, uniform_mass=uniform_mass)
     pair_rates(lists, n, phys, unused, pres, f_mode=F_COMPUTE, continuity=False,
                viscous=False, pressure=True, diffusion=None, uniform_mass=uniform_mass)
     pair_rates(lists, n, phys, unused, visc, f_mode=F_COMPUTE, continuity=False,

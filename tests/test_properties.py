@@ -53,12 +53,13 @@ def test_pair_forces_conserve_linear_momentum_in_periodic_box(n, seed, h):
 
 @FAST
 @given(st.integers(30, 150), st.integers(0, 2**31 - 1), st.sampled_from([0, 1]),
-       st.booleans(), st.booleans())
-def test_pair_loop_equals_plain_formulas(n, seed, form, walls, unit):
+       st.booleans(), st.booleans(), st.booleans())
+def test_pair_loop_equals_plain_formulas(n, seed, form, walls, unit, of_pressure):
     """The solver's pair loop (each pair once, in runs of cell-sorted slots, both partners
     updated, a ghost's own sums dropped) gives the sums of the plain formulas (numpy gather
     over full lists) for every term, ghosts included, with per-particle masses and with the
-    unit-mass path."""
+    unit-mass path, the diffusion term of the density (delta-SPH) and of the pressure
+    (EDAC)."""
     rng = np.random.default_rng(seed)
     pos = 0.02 + 0.96 * rng.random((n, 2))
     vel = rng.normal(size=(n, 2))
@@ -70,8 +71,9 @@ def test_pair_loop_equals_plain_formulas(n, seed, form, walls, unit):
     domain = Domain(np.zeros(2), np.ones(2), np.array([not walls, not walls]), wall_on,
                     np.array([[0, 0], [0, 0], [0, 0], [1.0, 0]]), 0)
     nb = rebuild(pos, vel, rho, p, m, n, domain, 2.1 * h, True)
-    fast = fast_rates(nb, n, h, 0.1, 0.01 * h * h, form, 0.3, m[0] if unit else None)
-    ref = rates(nb, n, h, 0.1, 0.01 * h * h, form == 0, 0.3)
+    fast = fast_rates(nb, n, h, 0.1, 0.01 * h * h, form, 0.3, m[0] if unit else None,
+                      of_pressure)
+    ref = rates(nb, n, h, 0.1, 0.01 * h * h, form == 0, 0.3, of_pressure)
     for name, a, b in zip(("continuity", "pressure", "viscous"), fast, ref):
         assert np.allclose(a, b, rtol=1e-10, atol=1e-10 * np.abs(b).max()), name
 

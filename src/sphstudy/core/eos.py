@@ -14,3 +14,9 @@ def tait(rho, p, n, rho0, c, gamma):
         else:
             rg = r ** gamma
         p[i] = b * (rg - 1.0)
+
+
+def tait_density(p, rho0, c, gamma):
+    """The density whose Tait pressure (4.1) is p: rho0 (1 + gamma p / (rho0 c^2))^(1/gamma)
+    (numpy; a scene's initial pressure field as WCSPH's initial density)."""
+    return rho0 * (1.0 + gamma * p / (rho0 * c * c)) ** (1.0 / gamma)

@@ -19,7 +19,7 @@ import numpy as np
 
 from .cells import CHUNKS, FULL, cell_order, cell_runs, neighbour_list
 from .ghosts import Ghosts, Particles, make_ghosts, update_ghosts, wrap
-from .pairs import SM, SRHO, SV, SX, SY
+from .pairs import SD, SM, SRHO, SX, SY
 
 Fluid = namedtuple("Fluid", "pos vel rho p m pid pos_ref")
 Fluid.__doc__ = """The fluid particles' state, n rows each: position, velocity, density,
@@ -32,7 +32,7 @@ idx[start[i]:start[i+1]], its fluid partners first, its ghosts from mid[i]."""
 
 Slots = namedtuple("Slots", "vals sums f")
 Slots.__doc__ = """The pair loop's copy of every particle in slot order (``cells.Runs``): vals,
-one contiguous row per quantity (rows SX ... SV of ``pairs``: position, kinematic and no-slip
+one contiguous row per quantity (rows SX ... SD of ``pairs``: position, kinematic and no-slip
 velocity, the same for a fluid particle, density, p/rho^2, mass, volume m/rho), which the vectorised
 loop reads in runs; an empty slot sits far away at rest. Then its sums (chunk, d rho/dt |
 a_x | a_y, slot) and F_ab of every candidate (``pairs.pair_rates``, f_mode)."""
@@ -50,7 +50,7 @@ def _slots(runs, m):
     away (every real particle farther than any rc from it) with unit density, so its terms
     are exact zeros."""
     nslot = runs.order.shape[0]
-    vals = np.zeros((SV + 1, nslot))
+    vals = np.zeros((SD + 1, nslot))
     for s in range(nslot):
         a = runs.order[s]
         if a >= 0:

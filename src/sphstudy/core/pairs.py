@@ -22,10 +22,13 @@ Terms (grad_a W_ab = F_ab r_ab, see ``kernel.py``):
 
 Options beyond the paper (off in paper mode):
 
-* delta-SPH density diffusion (Molteni & Colagrossi 2009), added to the continuity rate:
-  2 delta h c sum_b V_b (rho_a - rho_b) F_ab, i.e. psi_ab . grad_a W_ab with
-  psi_ab = 2 (rho_b - rho_a) r_ba / r_ab^2; it vanishes for a uniform density and is
-  antisymmetric in a, b (conserves mass);
+* a diffusion term added to the continuity rate, D sum_b V_b (q_a - q_b) F_ab: D/2 times
+  the Laplacian of q in the form of Brookshaw (1985), 2 sum_b V_b (q_a - q_b)
+  (r_ab . grad_a W_ab) / r_ab^2 (``Diffusion``). It vanishes for a uniform q and is
+  antisymmetric in a, b (conserves the sum of m q / rho). With q = rho it is delta-SPH
+  density diffusion (Molteni & Colagrossi 2009), D = 2 delta h c: psi_ab . grad_a W_ab
+  with psi_ab = 2 (rho_b - rho_a) r_ba / r_ab^2. With q = p it is the pressure diffusion
+  of EDAC (``methods.edac``);
 * the concentration gradient grad C_a = sum_b V_b grad_a W_ab used by particle shifting.
 """
 import math
@@ -43,6 +46,10 @@ them: h, the viscosity nu of (3.13) (normalised if asked), eta^2, the operator (
 MORRIS), rho0, the body force (2,) and whether it is non-zero, and the particles' one mass
 (or None: the masses of the list)."""
 
+Diffusion = namedtuple("Diffusion", "coef of_pressure")
+Diffusion.__doc__ = """The diffusion term of ``pair_rates`` (module docstring): its coefficient
+D and the quantity diffused, the pressure (of_pressure) or else the density."""
+
 CLEARY, MORRIS = 0, 1
 F_COMPUTE, F_STORE, F_LOAD = 0, 1, 2   # pair_rates: kernel gradients computed / also kept / reused
 
@@ -53,17 +60,18 @@ def _pair(geom, vel, dens, nu, eta2, viscous_form, continuity, viscous, pressure
     in d rho/dt and m_b (fx, fy) in acceleration; a fluid b gains m_a (cont - dif/rho_a)
     and -m_a (fx, fy). geom = (dx, dy, r^2, F_ab) of r_ab; vel = (kx, ky, vx, vy), u_a - u_b
     with the kinematic ghost velocity and with the no-slip one (the same for a fluid b);
-    dens = (rho_a, rho_b, p_a/rho_a^2, p_b/rho_b^2). The pressure and the Cleary viscosity
-    both act along r_ab: one coefficient carries both."""
+    dens = (rho_a, rho_b, p_a/rho_a^2, p_b/rho_b^2, q_a, q_b), q the diffused quantity
+    (``Diffusion``). The pressure and the Cleary viscosity both act along r_ab: one
+    coefficient carries both."""
     dx, dy, r2, fij = geom
     kx, ky, vx, vy = vel
-    rhoi, rhoj, pri, prj = dens
+    rhoi, rhoj, pri, prj, qi, qj = dens
     cont = 0.0
     dif = 0.0
     if continuity:
         cont = fij * (kx * dx + ky * dy)
         if diffusion is not None:
-            dif = diffusion * (rhoi - rhoj) * fij
+            dif = diffusion.coef * (qi - qj) * fij
     fx = 0.0
     fy = 0.0
     along = 0.0
@@ -88,8 +96,9 @@ def _pair(geom, vel, dens, nu, eta2, viscous_form, continuity, viscous, pressure
     return cont, dif, fx, fy
 
 
-# rows of ``lists.Slots.vals`` (SV, the volume m/rho, for the concentration gradient)
-SX, SY, SKX, SKY, SVX, SVY, SRHO, SPR, SM, SV = range(10)
+# rows of ``lists.Slots.vals`` (SV, the volume m/rho, for the concentration gradient; SD,
+# the quantity a ``Diffusion`` diffuses)
+SX, SY, SKX, SKY, SVX, SVY, SRHO, SPR, SM, SV, SD = range(11)
 
 
 @numba.njit(cache=True, inline="always")
@@ -98,12 +107,12 @@ def _partner(t, k, vals, fk, mine, consts, f_mode, continuity, viscous, pressure
     """Pair (s, t) of ``pair_rates``, slots s < t: s's gains (d rho/dt, a_x, a_y), mass
     included, and t's per unit mass of s (d rho/dt, -a_x, -a_y); k is the pair's candidate
     number in fk (F per candidate). vals: ``Slots.vals``; mine = s's (x, y, kx, ky, vx, vy,
-    rho, p/rho^2); consts = (h, nu, eta2, viscous_form, 1/h, grad_coef(h)); the flags as in
+    rho, p/rho^2, q); consts = (h, nu, eta2, viscous_form, 1/h, grad_coef(h)); the flags as in
     ``pair_rates`` (each an argument: in a tuple they would not stay constants). The
     relative velocities are differences of both partners' kinematic and no-slip velocities,
     so one formula serves a fluid and a ghost partner on either side (a fluid particle's two
     are its velocity)."""
-    xi, yi, kxi, kyi, vxi, vyi, rhoi, pri = mine
+    xi, yi, kxi, kyi, vxi, vyi, rhoi, pri, qi = mine
     h, nu, eta2, viscous_form, inv_h, coef = consts
     dx = xi - vals[SX, t]
     dy = yi - vals[SY, t]
@@ -117,7 +126,9 @@ def _partner(t, k, vals, fk, mine, consts, f_mode, continuity, viscous, pressure
             fk[k] = fij
     cont, dif, fx, fy = _pair((dx, dy, r2, fij), (kxi - vals[SKX, t], kyi - vals[SKY, t],
                                                   vxi - vals[SVX, t], vyi - vals[SVY, t]),
-                              (rhoi, rhoj, pri, vals[SPR, t]), nu, eta2, viscous_form,
+                              (rhoi, rhoj, pri, vals[SPR, t], qi,
+                               vals[SD, t] if diffusion is not None else 0.0),
+                              nu, eta2, viscous_form,
                               continuity, viscous, pressure, diffusion)
     mj = 1.0 if uniform_mass is not None else vals[SM, t]
     dsi = 0.0
@@ -137,7 +148,7 @@ def _row(at, runs, vals, fk, sums, consts, f_mode, continuity, viscous, pressure
     the opposite sign, to t in chunk c's sums (``Slots.sums``)."""
     s, c = at
     mine = (vals[SX, s], vals[SY, s], vals[SKX, s], vals[SKY, s], vals[SVX, s], vals[SVY, s],
-            vals[SRHO, s], vals[SPR, s])
+            vals[SRHO, s], vals[SPR, s], vals[SD, s] if diffusion is not None else 0.0)
     mi = 1.0 if uniform_mass is not None else vals[SM, s]
     sd = 0.0
     ax = 0.0
@@ -179,7 +190,7 @@ def pair_rates(lists, n, phys, drho, acc, f_mode, continuity, viscous, pressure,
                uniform_mass):
     """Fill drho[:n] (if ``continuity``) and acc[:n] with the selected terms of the module
     docstring, from ``lists`` (``lists.rebuild``) and the constants ``phys`` (``Physics``);
-    ``diffusion`` is the delta-SPH coefficient 2 delta h c, or None (off).
+    ``diffusion``: a ``Diffusion`` (delta-SPH, EDAC), or None (off).
 
     Fluid and ghosts are first copied into their slots (``lists.Slots``, cell order). Each
     slot s then takes its partners in the runs of ``cells.cell_runs``: consecutive slots
@@ -227,6 +238,8 @@ def pair_rates(lists, n, phys, drho, acc, f_mode, continuity, viscous, pressure,
             vals[SRHO, s] = rho[a]
             if pressure:
                 vals[SPR, s] = p[a] / (rho[a] * rho[a])
+            if diffusion is not None:
+                vals[SD, s] = p[a] if diffusion.of_pressure else rho[a]
     nchunk = sums.shape[0]
     for c in numba.prange(nchunk):
         for k in range(3):

@@ -220,3 +220,47 @@ def cavity_summary(ds, sim):
     out["steady_indicator_final"] = float(ds["steady_indicator"].values[-1])
     out["vortex_x"], out["vortex_y"], out["vortex_psi"] = vortex_centre(sim)
     return out
+
+
+def taylor_green_series(sim):
+    """The peer PySPH's Taylor-Green metrics of the run at a sample
+    (``taylor_green_metrics``)."""
+    fl = sim.fluid
+    return taylor_green_metrics(fl.pos, fl.vel, fl.p, sim.t, sim.nu, sim.rho0, sim.scene.U,
+                                sim.scene.L)
+
+
+def taylor_green_metrics(pos, vel, p, t, nu, rho0=1.0, U=1.0, L=1.0):
+    """The peer PySPH's Taylor-Green metrics (its example's ``post_process``) of particles
+    at time t, against the exact solution (``scenes.taylor_green_exact``) at the particles:
+    the largest speed max |u| (``tg_u_max``) and its exact U e^(bt) (``tg_u_max_exact``);
+    their relative difference (``tg_linf``); the L1 error of the speed over the mean exact
+    speed (``tg_l1_u``); the L1 error of the pressure, each field less its mean (PySPH's
+    leaves the means in: a WCSPH pressure's level is arbitrary), over the largest exact
+    |p| (``tg_l1_p``)."""
+    from .scenes import taylor_green_exact, taylor_green_rate
+    vel_e, p_e = taylor_green_exact(pos, t, nu, rho0, U, L)
+    speed = np.hypot(vel[:, 0], vel[:, 1])
+    speed_e = np.hypot(vel_e[:, 0], vel_e[:, 1])
+    decay = U * np.exp(taylor_green_rate(nu, L) * t)
+    p = p - p.mean()
+    p_e = p_e - p_e.mean()
+    return {"tg_u_max": float(speed.max()), "tg_u_max_exact": float(decay),
+            "tg_linf": float(abs(speed.max() - decay) / decay),
+            "tg_l1_u": float(np.mean(np.abs(speed - speed_e)) / np.mean(speed_e)),
+            "tg_l1_p": float(np.mean(np.abs(p - p_e)) / np.max(np.abs(p_e)))}
+
+
+def taylor_green_summary(ds, sim):
+    """The final Taylor-Green metrics (``taylor_green_series``), and the decay rate of
+    max |u|: the least-squares slope of log max |u| against t over the samples
+    (``tg_decay_rate``), beside the exact b = -8 pi^2 nu / L^2 (``tg_decay_rate_exact``)
+    and their ratio less one (``tg_decay_rate_error``)."""
+    from .scenes import taylor_green_rate
+    out = {k: float(ds[k].values[-1]) for k in ("tg_u_max", "tg_linf", "tg_l1_u", "tg_l1_p")}
+    t = ds["t_sample"].values
+    rate = float(np.polyfit(t, np.log(ds["tg_u_max"].values), 1)[0])
+    exact = taylor_green_rate(sim.nu, sim.scene.L)
+    out.update(tg_decay_rate=rate, tg_decay_rate_exact=exact,
+               tg_decay_rate_error=rate / exact - 1.0)
+    return out

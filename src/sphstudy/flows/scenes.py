@@ -31,6 +31,8 @@ class Scene:
     summary: object = None           # (Dataset, sim) -> {attribute: value} at the end
     exact: object = None             # (y, t, nu) -> exact u_x(y, t), where known
     exact_terms: object = None       # (t, nu) -> about how many series terms exact sums
+    initial: object = None           # (pos, t, nu, rho0) -> (vel, p); None: at rest, p = 0
+    series: object = None            # sim -> {name: value}, more time series at each sample
 
     @property
     def periodic(self):
@@ -142,4 +144,40 @@ CAVITY = Scene(
     profile=diagnostics.cavity_profile, summary=diagnostics.cavity_summary,
 )
 
-SCENES = {s.name: s for s in (COUETTE, CAVITY, POISEUILLE)}
+def taylor_green_exact(pos, t, nu, rho0=1.0, U=1.0, L=1.0):
+    """The Taylor-Green vortex in the periodic square of side L (Taylor & Green 1937):
+
+        u = -U e^(bt) cos(2 pi x / L) sin(2 pi y / L),
+        v =  U e^(bt) sin(2 pi x / L) cos(2 pi y / L),
+        p = -rho0 U^2 e^(2bt) (cos(4 pi x / L) + cos(4 pi y / L)) / 4,
+
+    b = -8 pi^2 nu / L^2: an exact solution of the Navier-Stokes equations, whose nonlinear
+    term a pressure gradient balances. Returns (vel (n, 2), p (n,)) at the points pos."""
+    k = 2.0 * math.pi / L
+    f = U * math.exp(taylor_green_rate(nu, L) * t)
+    x, y = pos[:, 0], pos[:, 1]
+    vel = np.column_stack([-f * np.cos(k * x) * np.sin(k * y),
+                           f * np.sin(k * x) * np.cos(k * y)])
+    p = -0.25 * rho0 * f * f * (np.cos(2 * k * x) + np.cos(2 * k * y))
+    return vel, p
+
+
+def taylor_green_rate(nu, L=1.0):
+    """The decay rate b = -8 pi^2 nu / L^2 of the Taylor-Green velocity, e^(bt)."""
+    return -8.0 * math.pi ** 2 * nu / (L * L)
+
+
+# Not in the paper: the scene without walls (issue: the schemes side by side), where schemes
+# differ by the disorder they let the particles take; the peer PySPH's taylor_green example
+# (nx = 50, Re = 100, t = 5) and its metrics (diagnostics.taylor_green_series).
+TAYLOR_GREEN = Scene(
+    name="taylor_green",
+    description="Taylor-Green vortex, periodic unit square, U=1, Re=100, decaying as "
+                "exp(-8 pi^2 t / Re) (Taylor & Green 1937)",
+    walls={},
+    Re=100.0, t_end=5.0, t_out=(1.0, 2.0, 3.0, 4.0, 5.0),
+    initial=lambda pos, t, nu, rho0: taylor_green_exact(pos, t, nu, rho0),
+    series=diagnostics.taylor_green_series, summary=diagnostics.taylor_green_summary,
+)
+
+SCENES = {s.name: s for s in (COUETTE, CAVITY, POISEUILLE, TAYLOR_GREEN)}

@@ -2,7 +2,9 @@
 ``--method`` chooses from. Adding a scheme: its module, one ``register`` line below, its
 parameters in ``runner.params.PARAMETERS``."""
 from .. import numba_cache  # noqa: F401  (before any compiled function: see numba_cache)
+from .edac import EDAC
 from .isph import ISPH
+from .tvf import TVF
 from .wcsph import WCSPH
 
 METHODS = {}
@@ -19,3 +21,5 @@ def register(name, method):
 
 register("wcsph", WCSPH())
 register("isph", ISPH())
+register("edac", EDAC())
+register("tvf", TVF())

@@ -38,12 +38,12 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from ..core.eos import tait
+from ..core.eos import tait, tait_density
 from ..core.kernel import w
 from ..core.lattice import acoustic_dt_limit, viscous_rate_max
 from ..core.lists import maybe_rebuild, refresh
-from ..core.pairs import (F_COMPUTE, add_body_force, add_wall_force, concentration_gradient,
-                          kernel_sums, pair_rates, shift_particles)
+from ..core.pairs import (F_COMPUTE, Diffusion, add_body_force, add_wall_force,
+                          concentration_gradient, kernel_sums, pair_rates, shift_particles)
 from ..runner import guard, timers
 from ..runner.loop import Method
 from ..runner.timers import INTERACTIONS, NEIGHBOURS, OTHER, lap
@@ -57,11 +57,13 @@ PREV_ACC, PREV_VEL, PREV_DRHO, PREV2_ACC, PREV2_VEL, PREV2_DRHO = 0, 2, 4, 5, 7,
 HIST = 10
 
 Options = namedtuple("Options", "c gamma skin summation full rho_dev_max ke_max diffusion "
-                                "shift_coef walls")
+                                "shift_coef walls edac")
 Options.__doc__ = """The WCSPH step loops' settings: sound speed c and Tait exponent of (4.1),
 the Verlet skin, summation density (else continuity), whether the full list is kept, the
-guard's density and energy bounds, the delta-SPH coefficient 2 delta h c (or None), the
-shifting coefficient (shifting U) and the wall treatment (``loop.Walls``)."""
+guard's density and energy bounds, the diffusion term (``pairs.Diffusion``: delta-SPH; or
+None), the shifting coefficient (shifting U), the wall treatment (``loop.Walls``) and
+whether the pressure is the state (``methods.edac``: the continuity pass's rate is then
+dp/dt / c^2, and rho stays rho0)."""
 
 Rates = namedtuple("Rates", "acc_p acc_v drho")
 Rates.__doc__ = """KDK's stored rates: the pressure acceleration a_p^n, the viscous (and body
@@ -74,6 +76,23 @@ steps, the last two step sizes)."""
 
 Work = namedtuple("Work", "shift")
 Work.__doc__ = """Scratch of the step loops: the shifting concentration gradient."""
+
+
+@numba.njit(cache=True)
+def _equation_of_state(rho, p, n, rho0, opts):
+    """p from rho by the Tait equation (4.1); nothing for EDAC, whose p is its own state."""
+    if not opts.edac:
+        tait(rho, p, n, rho0, opts.c, opts.gamma)
+
+
+@numba.njit(cache=True, inline="always")
+def _add_rate(rho, p, i, change, opts):
+    """Particle i's step of the continuity pass's rate: rho += change; EDAC: p += c^2
+    change (its rate is dp/dt / c^2, ``methods.edac``)."""
+    if opts.edac:
+        p[i] += opts.c * opts.c * change
+    else:
+        rho[i] += change
 
 
 @numba.njit(cache=True)
@@ -92,7 +111,7 @@ def _prime(fluid, rates, lists, domain, phys, opts, work):
     n = fluid.pos.shape[0]
     lists, _ = maybe_rebuild(True, fluid, (rates.acc_p, rates.acc_v), (rates.drho,), lists,
                              domain, phys.h, opts.skin, opts.full)
-    tait(fluid.rho, fluid.p, n, phys.rho0, opts.c, opts.gamma)
+    _equation_of_state(fluid.rho, fluid.p, n, phys.rho0, opts)
     refresh(fluid.pos, fluid.vel, fluid.rho, fluid.p, n, lists, domain)
     pair_rates(lists, n, phys, rates.drho, rates.acc_v, f_mode=F_COMPUTE,
                continuity=True, viscous=True, pressure=False, diffusion=opts.diffusion,
@@ -160,8 +179,8 @@ def _advance(n_steps, dt, fluid, rates, lists, domain, phys, opts, work, tally):
             _summation(rho, n, lists, h)
         else:
             for i in range(n):
-                rho[i] += dt * drho[i]
-        tait(rho, p, n, phys.rho0, opts.c, opts.gamma)
+                _add_rate(rho, p, i, dt * drho[i], opts)
+        _equation_of_state(rho, p, n, phys.rho0, opts)
         t0 = lap(on, tacc, OTHER, t0)
         refresh(pos, vel, rho, p, n, lists, domain)
         pair_rates(lists, n, phys, drho, acc_new, f_mode=F_COMPUTE,
@@ -214,7 +233,7 @@ def _advance_ab3(n_steps, dt, fluid, history, lists, domain, phys, opts, work, t
         lists, _ = maybe_rebuild(False, fluid, (hist,), (), lists, domain, h, opts.skin,
                                  opts.full)
         t0 = lap(on, tacc, NEIGHBOURS, t0)
-        tait(rho, p, n, phys.rho0, opts.c, opts.gamma)
+        _equation_of_state(rho, p, n, phys.rho0, opts)
         refresh(pos, vel, rho, p, n, lists, domain)
         if opts.shift_coef > 0.0:
             concentration_gradient(lists, n, h, work.shift)
@@ -238,7 +257,8 @@ def _advance_ab3(n_steps, dt, fluid, history, lists, domain, phys, opts, work, t
                 hist[i, PREV2_VEL + d] = hist[i, PREV_VEL + d]
                 hist[i, PREV_ACC + d] = a
                 hist[i, PREV_VEL + d] = u
-            rho[i] += c0 * drho[i] + c1 * hist[i, PREV_DRHO] + c2 * hist[i, PREV2_DRHO]
+            _add_rate(rho, p, i, c0 * drho[i] + c1 * hist[i, PREV_DRHO] +
+                      c2 * hist[i, PREV2_DRHO], opts)
             hist[i, PREV2_DRHO] = hist[i, PREV_DRHO]
             hist[i, PREV_DRHO] = drho[i]
         if opts.shift_coef > 0.0:
@@ -256,7 +276,7 @@ def _advance_ab3(n_steps, dt, fluid, history, lists, domain, phys, opts, work, t
                 done = step + 1
                 break
         lap(on, tacc, OTHER, t0)
-    tait(rho, p, n, phys.rho0, opts.c, opts.gamma)       # the written p belongs to the written rho
+    _equation_of_state(rho, p, n, phys.rho0, opts)   # the written p belongs to the written rho
     return lists, status, done
 
 
@@ -267,7 +287,7 @@ class State:
     ``History``) and its scratch."""
     c: float
     summation: bool
-    diffusion: object          # 2 delta h c, or None (no delta-SPH)
+    diffusion: object          # pairs.Diffusion (delta-SPH, EDAC), or None
     shift_coef: float
     work: Work
     integrator: str = ""
@@ -278,6 +298,7 @@ class WCSPH(Method):
     """Weakly compressible SPH (module docstring)."""
 
     plans_without_state = True          # c = c_factor U, the integrator from the parameters
+    edac = False                        # the pressure is the state (methods.edac)
 
     def signal_speed(self, sim):
         """c = c_factor U, from the parameters (a plan has no method state)."""
@@ -295,8 +316,11 @@ class WCSPH(Method):
         """The density update (continuity or summation), delta-SPH and shifting."""
         prm = sim.prm
         c = prm["c_factor"] * sim.scene.U
+        if np.any(sim.fluid.p != 0.0):      # a scene's initial pressure (Taylor-Green)
+            sim.fluid.rho[:] = tait_density(sim.fluid.p, sim.rho0, c, prm["gamma"])
         return State(c=c, summation=prm["density"] == "summation",
-                     diffusion=2.0 * prm["delta"] * sim.h * c if prm["delta"] > 0 else None,
+                     diffusion=(Diffusion(2.0 * prm["delta"] * sim.h * c, False)
+                                if prm["delta"] > 0 else None),
                      shift_coef=prm["shifting"] * sim.scene.U,
                      work=Work(np.zeros((sim.n, 2))))
 
@@ -324,7 +348,8 @@ class WCSPH(Method):
         """The loops' ``Options`` for this run."""
         st, prm = sim.method_state, sim.prm
         return Options(st.c, prm["gamma"], sim.skin, st.summation, self.full_list(prm),
-                       prm["rho_dev_max"], sim.ke_max, st.diffusion, st.shift_coef, sim.walls)
+                       prm["rho_dev_max"], sim.ke_max, st.diffusion, st.shift_coef, sim.walls,
+                       self.edac)
 
     def prime(self, sim):
         """The integrator for this dt, a fresh neighbour list and, for KDK, the initial

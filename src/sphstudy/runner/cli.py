@@ -17,7 +17,8 @@ import signal
 import sys
 
 # The scene's headline results, printed after a run when its summary has them
-HEADLINE = ("max_error", "ghia_u_rms", "ghia_v_rms", "steady_indicator_final")
+HEADLINE = ("max_error", "ghia_u_rms", "ghia_v_rms", "steady_indicator_final", "tg_l1_u",
+            "tg_l1_p", "tg_decay_rate_error")
 EXIT = {"completed": 0, "failed": 1, "refused": 2, "diverged": 3, "interrupted": 130}
 
 
@@ -53,8 +54,9 @@ def parser():
     p.add_argument("--version", action=_Version)
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
     r = sub.add_parser("run", help="run one simulation and write its netCDF file")
-    r.add_argument("--scene", default="couette", help="couette | cavity | poiseuille")
-    r.add_argument("--method", default="wcsph", help="wcsph | isph")
+    r.add_argument("--scene", default="couette", help="couette | cavity | poiseuille | "
+                   "taylor_green")
+    r.add_argument("--method", default="wcsph", help="wcsph | isph | edac | tvf")
     r.add_argument("--n", default="1600", help="fluid particles, a perfect square, 16 to 1e7 "
                    "(and at least 36 at h = 2 dx: the kernel reach must fit in the box)")
     r.add_argument("--out", help="output netCDF file (written atomically; its folder is "

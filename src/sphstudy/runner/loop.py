@@ -193,8 +193,12 @@ class Simulation(Scales):
                              CORNERS[prm["corner"]])
         self.force = np.array(scene.force(self.nu) if scene.force else (0.0, 0.0), float)
         m = np.full(n, self.rho0 * dx * dx)
-        self.fluid = Fluid(pos=pos, vel=np.zeros((n, 2)), rho=np.full(n, self.rho0),
-                           p=np.zeros(n), m=m, pid=np.arange(n), pos_ref=pos.copy())
+        vel, p = np.zeros((n, 2)), np.zeros(n)
+        if scene.initial is not None:      # the scene's field at t = 0 (the method may
+            vel, p = scene.initial(pos, 0.0, self.nu, self.rho0)   # derive rho from p)
+        self.fluid = Fluid(pos=pos, vel=np.ascontiguousarray(vel), rho=np.full(n, self.rho0),
+                           p=np.ascontiguousarray(p), m=m, pid=np.arange(n),
+                           pos_ref=pos.copy())
         self.uniform_mass = m[0]           # one mass for all (else None): no mass per pair
         self.build_lists()
         self.nodes = lattice               # as many regular nodes as particles (5.3)

@@ -13,7 +13,7 @@ from .loop import CORNERS, MAX_SKIN, VISCOUS, Scales, planned_steps
 # docs/architecture.md for the measurements behind it. `sphstudy params` prints this table.
 PARAMETERS = {
     "h_factor": (2.0, "smoothing length h / particle spacing dx"),
-    "c_factor": (10.0, "WCSPH sound speed c / U (paper: c >= 10 max|u|)"),
+    "c_factor": (10.0, "WCSPH, EDAC and TVF sound speed c / U (paper: c >= 10 max|u|)"),
     "gamma": (7.0, "Tait exponent of (4.1)"),
     "rho0": (1.0, "reference density"),
     "eta2_factor": (0.01, "eta^2 / h^2 in the viscous term (3.13)"),
@@ -22,7 +22,11 @@ PARAMETERS = {
     "viscous_normalise": (False, "scale the viscous operator to be exact for quadratics on "
                                  "the lattice"),
     "density": ("continuity", "WCSPH density: continuity (3.8) or summation (3.9)"),
-    "integrator": ("auto", "WCSPH: kdk (two pair passes per step), ab3 (one), auto (ab3 "
+    "edac_alpha": (0.5, "EDAC pressure diffusivity nu_e = alpha h c / 8 (Ramachandran & Puri "
+                        "2019)"),
+    "tvf_background": (1.0, "TVF background pressure p_b / (rho0 c^2) of the transport "
+                            "velocity (Adami et al. 2013; PySPH's examples: 1)"),
+    "integrator": ("auto", "WCSPH and EDAC: kdk (two pair passes per step), ab3 (one), auto (ab3 "
                            "where stable with margin 2, e.g. the paper's cavity dt; else kdk)"),
     "corner": ("paper", "velocity of the corner images: paper, (5.2) as printed; lid, exact "
                         "on the moving lid"),
@@ -61,7 +65,8 @@ PARAMETERS = {
                         "off), on top of the ghost images"),
     "wall_force_reach": (0.5, "the wall force's reach r0 / dx (0.5: the lattice's first row "
                               "feels none)"),
-    "rho_dev_max": (0.2, "guard: the run stops once |rho/rho0 - 1| exceeds this (WCSPH)"),
+    "rho_dev_max": (0.2, "guard: the run stops once |rho/rho0 - 1| exceeds this (WCSPH, "
+                         "TVF)"),
     "ke_factor": (4.0, "guard: the run stops once E exceeds this times M U^2 / 2"),
     "stop_at_steady": (0.0, "end once the steady-state indicator (the slope of E over the "
                             "last 10 % of t_end, over E) has stayed below this for 10 % of "
@@ -89,11 +94,16 @@ INTEGER = {"n_samples", "poisson_max_iter", "threads", "seed"}
 # The parameters that do something for one method only. Given to the other method with a
 # value other than its default, one is refused (``resolve``): it would do nothing there, yet
 # be recorded in the output as if it had. ``sphstudy params`` marks them.
-ONLY = {"wcsph": ("c_factor", "gamma", "density", "integrator", "delta", "rho_dev_max"),
+ONLY = {"wcsph": ("c_factor", "gamma", "density", "integrator", "delta", "rho_dev_max",
+                  "shifting"),
+        "edac": ("c_factor", "integrator", "edac_alpha", "shifting"),
+        "tvf": ("c_factor", "tvf_background", "rho_dev_max"),
         "isph": ("poisson_solver", "poisson_tol", "poisson_max_iter", "sor_omega",
                  "density_correction", "isph_divergence", "isph_gradient",
-                 "background_pressure", "grid_factor")}
-METHOD_OF = {key: method for method, keys in ONLY.items() for key in keys}
+                 "background_pressure", "grid_factor", "shifting")}
+# key -> the methods that read it (a key of no entry: every method)
+METHOD_OF = {key: tuple(m for m, keys in ONLY.items() if key in keys)
+             for keys in ONLY.values() for key in keys}
 # The exact solution's series (``Scene.exact_terms``) at the first output: at most this
 # many terms (~0.3 s per output time; Re = 1e10 took 4.7 s, Re = 1e308 would never end)
 MAX_SERIES_TERMS = 10 ** 5
@@ -103,7 +113,8 @@ _NONNEGATIVE = ((">=", 0, ""),)
 # the bound is more than a sign
 RANGES = {
     **dict.fromkeys(("c_factor", "gamma", "rho0", "t_end", "dt", "dt_factor", "cfl",
-                     "visc_cfl", "skin_factor", "poisson_tol", "rho_dev_max", "ke_factor"),
+                     "visc_cfl", "skin_factor", "poisson_tol", "rho_dev_max", "ke_factor",
+                     "edac_alpha", "tvf_background"),
                   _POSITIVE),
     **dict.fromkeys(("background_pressure", "stop_at_steady", "delta", "shifting",
                      "density_correction", "threads", "wall_force", "seed"), _NONNEGATIVE),
@@ -210,14 +221,20 @@ def allowed(key):
 
 
 def applies(key):
-    """'; METHOD only' where only one method reads ``key`` (``sphstudy params``), else ''."""
-    return f"; {METHOD_OF[key]} only" if key in METHOD_OF else ""
+    """'; METHOD only' (or 'METHOD, METHOD only') where not every method reads ``key``
+    (``sphstudy params``), else ''."""
+    return f"; {', '.join(METHOD_OF[key])} only" if key in METHOD_OF else ""
 
 
 def applicable(method, params):
     """``params`` without the keys of the other method (the pipeline's ``params.all``,
     which sets keys for every run, passes each run only what its method reads)."""
-    return {k: v for k, v in params.items() if METHOD_OF.get(k, method) == method}
+    return {k: v for k, v in params.items() if reads(method, k)}
+
+
+def reads(method, key):
+    """Whether ``method`` reads parameter ``key``."""
+    return method in METHOD_OF.get(key, (method,))
 
 
 def particle_side(n):
@@ -276,9 +293,11 @@ def resolve(scene, method, n, params):
         raise ParameterError(f"seed = {prm['seed']} does nothing without jitter > 0 (the "
                              "lattice is not perturbed)")
     for key in params:
-        if METHOD_OF.get(key, method) != method and prm[key] != DEFAULTS[key]:
+        if not reads(method, key) and prm[key] != DEFAULTS[key]:
+            readers = " and ".join(METHOD_OF[key])
             raise ParameterError(f"{key} does nothing for --method {method} (only "
-                                 f"{METHOD_OF[key]} reads it): leave it out")
+                                 f"{readers} {'reads' if len(METHOD_OF[key]) == 1 else 'read'}"
+                                 " it): leave it out")
     if sc.exact_terms is not None:
         t_first = min(t for t in prm["t_out"] if t > 0)
         terms = sc.exact_terms(t_first, sc.U * sc.L / prm["Re"])

@@ -59,7 +59,8 @@ class Recorder:
                      ("kinetic_energy", diagnostics.kinetic_energy(sim)),
                      ("divergence_rms", div_rms), ("divergence_max", div_max)):
             self.series[k].append(v)
-        for k, v in sim.method.sample(sim).items():
+        more = sim.scene.series(sim) if sim.scene.series is not None else {}
+        for k, v in {**more, **sim.method.sample(sim)}.items():
             self.extra.setdefault(k, []).append(v)
         if is_output and (sim.scene.profile is not None or self.snapshots is not None):
             self.out_t.append(sim.t)

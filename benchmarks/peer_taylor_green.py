@@ -1,0 +1,112 @@
+"""The same scheme in both codes: the Taylor-Green vortex (Re = 100, t = 5, nx = 50) by
+PySPH's own example (``pysph run taylor_green --scheme S --nx 50 --openmp``, without its
+plotting post_process), beside
+sphstudy's implementation of scheme S, same N, threads and machine, in one sitting.
+
+    python benchmarks/peer_taylor_green.py [--threads 2] [--schemes wcsph edac tvf]
+                                           [--tf 5] [--skip-peer]
+
+PySPH (1.0b2, its own virtual environment: ``peer_pysph.ensure_pysph``) runs each scheme
+with the example's settings (quintic spline, h = dx, c0 = 10 U, its dt). Both codes' final
+particles are scored by the same function (``diagnostics.taylor_green_metrics``: the peer's
+metrics, the pressure less its mean). A scheme sphstudy does not have yet gets a PySPH row
+only. Writes results/benchmarks/peer_taylor_green.csv.
+"""
+import argparse
+import glob
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from peer_pysph import ROOT, ensure_pysph  # noqa: E402
+
+from sphstudy.flows.diagnostics import taylor_green_metrics  # noqa: E402
+from sphstudy.runner.io import atomic  # noqa: E402
+
+# sphstudy's form of each PySPH scheme (method, parameters): its defaults, h = 2 dx
+OURS = {"wcsph": ("wcsph", {}), "edac": ("edac", {}), "tvf": ("tvf", {})}
+RUN = """
+import sys
+from pysph.examples.taylor_green import TaylorGreen
+TaylorGreen().run(sys.argv[1:])
+"""
+EXPORT = """
+import sys, numpy as np
+from pysph.solver.utils import load
+d = load(sys.argv[2])
+a = d["arrays"]["fluid"]
+np.savez(sys.argv[1], x=a.x, y=a.y, u=a.u, v=a.v, p=a.p, t=d["solver_data"]["t"])
+"""
+
+
+def run_pysph(py, scheme, nx, tf, threads, out):
+    env = dict(os.environ, OMP_NUM_THREADS=str(threads))
+    # the example's application without its post_process (plots: matplotlib, not installed)
+    cmd = [str(py), "-c", RUN, "--scheme", scheme, "--nx", str(nx), "--tf", str(tf),
+           "--openmp", "-d", str(out)]
+    t0 = time.perf_counter()
+    subprocess.run(cmd, check=True, env=env, stdout=subprocess.DEVNULL)
+    wall = time.perf_counter() - t0
+    files = glob.glob(f"{out}/taylor_green_*.hdf5") + glob.glob(f"{out}/taylor_green_*.npz")
+    last = max(files, key=lambda f: int(Path(f).stem.split("_")[-1]))
+    npz = Path(out) / "final.npz"
+    subprocess.run([str(py), "-c", EXPORT, str(npz), last], check=True)
+    d = np.load(npz)
+    metrics = taylor_green_metrics(np.column_stack([d["x"], d["y"]]),
+                                   np.column_stack([d["u"], d["v"]]), d["p"], float(d["t"]),
+                                   0.01)
+    return wall, float(d["t"]), metrics
+
+
+def run_ours(method, params, nx, tf, threads):
+    import sphstudy
+    sphstudy.run("taylor_green", method, 16 ** 2, t_end=0.01, n_samples=1, **params)  # compile
+    t0 = time.perf_counter()
+    ds = sphstudy.run("taylor_green", method, nx * nx, t_end=tf, threads=threads,
+                      n_samples=50, **params)
+    wall = time.perf_counter() - t0
+    metrics = {k: float(ds[k].values[-1]) for k in ("tg_u_max", "tg_u_max_exact", "tg_linf",
+                                                    "tg_l1_u", "tg_l1_p")}
+    return wall, float(ds.attrs["t_reached"]), metrics, ds.attrs["status"]
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--nx", type=int, default=50)
+    ap.add_argument("--tf", type=float, default=5.0)
+    ap.add_argument("--schemes", nargs="+", default=["wcsph", "edac", "tvf"])
+    ap.add_argument("--skip-peer", action="store_true")
+    args = ap.parse_args()
+    if not 1 <= args.threads <= (os.cpu_count() or 1) or not args.tf > 0:
+        ap.error(f"--threads must be 1 to {os.cpu_count() or 1} and --tf > 0")
+    rows = []
+    py = None if args.skip_peer else ensure_pysph()
+    for scheme in args.schemes:
+        if py is not None:
+            out = ROOT / "results" / "benchmarks" / f"peer_tg_{scheme}_output"
+            wall, t, m = run_pysph(py, scheme, args.nx, args.tf, args.threads, out)
+            rows.append({"scheme": scheme, "code": "PySPH 1.0b2", "wall_s": wall,
+                         "t_reached": t, "status": "completed", **m})
+            print(rows[-1], flush=True)
+        if scheme in OURS:
+            method, params = OURS[scheme]
+            wall, t, m, status = run_ours(method, params, args.nx, args.tf, args.threads)
+            rows.append({"scheme": scheme, "code": f"sphstudy {method}", "wall_s": wall,
+                         "t_reached": t, "status": status, **m})
+            print(rows[-1], flush=True)
+        df = pd.DataFrame(rows)
+        df["threads"], df["nx"] = args.threads, args.nx
+        with atomic(ROOT / "results" / "benchmarks" / "peer_taylor_green.csv") as tmp:
+            df.to_csv(tmp, index=False, float_format="%.6g")
+    print(pd.DataFrame(rows).to_string(index=False))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,132 @@
+"""The schemes beyond the paper's two (EDAC, TVF) and the scene without walls that tells
+them apart (the Taylor-Green vortex): exact solution, rest, conservation, decay."""
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+import sphstudy
+from sphstudy.flows.scenes import CAVITY, SCENES, TAYLOR_GREEN, taylor_green_exact
+
+
+def test_taylor_green_field_solves_navier_stokes():
+    """The scene's exact field: divergence-free, and u_t + (u . grad) u = -grad p / rho0 +
+    nu lap u at random points, by central differences (step 1e-5: error ~1e-9)."""
+    rng = np.random.default_rng(5)
+    pts = rng.random((50, 2))
+    nu, t, e = 0.01, 0.3, 1e-5
+
+    def field(p, tt=t):
+        return taylor_green_exact(p, tt, nu, rho0=1.0)
+
+    vel, _ = field(pts)
+    grad_u, grad_p, lap = np.zeros((50, 2, 2)), np.zeros((50, 2)), np.zeros((50, 2))
+    for ax in range(2):
+        d = np.zeros(2)
+        d[ax] = e
+        (vp, pp), (vm, pm) = field(pts + d), field(pts - d)
+        grad_u[:, :, ax] = (vp - vm) / (2 * e)
+        grad_p[:, ax] = (pp - pm) / (2 * e)
+        lap += (vp - 2 * vel + vm) / e ** 2
+    div = grad_u[:, 0, 0] + grad_u[:, 1, 1]
+    u_t = (field(pts, t + e)[0] - field(pts, t - e)[0]) / (2 * e)
+    residual = u_t + np.einsum("nij,nj->ni", grad_u, vel) + grad_p - nu * lap
+    assert np.max(np.abs(div)) < 1e-8
+    assert np.max(np.abs(residual)) < 1e-4
+
+
+def _rest_scene(monkeypatch, walled):
+    """A scene at rest on the lattice: the Taylor-Green box, or the cavity with its lid
+    stopped."""
+    base = replace(CAVITY, walls={s: (0.0, 0.0) for s in ("left", "right", "bottom", "top")}) \
+        if walled else replace(TAYLOR_GREEN, initial=None)
+    monkeypatch.setitem(SCENES, "rest", replace(base, name="rest", profile=None, summary=None,
+                                                series=None, paper_dt={}))
+
+
+@pytest.mark.parametrize("walled", [False, True])
+def test_edac_leaves_a_uniform_state_at_rest_unchanged(monkeypatch, walled):
+    """At rest with p = 0 on the lattice every term of EDAC is an exact zero, in a periodic
+    box and between resting ghost walls (the pressure diffusion included)."""
+    _rest_scene(monkeypatch, walled)
+    ds = sphstudy.run("rest", "edac", 400, t_end=0.05, t_out="0.05", n_samples=2)
+    lattice, _ = SCENES["rest"].lattice(20)
+    assert ds.attrs["n_steps"] > 20
+    assert np.all(ds["u"].values == 0) and np.all(ds["v"].values == 0)
+    assert np.all(ds["p"].values == 0)
+    assert np.array_equal(np.column_stack([ds["x"].values, ds["y"].values]), lattice)
+
+
+@pytest.mark.parametrize("walled", [False, True])
+def test_tvf_leaves_a_uniform_state_at_rest(monkeypatch, walled):
+    """At rest on the lattice TVF's summation density is uniform (the lattice's kernel sum,
+    not rho0: its pressure is uniform but not zero), and every sum cancels by the lattice's
+    symmetry, ghost images completing it at walls: the particles stay put to round-off."""
+    _rest_scene(monkeypatch, walled)
+    ds = sphstudy.run("rest", "tvf", 400, t_end=0.05, t_out="0.05", n_samples=2)
+    lattice, _ = SCENES["rest"].lattice(20)
+    assert ds.attrs["n_steps"] > 20
+    assert np.max(np.hypot(ds["u"].values, ds["v"].values)) < 1e-10
+    xy = np.column_stack([ds["x"].values, ds["y"].values])
+    assert np.max(np.abs(xy - lattice)) < 1e-12
+    assert np.ptp(ds["p"].values) < 1e-10 and ds["p"].values[0] != 0.0
+
+
+def test_tvf_conserves_momentum_in_a_periodic_box():
+    """TVF's pair forces are equal and opposite (the background pressure moves positions
+    only): the total momentum of a disordered Taylor-Green state stays to round-off."""
+    ds = sphstudy.run("taylor_green", "tvf", 400, t_end=0.2, t_out="0,0.2", n_samples=2,
+                      jitter=0.2, seed=3, snapshots=True)
+    u, v = ds["u_out"].values, ds["v_out"].values
+    scale = np.sum(np.hypot(u[-1], v[-1]))
+    for c in (u, v):
+        assert abs(c[-1].sum() - c[0].sum()) < 1e-12 * scale
+    assert np.max(np.abs(u[-1] - u[0])) > 1e-3
+
+
+def test_edac_conserves_momentum_in_a_periodic_box():
+    """Each pair's pressure, viscous and continuity terms are equal and opposite; periodic
+    images are copies: the total momentum of a disordered Taylor-Green state (lattice
+    jittered by 0.2 dx) stays where it was to round-off, for both integrators."""
+    for integrator in ("kdk", "ab3"):
+        ds = sphstudy.run("taylor_green", "edac", 400, t_end=0.2, t_out="0,0.2", n_samples=2,
+                          jitter=0.2, seed=3, dt_mode="cfl", integrator=integrator,
+                          snapshots=True)
+        u, v = ds["u_out"].values, ds["v_out"].values        # (t = 0, 0.2) x particle
+        scale = np.sum(np.hypot(u[-1], v[-1]))
+        for name, c in (("u", u), ("v", v)):
+            change = abs(c[-1].sum() - c[0].sum())
+            assert change < 1e-12 * scale, (integrator, name, change / scale)
+        assert np.max(np.abs(u[-1] - u[0])) > 1e-3          # it did move
+
+
+@pytest.mark.parametrize("method,params,t_end,bound", [
+    # before the particles disorder (t < 0.15 at nx = 32): the viscous operator's decay
+    ("edac", {}, 0.1, 0.05),
+    ("wcsph", {}, 0.1, 0.05),
+    # (ISPH decays too fast here from the first step: 14 % in paper mode, 10 % with the
+    # grid's face gradients; docs/schemes.md)
+    ("isph", {"isph_gradient": "grid", "viscous": "morris", "viscous_normalise": True},
+     0.1, 0.06),
+    # to t = 1, through the disorder that grows at the stagnation points from t ~ 0.15
+    # (docs/schemes.md): with shifting and the consistent viscous operator
+    ("edac", {"viscous": "morris", "viscous_normalise": True, "shifting": 2}, 1.0, 0.2),
+    ("tvf", {}, 1.0, 0.08),
+    ("isph", {"viscous": "morris", "viscous_normalise": True, "shifting": 2,
+              "isph_gradient": "grid"}, 1.0, 0.1),
+])
+def test_taylor_green_decays_at_the_exact_rate(method, params, t_end, bound):
+    """The kinetic energy of the Taylor-Green vortex at nx = 32 (h = 2 dx, the CFL dt)
+    decays as e^(2bt), b = -8 pi^2 / Re: the slope of log E over the samples to t_end is 2b
+    to within ``bound``; and the peer's metrics are recorded at every sample."""
+    ds = sphstudy.run("taylor_green", method, 32 ** 2, dt_mode="cfl", t_end=t_end,
+                      t_out=str(t_end), n_samples=20, **params)
+    t, e = ds["t_sample"].values, ds["kinetic_energy"].values
+    rate = np.polyfit(t, np.log(e), 1)[0] / 2
+    b = -8 * math.pi ** 2 / 100
+    assert ds.attrs["tg_decay_rate_exact"] == pytest.approx(b)
+    assert abs(rate / b - 1) < bound, rate / b - 1
+    for name in ("tg_u_max", "tg_l1_u", "tg_l1_p", "tg_linf"):
+        assert ds[name].dims == ("t_sample",) and np.all(np.isfinite(ds[name].values))
+    assert ds["tg_l1_u"].values[0] < 1e-12       # the exact field at t = 0
