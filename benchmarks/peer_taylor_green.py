@@ -15,6 +15,7 @@ only. Writes results/benchmarks/peer_taylor_green.csv.
 import argparse
 import glob
 import os
+import shutil
 import subprocess
 import sys
 import time
@@ -46,6 +47,7 @@ np.savez(sys.argv[1], x=a.x, y=a.y, u=a.u, v=a.v, p=a.p, t=d["solver_data"]["t"]
 
 
 def run_pysph(py, scheme, nx, tf, threads, out):
+    shutil.rmtree(out, ignore_errors=True)      # no output of an earlier run is read
     env = dict(os.environ, OMP_NUM_THREADS=str(threads))
     # the example's application without its post_process (plots: matplotlib, not installed)
     cmd = [str(py), "-c", RUN, "--scheme", scheme, "--nx", str(nx), "--tf", str(tf),
@@ -53,8 +55,10 @@ def run_pysph(py, scheme, nx, tf, threads, out):
     t0 = time.perf_counter()
     subprocess.run(cmd, check=True, env=env, stdout=subprocess.DEVNULL)
     wall = time.perf_counter() - t0
-    files = glob.glob(f"{out}/taylor_green_*.hdf5") + glob.glob(f"{out}/taylor_green_*.npz")
-    last = max(files, key=lambda f: int(Path(f).stem.split("_")[-1]))
+    # outputs <name>_<iteration>.npz / .hdf5 (the name is the script's: "-c" here)
+    files = [f for f in glob.glob(f"{out}/*_*.*") if Path(f).suffix in (".npz", ".hdf5")
+             and Path(f).stem.rpartition("_")[2].isdigit()]
+    last = max(files, key=lambda f: int(Path(f).stem.rpartition("_")[2]))
     npz = Path(out) / "final.npz"
     subprocess.run([str(py), "-c", EXPORT, str(npz), last], check=True)
     d = np.load(npz)

@@ -1,6 +1,7 @@
 """The schemes side by side: every method and its best option set on the same checks.
 
     python benchmarks/schemes_table.py [--out results/benchmarks/schemes.csv] [--skip-long]
+                                       [--only CONFIG ...] [--append]
 
 For each configuration (method + option set, ``CONFIGS``), one thread:
 - Couette, N = 1600, t = 0.25: max error (6.7) against the exact series;
@@ -12,6 +13,7 @@ For each configuration (method + option set, ``CONFIGS``), one thread:
 One row per configuration and check; the CPU seconds exclude numba's compiling.
 """
 import argparse
+import os
 import time
 
 import pandas as pd
@@ -35,6 +37,8 @@ CONFIGS = {
     "edac_shift": ("edac", {"shifting": 2, **CONSISTENT}),
     "tvf": ("tvf", {}),
     "tvf_consistent": ("tvf", {"viscous_normalise": True}),
+    "isph_pps": ("isph_pps", {}),
+    "isph_pps_consistent": ("isph_pps", {"pps_laplacian": "consistent"}),
 }
 CHECKS = {
     "couette": ("couette", 1600, {}, ("max_error",)),
@@ -53,8 +57,14 @@ def main():
     cli.add_argument("--skip-long", action="store_true")
     cli.add_argument("--only", nargs="*", choices=CONFIGS, metavar="CONFIG",
                      help=f"configuration names (default: all): {', '.join(CONFIGS)}")
+    cli.add_argument("--append", action="store_true",
+                     help="keep the rows of the other configurations in --out")
     args = cli.parse_args()
     rows = []
+    kept = pd.DataFrame()
+    if args.append and os.path.exists(args.out):
+        kept = pd.read_csv(args.out)
+        kept = kept[~kept["config"].isin(args.only or list(CONFIGS))]
     for name, (method, params) in CONFIGS.items():
         if args.only and name not in args.only:
             continue
@@ -75,7 +85,7 @@ def main():
             row.update({k: ds.attrs.get(k, float("nan")) for k in keys})
             rows.append(row)
             print(row, flush=True)
-            frame = pd.DataFrame(rows)
+            frame = pd.concat([kept, pd.DataFrame(rows)], ignore_index=True)
             with atomic(args.out) as tmp:
                 frame.to_csv(tmp, index=False, float_format="%.6g")
 

@@ -130,3 +130,78 @@ def test_taylor_green_decays_at_the_exact_rate(method, params, t_end, bound):
     for name in ("tg_u_max", "tg_l1_u", "tg_l1_p", "tg_linf"):
         assert ds[name].dims == ("t_sample",) and np.all(np.isfinite(ds[name].values))
     assert ds["tg_l1_u"].values[0] < 1e-12       # the exact field at t = 0
+
+
+def _pps_lattice(n=900, **params):
+    """A cavity run of isph_pps made but not started: the lattice, its ghosts, full lists."""
+    from sphstudy.runner.loop import Simulation
+    from sphstudy.runner.params import resolve
+    sc, side, prm = resolve("cavity", "isph_pps", n, params)
+    sim = Simulation(sc, "isph_pps", side, prm)
+    sim.skin = 0.0
+    sim.build_lists()
+    return sim
+
+
+@pytest.mark.parametrize("form", ["paper", "consistent"])
+def test_pps_matrix_on_a_lattice(form):
+    """The PPS Laplacian of p = x^2 + 2 y^2 + 3 x y (exact: 6) at the particles whose
+    kernel support holds no ghost: exact to round-off with pps_laplacian = consistent; the
+    paper's form (3.13) short of it by the lattice factor (the one viscous_normalise
+    removes), the same at every such particle. Rows sum to zero (a constant is in the
+    null space: Neumann walls)."""
+    import scipy.sparse as sparse
+
+    from sphstudy.core.lattice import lattice_laplacian
+    from sphstudy.core.pairs import MORRIS
+    from sphstudy.methods.isph_pps import poisson_matrix
+    sim = _pps_lattice(pps_laplacian=form)
+    n = sim.n
+    data, cols, indptr, diag = poisson_matrix(sim.lists, n, sim.h, sim.eta2,
+                                              sim.method_state.scale)
+    mat = sparse.csr_matrix((data, cols, indptr), shape=(n, n))
+    x, y = sim.fluid.pos[:, 0], sim.fluid.pos[:, 1]
+    lap = -(mat @ (x * x + 2 * y * y + 3 * x * y))       # M = -L, rho = rho0 = 1
+    reach = 2 * sim.h
+    inner = (np.minimum(np.minimum(x, 1 - x), np.minimum(y, 1 - y)) > reach + 1e-9)
+    assert inner.sum() > 50
+    factor = lattice_laplacian(MORRIS, 2.0, 0.01) / 2 if form == "paper" else 1.0
+    assert np.allclose(lap[inner], 6 * factor, rtol=1e-10, atol=0)
+    if form == "paper":
+        assert abs(factor - 1) > 1e-3              # not exact: the lattice factor
+    assert np.max(np.abs(mat @ np.ones(n))) < 1e-9 * diag.max()
+    assert np.array_equal(mat.diagonal(), diag)      # no ghost of a in row a
+
+
+def test_pps_projection_solves_its_equation_and_removes_the_divergence():
+    """One projection of a divergent u* = (0.1 sin(pi x), 0) on the cavity lattice: the
+    solve meets its tolerance (relative residual of M p = -div u* / dt), and the SPH
+    divergence of the corrected velocity is under 1 % of u*'s (the projection is
+    approximate: the divergence of the SPH gradient is not the matrix's Laplacian)."""
+    from sphstudy.core.lists import refresh
+    from sphstudy.core.pairs import divergence_sums
+    from sphstudy.methods.isph_pps import _correct, poisson_matrix, solve_pressure
+    sim = _pps_lattice()
+    n, fl, dt = sim.n, sim.fluid, 1e-3
+    ustar = np.column_stack([0.1 * np.sin(np.pi * fl.pos[:, 0]), np.zeros(n)])
+
+    def divergence(vel):
+        refresh(fl.pos, vel, fl.rho, fl.p, n, sim.lists, sim.domain)
+        a = sim.lists.all
+        return divergence_sums(a.pos, a.vk, n, sim.lists.full.start, sim.lists.full.idx,
+                               a.pos, a.vk, a.m / a.rho, sim.h)
+
+    div0 = divergence(ustar)
+    data, cols, indptr, diag = poisson_matrix(sim.lists, n, sim.h, sim.eta2, 1.0)
+    p, iters, res = solve_pressure(data, cols, indptr, diag, -div0 / dt, np.zeros(n), 1e-8,
+                                   10000)
+    assert res <= 1e-8 and 0 < iters < 10000
+    fl.p[:] = p
+    pos0 = fl.pos.copy()
+    st = sim.method_state
+    _correct(fl, sim.lists, sim.domain, sim.physics, sim.walls, dt, ustar, st.corr, 0.0,
+             st.shift, 0.0, sim.tally)
+    fl.pos[:] = pos0                       # the divergence of u^(n+1) where it was made
+    div1 = divergence(fl.vel)
+    ratio = np.sqrt(np.mean(div1 ** 2) / np.mean(div0 ** 2))
+    assert ratio < 0.01, ratio          # measured: 0.0044

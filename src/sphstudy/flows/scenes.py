@@ -140,7 +140,7 @@ CAVITY = Scene(
     description="lid-driven cavity, lid y=1 moving at w=1, Re=1000 (section 6.2)",
     walls={"left": (0.0, 0.0), "right": (0.0, 0.0), "bottom": (0.0, 0.0), "top": (1.0, 0.0)},
     Re=1000.0, t_end=55.0, t_out=tuple(float(t) for t in range(5, 56, 5)),
-    paper_dt={"wcsph": 3.25e-5, "isph": 3.25e-3},
+    paper_dt={"wcsph": 3.25e-5, "isph": 3.25e-3, "isph_pps": 3.25e-3},   # ISPH's for its PPS
     profile=diagnostics.cavity_profile, summary=diagnostics.cavity_summary,
 )
 

@@ -4,6 +4,7 @@ parameters in ``runner.params.PARAMETERS``."""
 from .. import numba_cache  # noqa: F401  (before any compiled function: see numba_cache)
 from .edac import EDAC
 from .isph import ISPH
+from .isph_pps import ISPHParticles
 from .tvf import TVF
 from .wcsph import WCSPH
 
@@ -23,3 +24,4 @@ register("wcsph", WCSPH())
 register("isph", ISPH())
 register("edac", EDAC())
 register("tvf", TVF())
+register("isph_pps", ISPHParticles())

@@ -44,8 +44,13 @@ PARAMETERS = {
     "n_samples": (100, "time-series samples between 0 and t_end"),
     "poisson_solver": ("spectral", "ISPH grid solver: spectral (exact, fast) or sor (the "
                                    "paper's iterative one)"),
-    "poisson_tol": (1e-6, "SOR relative-residual tolerance"),
-    "poisson_max_iter": (20000, "SOR iteration cap (hits are counted in poisson_cap_hits)"),
+    "poisson_tol": (1e-6, "SOR (isph) and conjugate-gradient (isph_pps) relative-residual "
+                          "tolerance"),
+    "poisson_max_iter": (20000, "SOR / conjugate-gradient iteration cap (hits are counted in "
+                                "poisson_cap_hits)"),
+    "pps_laplacian": ("paper", "isph_pps Laplacian: paper, the form of (3.13) (Cummins & "
+                               "Rudman 1999); consistent, scaled to be exact for quadratics "
+                               "on the lattice"),
     "sor_omega": (0.0, "SOR over-relaxation (0: the optimum for the grid)"),
     "delta": (0.0, "WCSPH delta-SPH density diffusion coefficient (0.1 typical; 0: off; "
                    "needs density=continuity)"),
@@ -89,7 +94,8 @@ BOOLEAN = {"viscous_normalise", "snapshots", "wall_reflect"}
 CHOICES = {"viscous": tuple(VISCOUS), "density": ("continuity", "summation"),
            "corner": tuple(CORNERS), "dt_mode": ("paper", "cfl"),
            "poisson_solver": ("spectral", "sor"), "isph_divergence": ("grid", "sph"),
-           "isph_gradient": ("grid", "sph"), "integrator": ("auto", "kdk", "ab3")}
+           "isph_gradient": ("grid", "sph"), "integrator": ("auto", "kdk", "ab3"),
+           "pps_laplacian": ("paper", "consistent")}
 INTEGER = {"n_samples", "poisson_max_iter", "threads", "seed"}
 # The parameters that do something for one method only. Given to the other method with a
 # value other than its default, one is refused (``resolve``): it would do nothing there, yet
@@ -98,6 +104,8 @@ ONLY = {"wcsph": ("c_factor", "gamma", "density", "integrator", "delta", "rho_de
                   "shifting"),
         "edac": ("c_factor", "integrator", "edac_alpha", "shifting"),
         "tvf": ("c_factor", "tvf_background", "rho_dev_max"),
+        "isph_pps": ("poisson_tol", "poisson_max_iter", "pps_laplacian", "background_pressure",
+                     "shifting"),
         "isph": ("poisson_solver", "poisson_tol", "poisson_max_iter", "sor_omega",
                  "density_correction", "isph_divergence", "isph_gradient",
                  "background_pressure", "grid_factor", "shifting")}
