@@ -3,8 +3,8 @@ PySPH's own example (``pysph run taylor_green --scheme S --nx 50 --openmp``, wit
 plotting post_process), beside
 sphstudy's implementation of scheme S, same N, threads and machine, in one sitting.
 
-    python benchmarks/peer_taylor_green.py [--threads 2] [--schemes wcsph edac tvf]
-                                           [--tf 5] [--skip-peer]
+    python benchmarks/peer_taylor_green.py [--threads 2] [--schemes wcsph edac tvf iisph]
+                                           [--tf 5] [--skip-peer] [--append]
 
 PySPH (1.0b2, its own virtual environment: ``peer_pysph.ensure_pysph``) runs each scheme
 with the example's settings (quintic spline, h = dx, c0 = 10 U, its dt). Both codes' final
@@ -31,7 +31,8 @@ from sphstudy.flows.diagnostics import taylor_green_metrics  # noqa: E402
 from sphstudy.runner.io import atomic  # noqa: E402
 
 # sphstudy's form of each PySPH scheme (method, parameters): its defaults, h = 2 dx
-OURS = {"wcsph": ("wcsph", {}), "edac": ("edac", {}), "tvf": ("tvf", {})}
+OURS = {"wcsph": ("wcsph", {}), "edac": ("edac", {}), "tvf": ("tvf", {}),
+        "iisph": ("iisph", {})}
 RUN = """
 import sys
 from pysph.examples.taylor_green import TaylorGreen
@@ -87,7 +88,14 @@ def main():
     ap.add_argument("--tf", type=float, default=5.0)
     ap.add_argument("--schemes", nargs="+", default=["wcsph", "edac", "tvf"])
     ap.add_argument("--skip-peer", action="store_true")
+    ap.add_argument("--append", action="store_true",
+                    help="keep the rows of the other schemes in the table")
     args = ap.parse_args()
+    csv = ROOT / "results" / "benchmarks" / "peer_taylor_green.csv"
+    kept = pd.DataFrame()
+    if args.append and csv.exists():
+        kept = pd.read_csv(csv)
+        kept = kept[~kept["scheme"].isin(args.schemes)]
     if not 1 <= args.threads <= (os.cpu_count() or 1) or not args.tf > 0:
         ap.error(f"--threads must be 1 to {os.cpu_count() or 1} and --tf > 0")
     rows = []
@@ -107,7 +115,8 @@ def main():
             print(rows[-1], flush=True)
         df = pd.DataFrame(rows)
         df["threads"], df["nx"] = args.threads, args.nx
-        with atomic(ROOT / "results" / "benchmarks" / "peer_taylor_green.csv") as tmp:
+        df = pd.concat([kept, df], ignore_index=True)
+        with atomic(csv) as tmp:
             df.to_csv(tmp, index=False, float_format="%.6g")
     print(pd.DataFrame(rows).to_string(index=False))
 

@@ -39,6 +39,7 @@ CONFIGS = {
     "tvf_consistent": ("tvf", {"viscous_normalise": True}),
     "isph_pps": ("isph_pps", {}),
     "isph_pps_consistent": ("isph_pps", {"pps_laplacian": "consistent"}),
+    "iisph": ("iisph", {}),
 }
 CHECKS = {
     "couette": ("couette", 1600, {}, ("max_error",)),

@@ -1,4 +1,5 @@
-"""The schemes beyond the paper's two (EDAC, TVF) and the scene without walls that tells
+"""The schemes beyond the paper's two (EDAC, TVF, ISPH with the particle Poisson solver,
+IISPH) and the scene without walls that tells
 them apart (the Taylor-Green vortex): exact solution, rest, conservation, decay."""
 import math
 from dataclasses import replace
@@ -59,6 +60,44 @@ def test_edac_leaves_a_uniform_state_at_rest_unchanged(monkeypatch, walled):
 
 
 @pytest.mark.parametrize("walled", [False, True])
+def test_iisph_leaves_a_uniform_state_at_rest(monkeypatch, walled):
+    """At rest on the lattice (ghost images completing it at walls) the summation density
+    is rho_rest everywhere: no pressure, no motion beyond round-off."""
+    _rest_scene(monkeypatch, walled)
+    ds = sphstudy.run("rest", "iisph", 400, t_end=0.5, t_out="0.5", n_samples=2)
+    lattice, _ = SCENES["rest"].lattice(20)
+    assert ds.attrs["n_steps"] > 10
+    assert np.max(np.hypot(ds["u"].values, ds["v"].values)) < 1e-10
+    xy = np.column_stack([ds["x"].values, ds["y"].values])
+    assert np.max(np.abs(xy - lattice)) < 1e-12
+
+
+def test_iisph_reaches_its_density_tolerance():
+    """After each step's iterations the mean |rho / rho_rest - 1| (less its mean, which
+    no pressure moves in a closed box) is below iisph_tol, a tenth of the paper's 0.1 %,
+    with no step at the cap, in the cavity at Re = 100 from rest through its start-up."""
+    tol = 1e-4
+    ds = sphstudy.run("cavity", "iisph", 900, Re=100, t_end=1.0, n_samples=20,
+                      iisph_tol=tol, iisph_max_iter=1000)
+    assert ds.attrs["iisph_cap_hits"] == 0
+    err, its = ds["iisph_density_error"].values[1:], ds["iisph_iterations"].values[1:]
+    assert np.all(err < tol) and np.all(its >= 2), (err.max(), its)
+    assert ds.attrs["iisph_iterations_mean"] > 2        # it did iterate
+
+
+def test_iisph_conserves_momentum_in_a_periodic_box():
+    """IISPH's pressure and viscous pair forces are equal and opposite: the total
+    momentum of a disordered Taylor-Green state stays to round-off."""
+    ds = sphstudy.run("taylor_green", "iisph", 400, t_end=0.2, t_out="0,0.2", n_samples=2,
+                      jitter=0.2, seed=3, snapshots=True)
+    u, v = ds["u_out"].values, ds["v_out"].values
+    scale = np.sum(np.hypot(u[-1], v[-1]))
+    for c in (u, v):
+        assert abs(c[-1].sum() - c[0].sum()) < 1e-12 * scale
+    assert np.max(np.abs(u[-1] - u[0])) > 1e-3
+
+
+@pytest.mark.parametrize("walled", [False, True])
 def test_tvf_leaves_a_uniform_state_at_rest(monkeypatch, walled):
     """At rest on the lattice TVF's summation density is uniform (the lattice's kernel sum,
     not rho0: its pressure is uniform but not zero), and every sum cancels by the lattice's
@@ -113,6 +152,7 @@ def test_edac_conserves_momentum_in_a_periodic_box():
     # (docs/schemes.md): with shifting and the consistent viscous operator
     ("edac", {"viscous": "morris", "viscous_normalise": True, "shifting": 2}, 1.0, 0.2),
     ("tvf", {}, 1.0, 0.08),
+    ("iisph", {}, 0.1, 0.05),
     ("isph", {"viscous": "morris", "viscous_normalise": True, "shifting": 2,
               "isph_gradient": "grid"}, 1.0, 0.1),
 ])

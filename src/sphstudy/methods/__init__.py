@@ -3,6 +3,7 @@
 parameters in ``runner.params.PARAMETERS``."""
 from .. import numba_cache  # noqa: F401  (before any compiled function: see numba_cache)
 from .edac import EDAC
+from .iisph import IISPH
 from .isph import ISPH
 from .isph_pps import ISPHParticles
 from .tvf import TVF
@@ -25,3 +26,4 @@ register("isph", ISPH())
 register("edac", EDAC())
 register("tvf", TVF())
 register("isph_pps", ISPHParticles())
+register("iisph", IISPH())

@@ -57,7 +57,7 @@ def parser():
     r.add_argument("--scene", default="couette", help="couette | cavity | poiseuille | "
                    "taylor_green")
     r.add_argument("--method", default="wcsph", help="wcsph | isph | edac | tvf | "
-                   "isph_pps")
+                   "isph_pps | iisph")
     r.add_argument("--n", default="1600", help="fluid particles, a perfect square, 16 to 1e7 "
                    "(and at least 36 at h = 2 dx: the kernel reach must fit in the box)")
     r.add_argument("--out", help="output netCDF file (written atomically; its folder is "

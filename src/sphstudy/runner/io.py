@@ -32,6 +32,9 @@ VARIABLES = {
     "tg_l1_u": ("Taylor-Green: mean |speed - exact speed| over the mean exact speed", "1"),
     "tg_l1_p": ("Taylor-Green: mean |p - p_exact|, each less its mean, over max |p_exact|",
                 "1"),
+    "iisph_iterations": ("IISPH Jacobi iterations in the last step", "1"),
+    "iisph_density_error": ("IISPH mean |rho / rho_rest - 1| after the last step's "
+                            "iterations", "1"),
     "t_out": ("output time", "L/U"),
     "y_bin": ("centre of the y bin (width dx)", "L"),
     "ux": ("x velocity averaged over x in the bin", "U"),

@@ -48,6 +48,10 @@ PARAMETERS = {
                           "tolerance"),
     "poisson_max_iter": (20000, "SOR / conjugate-gradient iteration cap (hits are counted in "
                                 "poisson_cap_hits)"),
+    "iisph_omega": (0.25, "IISPH relaxed-Jacobi factor (Ihmsen et al. 2014: 0.5, which "
+                          "diverges at h = 2 dx)"),
+    "iisph_tol": (1e-3, "IISPH: iterate until the mean |rho / rho_rest - 1| is below this"),
+    "iisph_max_iter": (100, "IISPH iteration cap per step (hits: iisph_cap_hits)"),
     "pps_laplacian": ("paper", "isph_pps Laplacian: paper, the form of (3.13) (Cummins & "
                                "Rudman 1999); consistent, scaled to be exact for quadratics "
                                "on the lattice"),
@@ -96,7 +100,7 @@ CHOICES = {"viscous": tuple(VISCOUS), "density": ("continuity", "summation"),
            "poisson_solver": ("spectral", "sor"), "isph_divergence": ("grid", "sph"),
            "isph_gradient": ("grid", "sph"), "integrator": ("auto", "kdk", "ab3"),
            "pps_laplacian": ("paper", "consistent")}
-INTEGER = {"n_samples", "poisson_max_iter", "threads", "seed"}
+INTEGER = {"n_samples", "poisson_max_iter", "threads", "seed", "iisph_max_iter"}
 # The parameters that do something for one method only. Given to the other method with a
 # value other than its default, one is refused (``resolve``): it would do nothing there, yet
 # be recorded in the output as if it had. ``sphstudy params`` marks them.
@@ -104,6 +108,7 @@ ONLY = {"wcsph": ("c_factor", "gamma", "density", "integrator", "delta", "rho_de
                   "shifting"),
         "edac": ("c_factor", "integrator", "edac_alpha", "shifting"),
         "tvf": ("c_factor", "tvf_background", "rho_dev_max"),
+        "iisph": ("iisph_omega", "iisph_tol", "iisph_max_iter"),
         "isph_pps": ("poisson_tol", "poisson_max_iter", "pps_laplacian", "background_pressure",
                      "shifting"),
         "isph": ("poisson_solver", "poisson_tol", "poisson_max_iter", "sor_omega",
@@ -122,7 +127,7 @@ _NONNEGATIVE = ((">=", 0, ""),)
 RANGES = {
     **dict.fromkeys(("c_factor", "gamma", "rho0", "t_end", "dt", "dt_factor", "cfl",
                      "visc_cfl", "skin_factor", "poisson_tol", "rho_dev_max", "ke_factor",
-                     "edac_alpha", "tvf_background"),
+                     "edac_alpha", "tvf_background", "iisph_tol"),
                   _POSITIVE),
     **dict.fromkeys(("background_pressure", "stop_at_steady", "delta", "shifting",
                      "density_correction", "threads", "wall_force", "seed"), _NONNEGATIVE),
@@ -140,6 +145,9 @@ RANGES = {
                  ("<=", 10, "each particle would have over 1200 neighbours")),
     "grid_factor": ((">", 0, ""), ("<=", 8, "the grid would have 64 nodes per particle")),
     "poisson_max_iter": ((">", 0, ""), ("<=", 10 ** 9, "")),
+    "iisph_max_iter": ((">=", 2, "the paper's least"), ("<=", 10 ** 6, "")),
+    "iisph_omega": ((">", 0, ""), ("<", 1, "Jacobi under-relaxed: 1 and above diverge on a "
+                                          "lattice")),
     "n_samples": ((">=", 1, ""), ("<=", 10 ** 6, "each sample ends a step and stores a row")),
     "sor_omega": ((">=", 0, ""), ("<", 2, "0 takes the optimum; SOR diverges for 2 and above")),
 }

@@ -1,0 +1,237 @@
+"""Implicit incompressible SPH (IISPH; Ihmsen, Cornelis, Solenthaler, Horvath & Teschner
+2014, IEEE TVCG 20, 426): the pressure that makes the predicted density the rest density,
+found by relaxed Jacobi iterations on the density-invariance condition.
+
+One step, all at the positions x^n (every sum over the fluid and its ghosts (5.1)-(5.2)):
+
+1. rho_a = sum_b m_b W_ab (3.9), the self term included;
+2. the advected velocity u_adv = u^n + dt (nu lap u^n + f), the viscous term (3.13), and
+   the density it would bring, rho_adv = rho + dt sum_b m_b (u_adv,a - u_adv,b) . grad_a W_ab
+   (Ihmsen et al. eq. 4; ghosts with their kinematic velocities, as in (3.8));
+3. Jacobi on A(p) = rho_rest - rho_adv (eqs. 5-13), A(p)_a = dt^2 sum_b m_b (a^p_a - a^p_b)
+   . grad_a W_ab, a^p the pressure acceleration (3.12) (a ghost's mirrored as its
+   velocity is): p^(l+1) = p^l + omega (rho_rest - rho_adv - A(p^l)) / a_aa, with the
+   diagonal a_aa = -dt^2/rho_a^2 (|sum_b m_b grad W_ab|^2 + m_a sum_b m_b |grad W_ab|^2)
+   (eq. 12), omega = ``iisph_omega``, from p^0 = p^n / 2 (the paper's
+   warm start), at least 2 iterations and until the mean |rho^l / rho_rest - 1| is below
+   ``iisph_tol`` (0.1 %, the paper's eta) or ``iisph_max_iter`` is reached (the residual
+   less its mean: no pressure changes the mean density of a closed box); each
+   iteration is two passes of the pair loop (the pressure acceleration, then its
+   continuity sum);
+4. u^(n+1) = u_adv + dt a^p, x^(n+1) = x^n + dt u^(n+1).
+
+The paper's omega = 0.5 diverges here: at h = 2 dx a particle has ~50 neighbours (the
+paper's ~30 in 3-D with a smaller support), the off-diagonal part of A outweighs a_aa, and
+Jacobi needs omega < 2 / lambda_max(A / a_aa). On the N = 400 cavity lattice at the paper's
+CFL step 0.35 still converges and 0.4 diverges (``benchmarks/schemes_table.py`` runs the
+default, 0.25).
+
+rho_rest is the summation density of the initial lattice (its mean): in a closed box no
+pressure moves the kernel sum of a lattice (1 - 1.3e-3 at h = 2 dx, not 1), which rho0 as
+the target would leave as a density error that never falls below the tolerance. No free
+surface: the pressure is not clamped at zero. The time step is the CFL one (cfl h / U; the
+scheme is not in the paper).
+"""
+import math
+from collections import namedtuple
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+from ..core.kernel import grad_factor
+from ..core.lists import maybe_rebuild, refresh
+from ..core.pairs import F_COMPUTE, add_body_force, add_wall_force, pair_rates
+from ..runner import guard, timers
+from ..runner.loop import Method
+from ..runner.timers import INTERACTIONS, NEIGHBOURS, OTHER, POISSON, lap
+from .wcsph import _summation
+
+GUARD_EVERY = 16
+
+Options = namedtuple("Options", "skin ke_max omega tol max_iter rho_rest walls")
+Options.__doc__ = """IISPH's settings: the Verlet skin, the guard's energy bound, the Jacobi
+relaxation, the mean density error to reach, the iteration cap, the rest density and the
+wall treatment (``loop.Walls``)."""
+
+Work = namedtuple("Work", "u_adv acc rho_adv diag ap dens record")
+Work.__doc__ = """The step's arrays: the advected velocity, an acceleration, the advected
+density, the diagonal a_aa, the pressure acceleration, its density rate, and record =
+(last iterations, last density error, iterations summed, steps, cap hits)."""
+
+
+@numba.njit(cache=True, parallel=True)
+def diagonal(lists, n, h, dt, out):
+    """a_aa of step 3 (Ihmsen et al. eq. 12) for every fluid particle, by gather over the
+    full list."""
+    pos, rho, m = lists.all.pos, lists.all.rho, lists.all.m
+    start, idx = lists.full.start, lists.full.idx
+    for a in numba.prange(n):
+        gx = 0.0
+        gy = 0.0
+        g2 = 0.0
+        for k in range(start[a], start[a + 1]):
+            b = idx[k]
+            dx = pos[a, 0] - pos[b, 0]
+            dy = pos[a, 1] - pos[b, 1]
+            f = grad_factor(math.sqrt(dx * dx + dy * dy), h)
+            gx += m[b] * f * dx
+            gy += m[b] * f * dy
+            g2 += m[b] * f * f * (dx * dx + dy * dy)
+        out[a] = -dt * dt / (rho[a] * rho[a]) * (gx * gx + gy * gy + m[a] * g2)
+
+
+@numba.njit(cache=True)
+def _density_rate(lists, n, domain, phys, fluid, vel, out, scratch):
+    """sum_b m_b (v_a - v_b) . grad_a W_ab of a velocity-like field v (fluid rows: vel;
+    ghosts: mirrored as a velocity, kinematically), into out."""
+    refresh(fluid.pos, vel, fluid.rho, fluid.p, n, lists, domain)
+    pair_rates(lists, n, phys, out, scratch, f_mode=F_COMPUTE, continuity=True,
+               viscous=False, pressure=False, diffusion=None, uniform_mass=phys.uniform_mass)
+
+
+@numba.njit(cache=True)
+def solve_pressure(lists, n, domain, phys, fluid, dt, opts, work):
+    """Step 3 in place on fluid.p (from p^n / 2): returns (iterations, mean density error)."""
+    p, rho = fluid.p, fluid.rho
+    ap, dens, rho_adv, diag = work.ap, work.dens, work.rho_adv, work.diag
+    for a in range(n):
+        p[a] *= 0.5
+    dt2 = dt * dt
+    err = 0.0
+    it = 0
+    while it < opts.max_iter:
+        refresh(fluid.pos, fluid.vel, rho, p, n, lists, domain)
+        pair_rates(lists, n, phys, np.empty(0), ap, f_mode=F_COMPUTE, continuity=False,
+                   viscous=False, pressure=True, diffusion=None,
+                   uniform_mass=phys.uniform_mass)
+        _density_rate(lists, n, domain, phys, fluid, ap, dens, work.acc)
+        # the residual less its mean: a uniform pressure moves no particle of a lattice
+        # (A's null vector, walls and periodic edges alike), so the mean density error is
+        # beyond any pressure, and Jacobi would feed it into an ever larger uniform p
+        mean = 0.0
+        for a in range(n):
+            work.acc[a, 0] = opts.rho_rest - rho_adv[a] - dt2 * dens[a]
+            mean += work.acc[a, 0]
+        mean /= n
+        err = 0.0
+        for a in range(n):
+            r = work.acc[a, 0] - mean
+            err += abs(r)
+            p[a] += opts.omega * r / diag[a]
+        err /= n * opts.rho_rest
+        it += 1
+        if it >= 2 and err < opts.tol:
+            break
+    return it, err
+
+
+@numba.njit(cache=True)
+def _advance(n_steps, dt, fluid, lists, domain, phys, opts, work, tally):
+    """n_steps IISPH steps in place; returns (lists, status, steps taken)."""
+    pos, vel, rho, p, m = fluid.pos, fluid.vel, fluid.rho, fluid.p, fluid.m
+    n = pos.shape[0]
+    h = phys.h
+    u_adv, acc, rho_adv, rec = work.u_adv, work.acc, work.rho_adv, work.record
+    tacc = tally.phase_time
+    for step in range(n_steps):
+        on = step % timers.EVERY == 0
+        t0 = timers.clock(on)
+        lists, _ = maybe_rebuild(False, fluid, (), (), lists, domain, h, opts.skin, True)
+        t0 = lap(on, tacc, NEIGHBOURS, t0)
+        refresh(pos, vel, rho, p, n, lists, domain)
+        _summation(rho, n, lists, h)
+        refresh(pos, vel, rho, p, n, lists, domain)
+        pair_rates(lists, n, phys, np.empty(0), acc, f_mode=F_COMPUTE, continuity=False,
+                   viscous=True, pressure=False, diffusion=None, uniform_mass=phys.uniform_mass)
+        if phys.has_force:
+            add_body_force(acc, n, phys.force)
+        if opts.walls.force > 0.0:
+            add_wall_force(acc, pos, n, domain.lo, domain.hi, domain.wall_on,
+                           opts.walls.force, opts.walls.reach)
+        for a in range(n):
+            for d in range(2):
+                u_adv[a, d] = vel[a, d] + dt * acc[a, d]
+        _density_rate(lists, n, domain, phys, fluid, u_adv, rho_adv, acc)
+        for a in range(n):
+            rho_adv[a] = rho[a] + dt * rho_adv[a]
+        diagonal(lists, n, h, dt, work.diag)
+        t0 = lap(on, tacc, INTERACTIONS, t0)
+        it, err = solve_pressure(lists, n, domain, phys, fluid, dt, opts, work)
+        rec[0], rec[1] = it, err
+        rec[2] += it
+        rec[3] += 1
+        if it >= opts.max_iter:
+            rec[4] += 1
+        refresh(pos, vel, rho, p, n, lists, domain)       # a^p of the solved p
+        pair_rates(lists, n, phys, np.empty(0), work.ap, f_mode=F_COMPUTE, continuity=False,
+                   viscous=False, pressure=True, diffusion=None, uniform_mass=phys.uniform_mass)
+        t0 = lap(on, tacc, POISSON, t0)
+        for a in range(n):
+            for d in range(2):
+                vel[a, d] = u_adv[a, d] + dt * work.ap[a, d]
+                pos[a, d] += dt * vel[a, d]
+        if opts.walls.reflect:
+            guard.reflect(pos, vel, fluid.pid, n, domain.lo, domain.hi, domain.wall_on,
+                          tally.reflections, tally.reflected)
+        if (step + 1) % GUARD_EVERY == 0 or step == n_steps - 1:
+            status = guard.check(pos, vel, rho, m, n, domain.lo, domain.hi, domain.periodic,
+                                 phys.rho0, 1.0, opts.ke_max)
+            if status != guard.OK:
+                return lists, status, step + 1
+        lap(on, tacc, OTHER, t0)
+    return lists, guard.OK, n_steps
+
+
+@dataclass
+class State:
+    """IISPH's part of a run: the rest density, the step's arrays and the solver's
+    record (``Work``)."""
+    rho_rest: float
+    work: Work
+
+
+class IISPH(Method):
+    """Implicit incompressible SPH (module docstring)."""
+
+    plans_without_state = True
+    phases = (timers.NEIGHBOURS, timers.INTERACTIONS, timers.POISSON, timers.OTHER)
+
+    def full_list(self, prm):
+        """Summation density and the diagonal gather over the full list."""
+        return True
+
+    def setup(self, sim):
+        """The rest density: the mean summation density of the initial particles."""
+        n = sim.n
+        rho = sim.fluid.rho.copy()
+        _summation(rho, n, sim.lists, sim.h)
+        work = Work(np.zeros((n, 2)), np.zeros((n, 2)), np.zeros(n), np.zeros(n),
+                    np.zeros((n, 2)), np.zeros(n), np.zeros(5))
+        return State(rho_rest=float(rho.mean()), work=work)
+
+    def options(self, sim):
+        prm = sim.prm
+        return Options(sim.skin, sim.ke_max, prm["iisph_omega"], prm["iisph_tol"],
+                       int(prm["iisph_max_iter"]), sim.method_state.rho_rest, sim.walls)
+
+    def prime(self, sim):
+        sim.lists, _ = maybe_rebuild(True, sim.fluid, (), (), sim.lists, sim.domain, sim.h,
+                                     sim.skin, True)
+
+    def advance(self, sim, n_steps, dt):
+        st = sim.method_state
+        sim.lists, status, done = _advance(n_steps, dt, sim.fluid, sim.lists, sim.domain,
+                                           sim.physics, self.options(sim), st.work,
+                                           sim.tally)
+        return status, done
+
+    def sample(self, sim):
+        rec = sim.method_state.work.record
+        return {"iisph_iterations": int(rec[0]), "iisph_density_error": float(rec[1])}
+
+    def attributes(self, sim):
+        rec = sim.method_state.work.record
+        return {"iisph_rho_rest": sim.method_state.rho_rest,
+                "iisph_iterations_mean": float(rec[2] / max(rec[3], 1.0)),
+                "iisph_cap_hits": int(rec[4])}
