@@ -31,7 +31,8 @@ from sphstudy.flows.diagnostics import taylor_green_metrics  # noqa: E402
 from sphstudy.runner.io import atomic  # noqa: E402
 
 # sphstudy's form of each PySPH scheme (method, parameters): its defaults, h = 2 dx
-OURS = {"wcsph": ("wcsph", {}), "edac": ("edac", {}), "tvf": ("tvf", {}),
+# (PySPH's edac here is its transport-velocity form: edac_tvf's)
+OURS = {"wcsph": ("wcsph", {}), "edac": ("edac", {"edac_tvf": True}), "tvf": ("tvf", {}),
         "iisph": ("iisph", {})}
 RUN = """
 import sys

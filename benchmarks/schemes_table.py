@@ -35,6 +35,7 @@ CONFIGS = {
     "delta_plus": ("wcsph", {"dt_mode": "cfl", "delta": 0.1, "shifting": 2, **CONSISTENT}),
     "edac": ("edac", {}),
     "edac_shift": ("edac", {"shifting": 2, **CONSISTENT}),
+    "edac_tvf": ("edac", {"edac_tvf": True}),
     "tvf": ("tvf", {}),
     "tvf_consistent": ("tvf", {"viscous_normalise": True}),
     "isph_pps": ("isph_pps", {}),

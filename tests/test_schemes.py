@@ -98,18 +98,21 @@ def test_iisph_conserves_momentum_in_a_periodic_box():
 
 
 @pytest.mark.parametrize("walled", [False, True])
-def test_tvf_leaves_a_uniform_state_at_rest(monkeypatch, walled):
+@pytest.mark.parametrize("method,params", [("tvf", {}), ("edac", {"edac_tvf": True})])
+def test_tvf_leaves_a_uniform_state_at_rest(monkeypatch, walled, method, params):
     """At rest on the lattice TVF's summation density is uniform (the lattice's kernel sum,
-    not rho0: its pressure is uniform but not zero), and every sum cancels by the lattice's
-    symmetry, ghost images completing it at walls: the particles stay put to round-off."""
+    not rho0: TVF's pressure is uniform but not zero, EDAC's stays zero), and every sum
+    cancels by the lattice's symmetry, ghost images completing it at walls: the particles
+    stay put to round-off."""
     _rest_scene(monkeypatch, walled)
-    ds = sphstudy.run("rest", "tvf", 400, t_end=0.05, t_out="0.05", n_samples=2)
+    ds = sphstudy.run("rest", method, 400, t_end=0.05, t_out="0.05", n_samples=2, **params)
     lattice, _ = SCENES["rest"].lattice(20)
     assert ds.attrs["n_steps"] > 20
     assert np.max(np.hypot(ds["u"].values, ds["v"].values)) < 1e-10
     xy = np.column_stack([ds["x"].values, ds["y"].values])
     assert np.max(np.abs(xy - lattice)) < 1e-12
-    assert np.ptp(ds["p"].values) < 1e-10 and ds["p"].values[0] != 0.0
+    assert np.ptp(ds["p"].values) < 1e-10
+    assert (ds["p"].values[0] != 0.0) == (method == "tvf")
 
 
 def test_tvf_conserves_momentum_in_a_periodic_box():
@@ -152,6 +155,7 @@ def test_edac_conserves_momentum_in_a_periodic_box():
     # (docs/schemes.md): with shifting and the consistent viscous operator
     ("edac", {"viscous": "morris", "viscous_normalise": True, "shifting": 2}, 1.0, 0.2),
     ("tvf", {}, 1.0, 0.08),
+    ("edac", {"edac_tvf": True}, 1.0, 0.06),
     ("iisph", {}, 0.1, 0.05),
     ("isph", {"viscous": "morris", "viscous_normalise": True, "shifting": 2,
               "isph_gradient": "grid"}, 1.0, 0.1),

@@ -15,22 +15,50 @@ images (5.1)-(5.2), the pressure copied) and the time integration (KDK, or AB3 w
 with margin: ``WCSPH.choose_integrator``). The density stays rho0: the particle volumes are
 those of the lattice, m / rho0 (R&P's "EDAC" for flows without a free surface; their
 summation density, the subtraction of the mean neighbour pressure, and the transport-
-velocity form are not taken here). The sound speed is c_factor U, as in WCSPH; no paper
+velocity form are ``edac_tvf``'s). The sound speed is c_factor U, as in WCSPH; no paper
 time step (the scheme is not in the paper): the CFL limit.
+
+``edac_tvf: true`` runs instead R&P's form for flows without a free surface, the one the
+peer PySPH's EDAC scheme takes there: summation density, the transport velocity and the
+artificial stress of ``methods.tvf`` (background pressure ``tvf_background`` rho0 c^2), the
+pressure evolved with the same two terms in Adami et al.'s pair weights and taken less its
+neighbours' mean in the momentum equation (``tvf.EDAC_FORM``).
 """
 import numpy as np
 
 from ..core.pairs import Diffusion
+from .tvf import TVF
 from .wcsph import WCSPH, State, Work
+
+TRANSPORT = TVF(edac=True)        # the loops of edac_tvf
 
 
 class EDAC(WCSPH):
-    """EDAC (module docstring): WCSPH's loops with the pressure as the state."""
+    """EDAC (module docstring): WCSPH's loops with the pressure as the state, or with
+    ``edac_tvf`` the transport-velocity loops of ``methods.tvf``."""
 
     edac = True
 
     def full_list(self, prm):
-        return False
+        return bool(prm["edac_tvf"])
+
+    def sums_at_checked_positions(self, sim):
+        return True if sim.prm["edac_tvf"] else super().sums_at_checked_positions(sim)
+
+    def prime(self, sim):
+        if sim.prm["edac_tvf"]:
+            return TRANSPORT.prime(sim)
+        return super().prime(sim)
+
+    def advance(self, sim, n_steps, dt):
+        if sim.prm["edac_tvf"]:
+            return TRANSPORT.advance(sim, n_steps, dt)
+        return super().advance(sim, n_steps, dt)
+
+    def plan(self, sim):
+        if sim.prm["edac_tvf"]:
+            return {"c": self.signal_speed(sim), "integrator": "tvf"}
+        return super().plan(sim)
 
     def nu_edac(self, sim):
         """nu_e = alpha h c / 8, the pressure's diffusivity (R&P eq. 16)."""
@@ -40,6 +68,8 @@ class EDAC(WCSPH):
         """No density update and no delta-SPH: the pressure diffusion instead; shifting as
         WCSPH's. The scene's initial pressure (Taylor-Green) is the initial state."""
         prm = sim.prm
+        if prm["edac_tvf"]:
+            return TRANSPORT.setup(sim)
         c = self.signal_speed(sim)
         return State(c=c, summation=False,
                      diffusion=Diffusion(2.0 * self.nu_edac(sim) / (c * c), True),
@@ -47,4 +77,6 @@ class EDAC(WCSPH):
                      work=Work(np.zeros((sim.n, 2))))
 
     def attributes(self, sim):
+        if sim.prm["edac_tvf"]:
+            return {**TRANSPORT.attributes(sim), "integrator": "tvf"}
         return {**super().attributes(sim), "edac_nu": self.nu_edac(sim)}

@@ -163,7 +163,7 @@ def solve_pressure(data, cols, indptr, diag, rhs, p0, tol, max_iter):
 class State:
     """isph_pps's part of a run: the Laplacian's scale, the loop's scratch, the last
     solve's iterations and residual, how often it hit its cap, the last matrix's entries,
-    and the wall seconds spent assembling the matrices and solving them (of the POISSON
+    and the CPU seconds spent assembling the matrices and solving them (of the POISSON
     phase, which is both)."""
     scale: float
     acc_v: np.ndarray
@@ -215,24 +215,24 @@ class ISPHParticles(Method):
             t1 = time.perf_counter()
             div = _predict(fl, sim.lists, domain, phys, walls, dt, st.acc_v, st.ustar,
                            st.shift, shift_coef > 0.0)
-            t15 = time.perf_counter()
+            t15, c15 = time.perf_counter(), time.process_time()
             data, cols, indptr, diag = poisson_matrix(sim.lists, sim.n, sim.h, sim.eta2,
                                                       st.scale)
-            t2 = time.perf_counter()
+            c2 = time.process_time()
             p, st.last_iters, st.last_res = solve_pressure(
                 data, cols, indptr, diag, -div / dt, fl.p[:sim.n], tol, max_iter)
             st.cap_hits += st.last_iters >= max_iter
             st.matrix_nnz = len(data)
             fl.p[:] = p
-            t3 = time.perf_counter()
+            t3, c3 = time.perf_counter(), time.process_time()
             _correct(fl, sim.lists, domain, phys, walls, dt, st.ustar, st.corr, p_back,
                      st.shift, shift_coef, tally)
             t4 = time.perf_counter()
             acc[NEIGHBOURS] += t1 - t0
             acc[INTERACTIONS] += (t15 - t1) + (t4 - t3)
             acc[POISSON] += t3 - t15
-            st.assembly_s += t2 - t15
-            st.solve_s += t3 - t2
+            st.assembly_s += c2 - c15
+            st.solve_s += c3 - c2
             if (step + 1) % GUARD_EVERY == 0 or step == n_steps - 1:
                 status = guard.check(fl.pos, fl.vel, fl.rho, fl.m, sim.n, domain.lo, domain.hi,
                                      domain.periodic, phys.rho0, 1.0, sim.ke_max)

@@ -46,25 +46,71 @@ from ..runner.loop import Method
 from ..runner.timers import INTERACTIONS, NEIGHBOURS, OTHER, lap
 from .wcsph import GUARD_EVERY, _summation
 
-Options = namedtuple("Options", "c skin pb nu eta2 rho_dev_max ke_max walls")
+Options = namedtuple("Options", "c skin pb nu eta2 rho_dev_max ke_max walls nu_edac")
 Options.__doc__ = """The TVF loops' settings: sound speed c, the Verlet skin, the background
 pressure p_b, the viscosity nu (normalised if asked) and eta^2, the guard's density and
-energy bounds, the wall treatment (``loop.Walls``)."""
+energy bounds, the wall treatment (``loop.Walls``), and EDAC's pressure diffusivity nu_e
+(0: TVF's state equation; > 0: the pressure evolved by EDAC, ``EDAC_FORM``)."""
 
-Rates = namedtuple("Rates", "acc acc_b uhat")
+Rates = namedtuple("Rates", "acc acc_b uhat dp")
 Rates.__doc__ = """TVF's state beyond the fluid: the acceleration a, the background-pressure
-acceleration a_b and the transport velocity u~, each (n, 2)."""
+acceleration a_b and the transport velocity u~, each (n, 2), and EDAC's dp/dt (n,)."""
+
+EDAC_FORM = """With nu_e > 0 (``--method edac --set edac_tvf=true``) the loop is EDAC's form for
+flows without a free surface, as the peer PySPH assembles it (Ramachandran & Puri 2019,
+section 3.3): the pressure is evolved instead of taken from rho,
+
+    dp_a/dt = sum_b (rho_a / rho_b) c^2 m_b u_ab . grad_a W_ab
+              + 1/m_a sum_b (V_a^2 + V_b^2) eta_e,ab (p_a - p_b) (r_ab . grad_a W_ab)/(r^2 + eta^2),
+
+eta_e,ab = 2 nu_e rho_a rho_b / (rho_a + rho_b), by halves around the drift (p^(n+1/2) with
+the first kick, the rate at x^(n+1) and u^(n+1/2), the second half before the force), and
+the momentum equation takes the pressure less the plain mean of each particle's
+neighbours' (p_avg,a, itself included: Basa, Quinlan & Lastiwka 2009)."""
+
+
+@numba.njit(cache=True, parallel=True)
+def edac_rate(lists, n, h, opts, dp):
+    """EDAC's dp/dt (``EDAC_FORM``) of every fluid particle into dp, by gather over the
+    full list, ghosts with their kinematic velocities (as in (3.8))."""
+    pos, vk, rho, p, m = lists.all.pos, lists.all.vk, lists.all.rho, lists.all.p, lists.all.m
+    start, idx = lists.full.start, lists.full.idx
+    # the settings as scalars: a parallel loop takes no nested tuple (opts.walls)
+    c2, nu_edac, eta2 = opts.c * opts.c, opts.nu_edac, opts.eta2
+    for a in numba.prange(n):
+        va = m[a] / rho[a]
+        total = 0.0
+        for k in range(start[a], start[a + 1]):
+            b = idx[k]
+            dx = pos[a, 0] - pos[b, 0]
+            dy = pos[a, 1] - pos[b, 1]
+            r2 = dx * dx + dy * dy
+            f = grad_factor(math.sqrt(r2), h)
+            vb = m[b] / rho[b]
+            eta = 2.0 * nu_edac * rho[a] * rho[b] / (rho[a] + rho[b])
+            total += rho[a] / rho[b] * c2 * m[b] * f * ((vk[a, 0] - vk[b, 0]) * dx +
+                                                        (vk[a, 1] - vk[b, 1]) * dy)
+            total += (va * va + vb * vb) / m[a] * eta * (p[a] - p[b]) * f * r2 / (r2 + eta2)
+        dp[a] = total
 
 
 @numba.njit(cache=True, parallel=True)
 def tvf_rates(lists, n, h, opts, uhat, acc, acc_b):
     """Fill acc[:n] and acc_b[:n] with the two sums of the module docstring, by gather
-    over the full list (fluid and ghosts), u~ = uhat[:n]. The order of each particle's sum
-    is that of its list: the same on any number of threads."""
+    over the full list (fluid and ghosts), u~ = uhat[:n]; for EDAC's form (opts.nu_edac >
+    0) with the pressure less its neighbours' mean (``EDAC_FORM``). The order of each
+    particle's sum is that of its list: the same on any number of threads."""
     pos, vv, rho, p, m = lists.all.pos, lists.all.vv, lists.all.rho, lists.all.p, lists.all.m
     src, mirror = lists.ghosts.src, lists.ghosts.mirror
     start, idx = lists.full.start, lists.full.idx
     ntot = pos.shape[0]
+    pavg = np.zeros(n)
+    if opts.nu_edac > 0.0:
+        for a in numba.prange(n):
+            total = p[a]
+            for k in range(start[a], start[a + 1]):
+                total += p[idx[k]]
+            pavg[a] = total / (start[a + 1] - start[a] + 1)
     stress = np.zeros((ntot, 4))           # A_xx, A_xy, A_yx, A_yy of (4)
     for a in numba.prange(n):
         for k in range(2):
@@ -77,6 +123,7 @@ def tvf_rates(lists, n, h, opts, uhat, acc, acc_b):
     nu, eta2, pb = opts.nu, opts.eta2, opts.pb
     for a in numba.prange(n):
         va = m[a] / rho[a]
+        pa = p[a] - pavg[a]
         ax = 0.0
         ay = 0.0
         bx = 0.0
@@ -89,7 +136,7 @@ def tvf_rates(lists, n, h, opts, uhat, acc, acc_b):
             f = grad_factor(math.sqrt(r2), h)
             vb = m[b] / rho[b]
             w2 = (va * va + vb * vb) / m[a]
-            pab = (rho[b] * p[a] + rho[a] * p[b]) / (rho[a] + rho[b])
+            pab = (rho[b] * pa + rho[a] * (p[b] - pavg[a])) / (rho[a] + rho[b])
             visc = 2.0 * nu * rho[a] * rho[b] / (rho[a] + rho[b]) * f * r2 / (r2 + eta2)
             sx = 0.5 * ((stress[a, 0] + stress[b, 0]) * dx + (stress[a, 1] + stress[b, 1]) * dy)
             sy = 0.5 * ((stress[a, 2] + stress[b, 2]) * dx + (stress[a, 3] + stress[b, 3]) * dy)
@@ -104,16 +151,24 @@ def tvf_rates(lists, n, h, opts, uhat, acc, acc_b):
 
 
 @numba.njit(cache=True)
-def _rates(fluid, rates, lists, domain, phys, opts):
+def _rates(fluid, rates, lists, domain, phys, opts, half):
     """Density (3.9), pressure and both accelerations at the fluid's positions, u~ =
-    rates.uhat (the lists hold those positions: ``maybe_rebuild`` was called)."""
+    rates.uhat (the lists hold those positions: ``maybe_rebuild`` was called). The
+    pressure: TVF's state equation; EDAC's form, its rate and the second half step
+    p += half dp/dt (half = dt/2; 0 at t = 0)."""
     pos, vel, rho, p = fluid.pos, fluid.vel, fluid.rho, fluid.p
     n = pos.shape[0]
     refresh(pos, vel, rho, p, n, lists, domain)
     _summation(rho, n, lists, phys.h)
-    c2 = opts.c * opts.c
-    for i in range(n):
-        p[i] = c2 * (rho[i] - phys.rho0)
+    if opts.nu_edac > 0.0:
+        refresh(pos, vel, rho, p, n, lists, domain)
+        edac_rate(lists, n, phys.h, opts, rates.dp)
+        for i in range(n):
+            p[i] += half * rates.dp[i]
+    else:
+        c2 = opts.c * opts.c
+        for i in range(n):
+            p[i] = c2 * (rho[i] - phys.rho0)
     refresh(pos, vel, rho, p, n, lists, domain)
     tvf_rates(lists, n, phys.h, opts, rates.uhat, rates.acc, rates.acc_b)
     if phys.has_force:
@@ -129,7 +184,7 @@ def _prime(fluid, rates, lists, domain, phys, opts):
     lists, _ = maybe_rebuild(True, fluid, (rates.acc, rates.acc_b, rates.uhat), (), lists,
                              domain, phys.h, opts.skin, True)
     rates.uhat[:] = fluid.vel
-    _rates(fluid, rates, lists, domain, phys, opts)
+    _rates(fluid, rates, lists, domain, phys, opts, 0.0)
     return lists
 
 
@@ -150,6 +205,8 @@ def _advance(n_steps, dt, fluid, rates, lists, domain, phys, opts, tally):
                 vel[i, d] += half * acc[i, d]
                 uhat[i, d] = vel[i, d] + half * acc_b[i, d]
                 pos[i, d] += dt * uhat[i, d]
+            if opts.nu_edac > 0.0:
+                fluid.p[i] += half * rates.dp[i]
         if opts.walls.reflect:
             guard.reflect(pos, vel, fluid.pid, n, domain.lo, domain.hi, domain.wall_on,
                           tally.reflections, tally.reflected)
@@ -157,7 +214,7 @@ def _advance(n_steps, dt, fluid, rates, lists, domain, phys, opts, tally):
         lists, _ = maybe_rebuild(False, fluid, (acc, acc_b, uhat), (), lists, domain, phys.h,
                                  opts.skin, True)
         t0 = lap(on, tacc, NEIGHBOURS, t0)
-        _rates(fluid, rates, lists, domain, phys, opts)
+        _rates(fluid, rates, lists, domain, phys, opts, half)
         t0 = lap(on, tacc, INTERACTIONS, t0)
         for i in range(n):
             for d in range(2):
@@ -177,6 +234,7 @@ class State:
     c: float
     pb: float
     nu: float
+    nu_edac: float = 0.0
     rates: object = None
 
 
@@ -184,6 +242,10 @@ class TVF(Method):
     """The transport-velocity formulation (module docstring)."""
 
     plans_without_state = True          # c = c_factor U, from the parameters
+    edac = False                        # EDAC's form (EDAC_FORM): methods.edac sets it
+
+    def __init__(self, edac=False):
+        self.edac = edac
 
     def signal_speed(self, sim):
         return sim.prm["c_factor"] * sim.scene.U
@@ -200,17 +262,18 @@ class TVF(Method):
         nu = sim.nu
         if prm["viscous_normalise"]:
             nu *= 2.0 / lattice_laplacian(MORRIS, prm["h_factor"], prm["eta2_factor"])
-        return State(c=c, pb=prm["tvf_background"] * sim.rho0 * c * c, nu=nu)
+        nu_edac = prm["edac_alpha"] * sim.h * c / 8.0 if self.edac else 0.0
+        return State(c=c, pb=prm["tvf_background"] * sim.rho0 * c * c, nu=nu, nu_edac=nu_edac)
 
     def options(self, sim):
         st, prm = sim.method_state, sim.prm
         return Options(st.c, sim.skin, st.pb, st.nu, sim.eta2, prm["rho_dev_max"], sim.ke_max,
-                       sim.walls)
+                       sim.walls, st.nu_edac)
 
     def prime(self, sim):
         n = sim.n
         st = sim.method_state
-        st.rates = Rates(np.zeros((n, 2)), np.zeros((n, 2)), np.zeros((n, 2)))
+        st.rates = Rates(np.zeros((n, 2)), np.zeros((n, 2)), np.zeros((n, 2)), np.zeros(n))
         sim.lists = _prime(sim.fluid, st.rates, sim.lists, sim.domain, sim.physics,
                            self.options(sim))
 
@@ -222,7 +285,10 @@ class TVF(Method):
 
     def attributes(self, sim):
         st = sim.method_state
-        return {"c": st.c, "tvf_pb": st.pb}
+        out = {"c": st.c, "tvf_pb": st.pb}
+        if self.edac:
+            out["edac_nu"] = st.nu_edac
+        return out
 
     def plan(self, sim):
         return {"c": self.signal_speed(sim)}

@@ -24,8 +24,10 @@ PARAMETERS = {
     "density": ("continuity", "WCSPH density: continuity (3.8) or summation (3.9)"),
     "edac_alpha": (0.5, "EDAC pressure diffusivity nu_e = alpha h c / 8 (Ramachandran & Puri "
                         "2019)"),
-    "tvf_background": (1.0, "TVF background pressure p_b / (rho0 c^2) of the transport "
-                            "velocity (Adami et al. 2013; PySPH's examples: 1)"),
+    "edac_tvf": (False, "EDAC in its transport-velocity form (Ramachandran & Puri 2019 for "
+                        "flows without a free surface; PySPH's EDAC there)"),
+    "tvf_background": (1.0, "TVF (and edac_tvf) background pressure p_b / (rho0 c^2) of the "
+                            "transport velocity (Adami et al. 2013; PySPH's examples: 1)"),
     "integrator": ("auto", "WCSPH and EDAC: kdk (two pair passes per step), ab3 (one), auto (ab3 "
                            "where stable with margin 2, e.g. the paper's cavity dt; else kdk)"),
     "corner": ("paper", "velocity of the corner images: paper, (5.2) as printed; lid, exact "
@@ -94,7 +96,7 @@ PARAMETERS = {
     "variant": ("paper", "name of the option set (a label in the output, no physics)"),
 }
 DEFAULTS = {key: default for key, (default, _) in PARAMETERS.items()}
-BOOLEAN = {"viscous_normalise", "snapshots", "wall_reflect"}
+BOOLEAN = {"viscous_normalise", "snapshots", "wall_reflect", "edac_tvf"}
 CHOICES = {"viscous": tuple(VISCOUS), "density": ("continuity", "summation"),
            "corner": tuple(CORNERS), "dt_mode": ("paper", "cfl"),
            "poisson_solver": ("spectral", "sor"), "isph_divergence": ("grid", "sph"),
@@ -106,7 +108,8 @@ INTEGER = {"n_samples", "poisson_max_iter", "threads", "seed", "iisph_max_iter"}
 # be recorded in the output as if it had. ``sphstudy params`` marks them.
 ONLY = {"wcsph": ("c_factor", "gamma", "density", "integrator", "delta", "rho_dev_max",
                   "shifting"),
-        "edac": ("c_factor", "integrator", "edac_alpha", "shifting"),
+        "edac": ("c_factor", "integrator", "edac_alpha", "shifting", "edac_tvf",
+                 "tvf_background", "rho_dev_max"),
         "tvf": ("c_factor", "tvf_background", "rho_dev_max"),
         "iisph": ("iisph_omega", "iisph_tol", "iisph_max_iter"),
         "isph_pps": ("poisson_tol", "poisson_max_iter", "pps_laplacian", "background_pressure",
