@@ -31,9 +31,10 @@ from sphstudy.flows.diagnostics import taylor_green_metrics  # noqa: E402
 from sphstudy.runner.io import atomic  # noqa: E402
 
 # sphstudy's form of each PySPH scheme (method, parameters): its defaults, h = 2 dx
-# (PySPH's edac here is its transport-velocity form: edac_tvf's)
-OURS = {"wcsph": ("wcsph", {}), "edac": ("edac", {"edac_tvf": True}), "tvf": ("tvf", {}),
-        "iisph": ("iisph", {})}
+# sphstudy's configurations for each of PySPH's schemes (PySPH's edac here is its
+# transport-velocity form, edac_tvf's)
+OURS = {"wcsph": [("wcsph", {})], "edac": [("edac", {}), ("edac", {"edac_tvf": True})],
+        "tvf": [("tvf", {})], "iisph": [("iisph", {})]}
 RUN = """
 import sys
 from pysph.examples.taylor_green import TaylorGreen
@@ -96,7 +97,10 @@ def main():
     kept = pd.DataFrame()
     if args.append and csv.exists():
         kept = pd.read_csv(csv)
-        kept = kept[~kept["scheme"].isin(args.schemes)]
+        redone = kept["scheme"].isin(args.schemes)
+        if args.skip_peer:          # PySPH's rows of these schemes stay
+            redone &= ~kept["code"].str.startswith("PySPH")
+        kept = kept[~redone]
     if not 1 <= args.threads <= (os.cpu_count() or 1) or not args.tf > 0:
         ap.error(f"--threads must be 1 to {os.cpu_count() or 1} and --tf > 0")
     rows = []
@@ -108,11 +112,11 @@ def main():
             rows.append({"scheme": scheme, "code": "PySPH 1.0b2", "wall_s": wall,
                          "t_reached": t, "status": "completed", **m})
             print(rows[-1], flush=True)
-        if scheme in OURS:
-            method, params = OURS[scheme]
+        for method, params in OURS.get(scheme, []):
             wall, t, m, status = run_ours(method, params, args.nx, args.tf, args.threads)
-            rows.append({"scheme": scheme, "code": f"sphstudy {method}", "wall_s": wall,
-                         "t_reached": t, "status": status, **m})
+            name = " ".join([f"sphstudy {method}"] + [f"{k}={v}" for k, v in params.items()])
+            rows.append({"scheme": scheme, "code": name, "wall_s": wall, "t_reached": t,
+                         "status": status, **m})
             print(rows[-1], flush=True)
         df = pd.DataFrame(rows)
         df["threads"], df["nx"] = args.threads, args.nx

@@ -22,9 +22,9 @@ One step, all at the positions x^n (every sum over the fluid and its ghosts (5.1
 
 The paper's omega = 0.5 diverges here: at h = 2 dx a particle has ~50 neighbours (the
 paper's ~30 in 3-D with a smaller support), the off-diagonal part of A outweighs a_aa, and
-Jacobi needs omega < 2 / lambda_max(A / a_aa). On the N = 400 cavity lattice at the paper's
-CFL step 0.35 still converges and 0.4 diverges (``benchmarks/schemes_table.py`` runs the
-default, 0.25).
+Jacobi needs omega < 2 / lambda_max(A / a_aa). On the N = 400 cavity lattice at the CFL
+step 0.35 still converges and 0.4 diverges; a disordered state needs less: the Taylor-Green
+vortex at nx = 50 diverged at 0.25 (t = 0.9) and runs at 0.15, the default.
 
 rho_rest is the summation density of the initial lattice (its mean): in a closed box no
 pressure moves the kernel sum of a lattice (1 - 1.3e-3 at h = 2 dx, not 1), which rho0 as

@@ -63,8 +63,9 @@ section 3.3): the pressure is evolved instead of taken from rho,
     dp_a/dt = sum_b (rho_a / rho_b) c^2 m_b u_ab . grad_a W_ab
               + 1/m_a sum_b (V_a^2 + V_b^2) eta_e,ab (p_a - p_b) (r_ab . grad_a W_ab)/(r^2 + eta^2),
 
-eta_e,ab = 2 nu_e rho_a rho_b / (rho_a + rho_b), by halves around the drift (p^(n+1/2) with
-the first kick, the rate at x^(n+1) and u^(n+1/2), the second half before the force), and
+eta_e,ab = 2 nu_e rho_a rho_b / (rho_a + rho_b), stepped as the WCSPH density is, with the
+mid-step velocity: p^(n+1) = p^n + dt dp/dt (x^(n+1), u^(n+1/2)), before the force (by
+halves around the drift it went unstable on the Taylor-Green vortex at nx = 50), and
 the momentum equation takes the pressure less the plain mean of each particle's
 neighbours' (p_avg,a, itself included: Basa, Quinlan & Lastiwka 2009)."""
 
@@ -151,11 +152,11 @@ def tvf_rates(lists, n, h, opts, uhat, acc, acc_b):
 
 
 @numba.njit(cache=True)
-def _rates(fluid, rates, lists, domain, phys, opts, half):
+def _rates(fluid, rates, lists, domain, phys, opts, dt):
     """Density (3.9), pressure and both accelerations at the fluid's positions, u~ =
     rates.uhat (the lists hold those positions: ``maybe_rebuild`` was called). The
-    pressure: TVF's state equation; EDAC's form, its rate and the second half step
-    p += half dp/dt (half = dt/2; 0 at t = 0)."""
+    pressure: TVF's state equation; EDAC's form, its rate at u^(n+1/2) and the step
+    p += dt dp/dt (0 at t = 0)."""
     pos, vel, rho, p = fluid.pos, fluid.vel, fluid.rho, fluid.p
     n = pos.shape[0]
     refresh(pos, vel, rho, p, n, lists, domain)
@@ -164,7 +165,7 @@ def _rates(fluid, rates, lists, domain, phys, opts, half):
         refresh(pos, vel, rho, p, n, lists, domain)
         edac_rate(lists, n, phys.h, opts, rates.dp)
         for i in range(n):
-            p[i] += half * rates.dp[i]
+            p[i] += dt * rates.dp[i]
     else:
         c2 = opts.c * opts.c
         for i in range(n):
@@ -205,8 +206,6 @@ def _advance(n_steps, dt, fluid, rates, lists, domain, phys, opts, tally):
                 vel[i, d] += half * acc[i, d]
                 uhat[i, d] = vel[i, d] + half * acc_b[i, d]
                 pos[i, d] += dt * uhat[i, d]
-            if opts.nu_edac > 0.0:
-                fluid.p[i] += half * rates.dp[i]
         if opts.walls.reflect:
             guard.reflect(pos, vel, fluid.pid, n, domain.lo, domain.hi, domain.wall_on,
                           tally.reflections, tally.reflected)
@@ -214,7 +213,7 @@ def _advance(n_steps, dt, fluid, rates, lists, domain, phys, opts, tally):
         lists, _ = maybe_rebuild(False, fluid, (acc, acc_b, uhat), (), lists, domain, phys.h,
                                  opts.skin, True)
         t0 = lap(on, tacc, NEIGHBOURS, t0)
-        _rates(fluid, rates, lists, domain, phys, opts, half)
+        _rates(fluid, rates, lists, domain, phys, opts, dt)
         t0 = lap(on, tacc, INTERACTIONS, t0)
         for i in range(n):
             for d in range(2):

@@ -50,7 +50,7 @@ PARAMETERS = {
                           "tolerance"),
     "poisson_max_iter": (20000, "SOR / conjugate-gradient iteration cap (hits are counted in "
                                 "poisson_cap_hits)"),
-    "iisph_omega": (0.25, "IISPH relaxed-Jacobi factor (Ihmsen et al. 2014: 0.5, which "
+    "iisph_omega": (0.15, "IISPH relaxed-Jacobi factor (Ihmsen et al. 2014: 0.5, which "
                           "diverges at h = 2 dx)"),
     "iisph_tol": (1e-3, "IISPH: iterate until the mean |rho / rho_rest - 1| is below this"),
     "iisph_max_iter": (100, "IISPH iteration cap per step (hits: iisph_cap_hits)"),
