@@ -1,6 +1,7 @@
 """The largest stable time step of each scheme, as a multiple of its CFL step.
 
     python benchmarks/schemes_stability.py [--factors 1 1.5 2 3 4 6 8] [--only CONFIG ...]
+                                           [--append]
 
 Every configuration of ``schemes_table.CONFIGS`` on the cavity (Re = 1000, N = 1600, to
 t = 10, 50 samples) at dt = dt_factor x its CFL step (``loop.Scales.cfl_time_step``:
@@ -10,6 +11,7 @@ exceeds 4 M U^2 / 2. Writes results/benchmarks/schemes_stability.csv: one row pe
 per configuration the largest stable factor (``largest_stable``).
 """
 import argparse
+import os
 import sys
 from pathlib import Path
 
@@ -27,8 +29,14 @@ def main():
     cli.add_argument("--factors", type=float, nargs="+", default=[1, 1.5, 2, 3, 4, 6, 8])
     cli.add_argument("--only", nargs="*", choices=CONFIGS, metavar="CONFIG")
     cli.add_argument("--out", default="results/benchmarks/schemes_stability.csv")
+    cli.add_argument("--append", action="store_true",
+                     help="keep the rows of the other configurations in --out")
     args = cli.parse_args()
     rows = []
+    kept = pd.DataFrame()
+    if args.append and os.path.exists(args.out):
+        kept = pd.read_csv(args.out)
+        kept = kept[~kept["config"].isin(args.only or list(CONFIGS))]
     for name, (method, params) in CONFIGS.items():
         if args.only and name not in args.only:
             continue
@@ -49,7 +57,8 @@ def main():
             if r["config"] == name:
                 r["largest_stable"] = largest
         with atomic(args.out) as tmp:
-            pd.DataFrame(rows).to_csv(tmp, index=False, float_format="%.6g")
+            pd.concat([kept, pd.DataFrame(rows)], ignore_index=True).to_csv(
+                tmp, index=False, float_format="%.6g")
 
 
 if __name__ == "__main__":

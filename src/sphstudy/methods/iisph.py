@@ -118,7 +118,8 @@ def solve_pressure(lists, n, domain, phys, fluid, dt, opts, work):
         for a in range(n):
             r = work.acc[a, 0] - mean
             err += abs(r)
-            p[a] += opts.omega * r / diag[a]
+            if diag[a] < 0.0:          # zero for a particle thrown clear of every other
+                p[a] += opts.omega * r / diag[a]     # (a diverging run: the guard stops it)
         err /= n * opts.rho_rest
         it += 1
         if it >= 2 and err < opts.tol:
