@@ -85,18 +85,6 @@ def test_iisph_reaches_its_density_tolerance():
     assert ds.attrs["iisph_iterations_mean"] > 2        # it did iterate
 
 
-def test_iisph_conserves_momentum_in_a_periodic_box():
-    """IISPH's pressure and viscous pair forces are equal and opposite: the total
-    momentum of a disordered Taylor-Green state stays to round-off."""
-    ds = sphstudy.run("taylor_green", "iisph", 400, t_end=0.2, t_out="0,0.2", n_samples=2,
-                      jitter=0.2, seed=3, snapshots=True)
-    u, v = ds["u_out"].values, ds["v_out"].values
-    scale = np.sum(np.hypot(u[-1], v[-1]))
-    for c in (u, v):
-        assert abs(c[-1].sum() - c[0].sum()) < 1e-12 * scale
-    assert np.max(np.abs(u[-1] - u[0])) > 1e-3
-
-
 @pytest.mark.parametrize("walled", [False, True])
 @pytest.mark.parametrize("method,params", [("tvf", {}), ("edac", {"edac_tvf": True})])
 def test_tvf_leaves_a_uniform_state_at_rest(monkeypatch, walled, method, params):
@@ -115,32 +103,22 @@ def test_tvf_leaves_a_uniform_state_at_rest(monkeypatch, walled, method, params)
     assert (ds["p"].values[0] != 0.0) == (method == "tvf")
 
 
-def test_tvf_conserves_momentum_in_a_periodic_box():
-    """TVF's pair forces are equal and opposite (the background pressure moves positions
-    only): the total momentum of a disordered Taylor-Green state stays to round-off."""
-    ds = sphstudy.run("taylor_green", "tvf", 400, t_end=0.2, t_out="0,0.2", n_samples=2,
-                      jitter=0.2, seed=3, snapshots=True)
-    u, v = ds["u_out"].values, ds["v_out"].values
+@pytest.mark.parametrize("method,params", [
+    ("edac", {"integrator": "kdk"}), ("edac", {"integrator": "ab3"}), ("tvf", {}),
+    ("iisph", {})])
+def test_conserves_momentum_in_a_periodic_box(method, params):
+    """Each pair's pressure, viscous and continuity terms are equal and opposite
+    (TVF's background pressure moves positions only); periodic images are copies: the
+    total momentum of a disordered Taylor-Green state (lattice jittered by 0.2 dx) stays
+    where it was to round-off, EDAC with both integrators, TVF and IISPH."""
+    ds = sphstudy.run("taylor_green", method, 400, t_end=0.2, t_out="0,0.2", n_samples=2,
+                      jitter=0.2, seed=3, dt_mode="cfl", snapshots=True, **params)
+    u, v = ds["u_out"].values, ds["v_out"].values        # (t = 0, 0.2) x particle
     scale = np.sum(np.hypot(u[-1], v[-1]))
-    for c in (u, v):
-        assert abs(c[-1].sum() - c[0].sum()) < 1e-12 * scale
-    assert np.max(np.abs(u[-1] - u[0])) > 1e-3
-
-
-def test_edac_conserves_momentum_in_a_periodic_box():
-    """Each pair's pressure, viscous and continuity terms are equal and opposite; periodic
-    images are copies: the total momentum of a disordered Taylor-Green state (lattice
-    jittered by 0.2 dx) stays where it was to round-off, for both integrators."""
-    for integrator in ("kdk", "ab3"):
-        ds = sphstudy.run("taylor_green", "edac", 400, t_end=0.2, t_out="0,0.2", n_samples=2,
-                          jitter=0.2, seed=3, dt_mode="cfl", integrator=integrator,
-                          snapshots=True)
-        u, v = ds["u_out"].values, ds["v_out"].values        # (t = 0, 0.2) x particle
-        scale = np.sum(np.hypot(u[-1], v[-1]))
-        for name, c in (("u", u), ("v", v)):
-            change = abs(c[-1].sum() - c[0].sum())
-            assert change < 1e-12 * scale, (integrator, name, change / scale)
-        assert np.max(np.abs(u[-1] - u[0])) > 1e-3          # it did move
+    for name, c in (("u", u), ("v", v)):
+        change = abs(c[-1].sum() - c[0].sum())
+        assert change < 1e-12 * scale, (name, change / scale)
+    assert np.max(np.abs(u[-1] - u[0])) > 1e-3          # it did move
 
 
 @pytest.mark.parametrize("method,params,t_end,bound", [

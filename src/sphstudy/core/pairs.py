@@ -413,6 +413,18 @@ def add_wall_force(acc, pos, n, lo, hi, wall_on, d_coef, r0):
 
 
 @numba.njit(cache=True)
+def add_forces(acc, pos, n, domain, phys, walls):
+    """acc[:n] += the scene's body force (where it has one) and the wall force of
+    ``add_wall_force`` at the positions pos (where ``walls.force`` > 0; walls:
+    ``runner.loop.Walls``): every method's forces beyond the pair sums."""
+    if phys.has_force:
+        add_body_force(acc, n, phys.force)
+    if walls.force > 0.0:
+        add_wall_force(acc, pos, n, domain.lo, domain.hi, domain.wall_on, walls.force,
+                       walls.reach)
+
+
+@numba.njit(cache=True)
 def shift_particles(pos, n, d, grad_c):
     """Particle shifting (Xu, Stansby & Laurence 2009; Skillen et al. 2013): move each
     particle down the concentration gradient, x -= d grad C, d = shifting h U dt (so the

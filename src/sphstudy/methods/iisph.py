@@ -41,7 +41,7 @@ import numpy as np
 
 from ..core.kernel import grad_factor
 from ..core.lists import maybe_rebuild, refresh
-from ..core.pairs import F_COMPUTE, add_body_force, add_wall_force, pair_rates
+from ..core.pairs import F_COMPUTE, add_forces, pair_rates
 from ..runner import guard, timers
 from ..runner.loop import Method
 from ..runner.timers import INTERACTIONS, NEIGHBOURS, OTHER, POISSON, lap
@@ -145,11 +145,7 @@ def _advance(n_steps, dt, fluid, lists, domain, phys, opts, work, tally):
         refresh(pos, vel, rho, p, n, lists, domain)
         pair_rates(lists, n, phys, np.empty(0), acc, f_mode=F_COMPUTE, continuity=False,
                    viscous=True, pressure=False, diffusion=None, uniform_mass=phys.uniform_mass)
-        if phys.has_force:
-            add_body_force(acc, n, phys.force)
-        if opts.walls.force > 0.0:
-            add_wall_force(acc, pos, n, domain.lo, domain.hi, domain.wall_on,
-                           opts.walls.force, opts.walls.reach)
+        add_forces(acc, pos, n, domain, phys, opts.walls)
         for a in range(n):
             for d in range(2):
                 u_adv[a, d] = vel[a, d] + dt * acc[a, d]

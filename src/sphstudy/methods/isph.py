@@ -36,7 +36,7 @@ import numpy as np
 
 from ..core.cells import Rows, row_members
 from ..core.lists import maybe_rebuild, refresh
-from ..core.pairs import (F_COMPUTE, F_LOAD, F_STORE, add_body_force, add_wall_force,
+from ..core.pairs import (F_COMPUTE, F_LOAD, F_STORE, add_forces,
                           concentration_gradient, pair_rates, shift_particles)
 from ..runner import guard, timers
 from ..runner.loop import Method
@@ -219,11 +219,7 @@ def _advance(n_steps, dt, fluid, lists, cells, domain, phys, grid, opts, work, t
                        uniform_mass=phys.uniform_mass)
         if opts.shift_coef > 0.0:
             concentration_gradient(lists, n, h, shift)
-        if phys.has_force:
-            add_body_force(acc_v, n, phys.force)
-        if opts.walls.force > 0.0:
-            add_wall_force(acc_v, pos, n, domain.lo, domain.hi, domain.wall_on,
-                           opts.walls.force, opts.walls.reach)
+        add_forces(acc_v, pos, n, domain, phys, opts.walls)
         for a in range(n):
             ustar[a, 0] = vel[a, 0] + dt * acc_v[a, 0]
             ustar[a, 1] = vel[a, 1] + dt * acc_v[a, 1]

@@ -39,7 +39,7 @@ from scipy.sparse.linalg import LinearOperator, cg
 from ..core.kernel import grad_factor
 from ..core.lattice import lattice_laplacian
 from ..core.lists import maybe_rebuild, refresh
-from ..core.pairs import (F_COMPUTE, MORRIS, add_body_force, add_wall_force,
+from ..core.pairs import (F_COMPUTE, MORRIS, add_forces,
                           concentration_gradient, divergence_sums, pair_rates,
                           shift_particles)
 from ..runner import guard, timers
@@ -102,11 +102,7 @@ def _predict(fluid, lists, domain, phys, walls, dt, acc_v, ustar, shift, shift_o
                viscous=True, pressure=False, diffusion=None, uniform_mass=phys.uniform_mass)
     if shift_on:
         concentration_gradient(lists, n, phys.h, shift)
-    if phys.has_force:
-        add_body_force(acc_v, n, phys.force)
-    if walls.force > 0.0:
-        add_wall_force(acc_v, pos, n, domain.lo, domain.hi, domain.wall_on, walls.force,
-                       walls.reach)
+    add_forces(acc_v, pos, n, domain, phys, walls)
     for a in range(n):
         for d in range(2):
             ustar[a, d] = vel[a, d] + dt * acc_v[a, d]

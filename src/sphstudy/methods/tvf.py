@@ -40,7 +40,7 @@ import numpy as np
 from ..core.kernel import grad_factor
 from ..core.lattice import lattice_laplacian
 from ..core.lists import maybe_rebuild, refresh
-from ..core.pairs import MORRIS, add_body_force, add_wall_force
+from ..core.pairs import MORRIS, add_forces
 from ..runner import guard, timers
 from ..runner.loop import Method
 from ..runner.timers import INTERACTIONS, NEIGHBOURS, OTHER, lap
@@ -172,11 +172,7 @@ def _rates(fluid, rates, lists, domain, phys, opts, dt):
             p[i] = c2 * (rho[i] - phys.rho0)
     refresh(pos, vel, rho, p, n, lists, domain)
     tvf_rates(lists, n, phys.h, opts, rates.uhat, rates.acc, rates.acc_b)
-    if phys.has_force:
-        add_body_force(rates.acc, n, phys.force)
-    if opts.walls.force > 0.0:
-        add_wall_force(rates.acc, pos, n, domain.lo, domain.hi, domain.wall_on,
-                       opts.walls.force, opts.walls.reach)
+    add_forces(rates.acc, pos, n, domain, phys, opts.walls)
 
 
 @numba.njit(cache=True)

@@ -42,7 +42,7 @@ from ..core.eos import tait, tait_density
 from ..core.kernel import w
 from ..core.lattice import acoustic_dt_limit, viscous_rate_max
 from ..core.lists import maybe_rebuild, refresh
-from ..core.pairs import (F_COMPUTE, Diffusion, add_body_force, add_wall_force,
+from ..core.pairs import (F_COMPUTE, Diffusion, add_body_force, add_forces,
                           concentration_gradient, kernel_sums, pair_rates, shift_particles)
 from ..runner import guard, timers
 from ..runner.loop import Method
@@ -161,11 +161,7 @@ def _advance(n_steps, dt, fluid, rates, lists, domain, phys, opts, work, tally):
                        continuity=True, viscous=True, pressure=False,
                        diffusion=opts.diffusion, uniform_mass=phys.uniform_mass)
         t0 = lap(on, tacc, INTERACTIONS, t0)
-        if phys.has_force:
-            add_body_force(acc_v, n, phys.force)
-        if opts.walls.force > 0.0:
-            add_wall_force(acc_v, xh, n, domain.lo, domain.hi, domain.wall_on,
-                           opts.walls.force, opts.walls.reach)
+        add_forces(acc_v, xh, n, domain, phys, opts.walls)
         for i in range(n):
             for d in range(2):
                 pos[i, d] += dt * uh[i, d]
@@ -241,11 +237,7 @@ def _advance_ab3(n_steps, dt, fluid, history, lists, domain, phys, opts, work, t
                    viscous=True, pressure=True, diffusion=opts.diffusion,
                    uniform_mass=phys.uniform_mass)
         t0 = lap(on, tacc, INTERACTIONS, t0)
-        if phys.has_force:
-            add_body_force(acc, n, phys.force)
-        if opts.walls.force > 0.0:
-            add_wall_force(acc, pos, n, domain.lo, domain.hi, domain.wall_on,
-                           opts.walls.force, opts.walls.reach)
+        add_forces(acc, pos, n, domain, phys, opts.walls)
         c0, c1, c2 = ab_weights(int(levels[0]), dt, levels[1], levels[2])
         for i in range(n):
             for d in range(2):
