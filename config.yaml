@@ -37,6 +37,7 @@ variants:                   # named option sets beyond paper mode ({} = paper mo
   isph_shift: {isph_gradient: grid, shifting: 2, viscous: morris, viscous_normalise: true}
   isph_shift_dc: {isph_gradient: grid, shifting: 2, density_correction: 0.05, viscous: morris, viscous_normalise: true}
   isph_best: {isph_gradient: grid, shifting: 2, h_factor: 1.5, viscous: morris, viscous_normalise: true}
+  delta_plus: {dt_mode: cfl, delta: 0.1, shifting: 2, viscous: morris, viscous_normalise: true}   # delta+-SPH (docs/schemes.md)
 campaigns:                  # studies beyond the paper; list values are swept (one run each)
   stability:                # `snakemake --cores 2 stability`
     base: {scene: cavity, n: 1600, t_end: 10, n_samples: 50}   # samples every 0.2 > dt
@@ -54,6 +55,9 @@ campaigns:                  # studies beyond the paper; list values are swept (o
       # and the most accurate option set of each method (variants:)
       - {scene: cavity, method: isph, variant: isph_best, dt_mode: [paper, cfl], n: [400, 900, 1600, 3600, 6400]}
       - {scene: cavity, method: wcsph, variant: wcsph_shift, n: [400, 900, 1600, 3600]}
+      # the schemes beyond the paper (docs/schemes.md), each in its default form
+      - {scene: [cavity, couette], method: [edac, isph_pps, iisph], n: [400, 900, 1600, 3600]}
+      - {scene: [cavity, couette], method: wcsph, variant: delta_plus, n: [400, 900, 1600, 3600]}
   variants:                 # `snakemake --cores 2 variants`: cavity N = 3600 at t = 55, and
     grids:                  # each variant's Couette and Re = 100 checks
       - {scene: cavity, n: 3600, method: wcsph, variant: [paper, wcsph_cfl, wcsph_delta, wcsph_shift]}

@@ -64,3 +64,46 @@ def _fast_rates(lists, n, h, nu, eta2, form, dif, uniform_mass):
     pair_rates(lists, n, phys, unused, visc, f_mode=F_COMPUTE, continuity=False,
                viscous=True, pressure=False, diffusion=None, uniform_mass=uniform_mass)
     return drho, pres, visc
+
+
+def kernel(r, h):
+    """W(r) of the quintic kernel (2.5), zero beyond 2h."""
+    q = r / h
+    return SIGMA / h ** 2 * np.clip(1.0 - 0.5 * q, 0, None) ** 4 * (2 * q + 1)
+
+
+def tvf_rates(lists, n, h, nu, eta2, pb, uhat, edac):
+    """(summation density, acceleration, background-pressure acceleration) of the
+    transport-velocity formulation (``methods.tvf`` docstring: Adami, Hu & Adams 2013,
+    eqs. 4, 5, 8, 9), gather over the full list; with ``edac`` the pressure less the
+    mean of each particle's neighbours' (itself included) in the momentum sum. The
+    density sum is at the list's positions and the rates take the list's rho."""
+    pos, vk, vv, rho, p, m = lists.all
+    src, mirror = lists.ghosts.src, lists.ghosts.mirror
+    start, idx = lists.full.start, lists.full.idx
+    count = np.diff(start[:n + 1])
+    i = np.repeat(np.arange(n), count)
+    j = idx[:start[n]]
+    r = pos[i] - pos[j]
+    r2 = np.sum(r * r, axis=1)
+    fij = grad_factor(np.sqrt(r2), h)
+
+    def total(values):
+        out = np.zeros((n,) + values.shape[1:])
+        np.add.at(out, i, values)
+        return out
+    density = total(m[j] * kernel(np.sqrt(r2), h)) + m[:n] * kernel(0.0, h)
+    pavg = (p[:n] + total(p[j])) / (count + 1) if edac else np.zeros(n)
+    stress = np.zeros((len(pos), 2, 2))                   # A = rho u (u~ - u), eq. 4
+    stress[:n] = rho[:n, None, None] * vv[:n, :, None] * (uhat[:n] - vv[:n])[:, None, :]
+    periodic = (mirror[:, 0] == 0) & (mirror[:, 1] == 0)  # a wall image carries none
+    stress[n:][periodic] = stress[src[periodic]]
+    vol2 = (m / rho) ** 2
+    w2 = (vol2[i] + vol2[j]) / m[i]
+    p_ab = (rho[j] * (p[i] - pavg[i]) + rho[i] * (p[j] - pavg[i])) / (rho[i] + rho[j])
+    eta_ab = 2 * nu * rho[i] * rho[j] / (rho[i] + rho[j])
+    a_r = 0.5 * np.einsum("kcd,kd->kc", stress[i] + stress[j], r)
+    acc = w2[:, None] * ((a_r - p_ab[:, None] * r) * fij[:, None]
+                         + (eta_ab * fij * r2 / (r2 + eta2))[:, None] * (vv[i] - vv[j]))
+    acc_b = -pb * (w2 * fij)[:, None] * r
+    return density, total(acc), total(acc_b)

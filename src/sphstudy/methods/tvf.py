@@ -37,14 +37,15 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from ..core.kernel import grad_factor
+from ..core.cells import CHUNKS, SUB
+from ..core.kernel import SIGMA, grad_coef, grad_factor, grad_factor_of, w
 from ..core.lattice import lattice_laplacian
 from ..core.lists import maybe_rebuild, refresh
 from ..core.pairs import MORRIS, add_forces
 from ..runner import guard, timers
 from ..runner.loop import Method
 from ..runner.timers import INTERACTIONS, NEIGHBOURS, OTHER, lap
-from .wcsph import GUARD_EVERY, _summation
+from .wcsph import GUARD_EVERY
 
 Options = namedtuple("Options", "c skin pb nu eta2 rho_dev_max ke_max walls nu_edac")
 Options.__doc__ = """The TVF loops' settings: sound speed c, the Verlet skin, the background
@@ -95,24 +96,132 @@ def edac_rate(lists, n, h, opts, dp):
         dp[a] = total
 
 
-@numba.njit(cache=True, parallel=True)
+# rows of the slot record of TVF's pair loops (``cells.Runs`` order, as ``pairs.pair_rates``):
+# position, no-slip velocity, density, pressure, V^2 = (m / rho)^2, the artificial stress
+# A_xx, A_xy, A_yx, A_yy of (4), mass
+TX, TY, TVX, TVY, TRHO, TP, TV2, TA, TM = 0, 1, 2, 3, 4, 5, 6, 7, 11
+NROW = 12
+
+
+@numba.njit(cache=True, inline="always")
+def _density_row(s, c, runs, vals, sums, inv_h, w_coef):
+    """The pairs of slot s for summation density: m_t W_st to s and m_s W_st to t."""
+    xi, yi, mi = vals[TX, s], vals[TY, s], vals[TM, s]
+    total = 0.0
+    for d in range(SUB + 1):
+        first = numba.uint64(runs[s, d, 0])
+        for t in range(first, numba.uint64(runs[s, d, 1])):
+            dx = xi - vals[TX, t]
+            dy = yi - vals[TY, t]
+            q = math.sqrt(dx * dx + dy * dy) * inv_h
+            tq = max(1.0 - 0.5 * q, 0.0)
+            wk = w_coef * (tq * tq * tq * tq * (2.0 * q + 1.0))
+            total += vals[TM, t] * wk
+            sums[c, 0, t] += mi * wk
+    sums[c, 0, s] += total
+
+
+@numba.njit(cache=True, inline="always")
+def _rates_row(s, c, runs, vals, sums, consts):
+    """The pairs of slot s for ``tvf_rates``: each pair's force T_st (module docstring,
+    the sum's terms before 1/m_a) and (V_s^2 + V_t^2) grad_s W_st, to s and, negated, to t
+    (both are odd in the pair)."""
+    two_nu, eta2, inv_h, coef = consts
+    xi, yi, vxi, vyi = vals[TX, s], vals[TY, s], vals[TVX, s], vals[TVY, s]
+    rhoi, pri, v2i = vals[TRHO, s], vals[TP, s], vals[TV2, s]
+    a0, a1, a2, a3 = vals[TA, s], vals[TA + 1, s], vals[TA + 2, s], vals[TA + 3, s]
+    ax = 0.0
+    ay = 0.0
+    gx = 0.0
+    gy = 0.0
+    for d in range(SUB + 1):
+        first = numba.uint64(runs[s, d, 0])
+        for t in range(first, numba.uint64(runs[s, d, 1])):
+            dx = xi - vals[TX, t]
+            dy = yi - vals[TY, t]
+            r2 = dx * dx + dy * dy
+            rhoj = vals[TRHO, t]
+            w2f = (v2i + vals[TV2, t]) * grad_factor_of(math.sqrt(r2), inv_h, coef)
+            inv_sum = 1.0 / (rhoi + rhoj)
+            pab = (rhoj * pri + rhoi * vals[TP, t]) * inv_sum
+            visc = two_nu * rhoi * rhoj * inv_sum * r2 / (r2 + eta2)
+            sx = 0.5 * ((a0 + vals[TA, t]) * dx + (a1 + vals[TA + 1, t]) * dy)
+            sy = 0.5 * ((a2 + vals[TA + 2, t]) * dx + (a3 + vals[TA + 3, t]) * dy)
+            fx = w2f * (sx - pab * dx + visc * (vxi - vals[TVX, t]))
+            fy = w2f * (sy - pab * dy + visc * (vyi - vals[TVY, t]))
+            ax += fx
+            ay += fy
+            gx += w2f * dx
+            gy += w2f * dy
+            sums[c, 0, t] -= fx
+            sums[c, 1, t] -= fy
+            sums[c, 2, t] -= w2f * dx
+            sums[c, 3, t] -= w2f * dy
+    sums[c, 0, s] += ax
+    sums[c, 1, s] += ay
+    sums[c, 2, s] += gx
+    sums[c, 3, s] += gy
+
+
+@numba.njit(cache=True, inline="always")
+def _chunk_sum(sums, k, s):
+    """Row k of slot s summed over the chunks, in chunk order (any thread count)."""
+    total = 0.0
+    for c in range(sums.shape[0]):
+        total += sums[c, k, s]
+    return total
+
+
+# reassoc only, as ``pairs.pair_rates``: SIMD sums of a run, in a fixed order for a build
+@numba.njit(cache=True, parallel=True, fastmath={"reassoc"})
+def summation_density(lists, n, h, rho):
+    """Summation density (3.9), the self term included, into rho[:n], on the symmetric
+    pair loop (each pair within rc once, in the runs of ``cells.cell_runs``)."""
+    pos, m = lists.all.pos, lists.all.m
+    order, slot, runs = lists.runs.order, lists.runs.slot, lists.runs.runs
+    nslot = order.shape[0]
+    vals = np.empty((NROW, nslot))
+    for s in numba.prange(nslot):
+        a = order[s]
+        if a >= 0:
+            vals[TX, s], vals[TY, s], vals[TM, s] = pos[a, 0], pos[a, 1], m[a]
+        else:                                   # an empty slot: far away, no mass
+            vals[TX, s], vals[TY, s], vals[TM, s] = 1e9, 1e9, 0.0
+    sums = np.empty((CHUNKS, 1, nslot))
+    inv_h, w_coef = 1.0 / h, SIGMA / (h * h)
+    for c in numba.prange(CHUNKS):
+        sums[c, 0, :] = 0.0
+        for s in range(c * nslot // CHUNKS, (c + 1) * nslot // CHUNKS):
+            if order[s] >= 0:
+                _density_row(s, c, runs, vals, sums, inv_h, w_coef)
+    w0 = w(0.0, h)
+    for i in numba.prange(n):
+        rho[i] = _chunk_sum(sums, 0, slot[i]) + m[i] * w0
+
+
+@numba.njit(cache=True, parallel=True, fastmath={"reassoc"})
 def tvf_rates(lists, n, h, opts, uhat, acc, acc_b):
-    """Fill acc[:n] and acc_b[:n] with the two sums of the module docstring, by gather
-    over the full list (fluid and ghosts), u~ = uhat[:n]; for EDAC's form (opts.nu_edac >
-    0) with the pressure less its neighbours' mean (``EDAC_FORM``). The order of each
-    particle's sum is that of its list: the same on any number of threads."""
+    """Fill acc[:n] and acc_b[:n] with the two sums of the module docstring, u~ =
+    uhat[:n], fluid and ghosts alike; for EDAC's form (opts.nu_edac > 0) with the pressure
+    less its neighbours' mean (``EDAC_FORM``), which needs the full list. On the symmetric
+    pair loop of ``pairs.pair_rates``: each pair within rc once, its force to both
+    partners (a ghost's own sums dropped), the sums in an order that does not depend on
+    the thread count. With p_avg,a the mean, the momentum sum is that of p less
+    p_avg,a (V_a^2 + V_b^2) grad_a W_ab summed, which is -a_b,a m_a / p_b: one more term
+    per particle, not per pair."""
     pos, vv, rho, p, m = lists.all.pos, lists.all.vv, lists.all.rho, lists.all.p, lists.all.m
     src, mirror = lists.ghosts.src, lists.ghosts.mirror
-    start, idx = lists.full.start, lists.full.idx
+    order, slot, runs = lists.runs.order, lists.runs.slot, lists.runs.runs
     ntot = pos.shape[0]
     pavg = np.zeros(n)
     if opts.nu_edac > 0.0:
+        start, idx = lists.full.start, lists.full.idx
         for a in numba.prange(n):
             total = p[a]
             for k in range(start[a], start[a + 1]):
                 total += p[idx[k]]
             pavg[a] = total / (start[a + 1] - start[a] + 1)
-    stress = np.zeros((ntot, 4))           # A_xx, A_xy, A_yx, A_yy of (4)
+    stress = np.zeros((ntot, 4))
     for a in numba.prange(n):
         for k in range(2):
             for d in range(2):
@@ -121,34 +230,37 @@ def tvf_rates(lists, n, h, opts, uhat, acc, acc_b):
         if mirror[g, 0] == 0 and mirror[g, 1] == 0:     # a periodic copy (a wall image: 0)
             for c in range(4):
                 stress[n + g, c] = stress[src[g], c]
-    nu, eta2, pb = opts.nu, opts.eta2, opts.pb
-    for a in numba.prange(n):
-        va = m[a] / rho[a]
-        pa = p[a] - pavg[a]
-        ax = 0.0
-        ay = 0.0
-        bx = 0.0
-        by = 0.0
-        for k in range(start[a], start[a + 1]):
-            b = idx[k]
-            dx = pos[a, 0] - pos[b, 0]
-            dy = pos[a, 1] - pos[b, 1]
-            r2 = dx * dx + dy * dy
-            f = grad_factor(math.sqrt(r2), h)
-            vb = m[b] / rho[b]
-            w2 = (va * va + vb * vb) / m[a]
-            pab = (rho[b] * pa + rho[a] * (p[b] - pavg[a])) / (rho[a] + rho[b])
-            visc = 2.0 * nu * rho[a] * rho[b] / (rho[a] + rho[b]) * f * r2 / (r2 + eta2)
-            sx = 0.5 * ((stress[a, 0] + stress[b, 0]) * dx + (stress[a, 1] + stress[b, 1]) * dy)
-            sy = 0.5 * ((stress[a, 2] + stress[b, 2]) * dx + (stress[a, 3] + stress[b, 3]) * dy)
-            ax += w2 * ((sx - pab * dx) * f + visc * (vv[a, 0] - vv[b, 0]))
-            ay += w2 * ((sy - pab * dy) * f + visc * (vv[a, 1] - vv[b, 1]))
-            bx -= pb * w2 * f * dx
-            by -= pb * w2 * f * dy
-        acc[a, 0] = ax
-        acc[a, 1] = ay
-        acc_b[a, 0] = bx
-        acc_b[a, 1] = by
+    nslot = order.shape[0]
+    vals = np.empty((NROW, nslot))
+    for s in numba.prange(nslot):
+        a = order[s]
+        if a >= 0:
+            vol = m[a] / rho[a]
+            vals[TX, s], vals[TY, s] = pos[a, 0], pos[a, 1]
+            vals[TVX, s], vals[TVY, s] = vv[a, 0], vv[a, 1]
+            vals[TRHO, s], vals[TP, s], vals[TV2, s] = rho[a], p[a], vol * vol
+            for c in range(4):
+                vals[TA + c, s] = stress[a, c]
+        else:                          # an empty slot: far away, at rest, no volume
+            for r in range(NROW):
+                vals[r, s] = 0.0
+            vals[TX, s], vals[TY, s], vals[TRHO, s] = 1e9, 1e9, 1.0
+    sums = np.empty((CHUNKS, 4, nslot))
+    consts = (2.0 * opts.nu, opts.eta2, 1.0 / h, grad_coef(h))
+    for c in numba.prange(CHUNKS):
+        sums[c, :, :] = 0.0
+        for s in range(c * nslot // CHUNKS, (c + 1) * nslot // CHUNKS):
+            if order[s] >= 0:
+                _rates_row(s, c, runs, vals, sums, consts)
+    pb = opts.pb
+    for i in numba.prange(n):
+        s = slot[i]
+        inv_m = 1.0 / m[i]
+        gx, gy = _chunk_sum(sums, 2, s), _chunk_sum(sums, 3, s)
+        acc[i, 0] = (_chunk_sum(sums, 0, s) + pavg[i] * gx) * inv_m
+        acc[i, 1] = (_chunk_sum(sums, 1, s) + pavg[i] * gy) * inv_m
+        acc_b[i, 0] = -pb * gx * inv_m
+        acc_b[i, 1] = -pb * gy * inv_m
 
 
 @numba.njit(cache=True)
@@ -160,7 +272,7 @@ def _rates(fluid, rates, lists, domain, phys, opts, dt):
     pos, vel, rho, p = fluid.pos, fluid.vel, fluid.rho, fluid.p
     n = pos.shape[0]
     refresh(pos, vel, rho, p, n, lists, domain)
-    _summation(rho, n, lists, phys.h)
+    summation_density(lists, n, phys.h, rho)
     if opts.nu_edac > 0.0:
         refresh(pos, vel, rho, p, n, lists, domain)
         edac_rate(lists, n, phys.h, opts, rates.dp)
@@ -246,8 +358,9 @@ class TVF(Method):
         return sim.prm["c_factor"] * sim.scene.U
 
     def full_list(self, prm):
-        """Summation density and the gather of ``tvf_rates`` take the full list."""
-        return True
+        """EDAC's form (its pressure rate and neighbour mean) gathers over the full list;
+        TVF's own sums take the symmetric pair loop only."""
+        return self.edac
 
     def setup(self, sim):
         """c, p_b and the viscosity of Adami et al.'s operator (Morris's on a lattice, so
