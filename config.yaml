@@ -38,6 +38,7 @@ variants:                   # named option sets beyond paper mode ({} = paper mo
   isph_shift_dc: {isph_gradient: grid, shifting: 2, density_correction: 0.05, viscous: morris, viscous_normalise: true}
   isph_best: {isph_gradient: grid, shifting: 2, h_factor: 1.5, viscous: morris, viscous_normalise: true}
   delta_plus: {dt_mode: cfl, delta: 0.1, shifting: 2, viscous: morris, viscous_normalise: true}   # delta+-SPH (docs/schemes.md)
+  edac_tvf: {edac_tvf: true}  # EDAC's transport-velocity form (docs/schemes.md)
 campaigns:                  # studies beyond the paper; list values are swept (one run each)
   stability:                # `snakemake --cores 2 stability`
     base: {scene: cavity, n: 1600, t_end: 10, n_samples: 50}   # samples every 0.2 > dt
@@ -56,7 +57,8 @@ campaigns:                  # studies beyond the paper; list values are swept (o
       - {scene: cavity, method: isph, variant: isph_best, dt_mode: [paper, cfl], n: [400, 900, 1600, 3600, 6400]}
       - {scene: cavity, method: wcsph, variant: wcsph_shift, n: [400, 900, 1600, 3600]}
       # the schemes beyond the paper (docs/schemes.md), each in its default form
-      - {scene: [cavity, couette], method: [edac, isph_pps, iisph], n: [400, 900, 1600, 3600]}
+      - {scene: [cavity, couette], method: [edac, isph_pps, iisph, tvf], n: [400, 900, 1600, 3600]}
+      - {scene: [cavity, couette], method: edac, variant: edac_tvf, n: [400, 900, 1600, 3600]}
       - {scene: [cavity, couette], method: wcsph, variant: delta_plus, n: [400, 900, 1600, 3600]}
   variants:                 # `snakemake --cores 2 variants`: cavity N = 3600 at t = 55, and
     grids:                  # each variant's Couette and Re = 100 checks

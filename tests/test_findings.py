@@ -84,6 +84,12 @@ def test_table_selection():
     assert [row.name for row in r.ranked("u")] == ["b", "c", "a"]
     assert [row.name for row in r.ranked("u", "v")] == ["c", "a", "b"]   # by max(u, v)
     assert t.one(n=400).name == "a"
+    c = Table("c", pd.DataFrame({"name": ["a", "b", "c", "d"], "u": [0.01, 0.03, 0.02, None],
+                                 "v": [0.02, 0.01, 0.01, 0.0],
+                                 "cpu_time_s": [9.0, 1.0, 4.0, 0.5]}))
+    assert c.cheapest(0.02, "u", "v").name == "c"       # b too coarse, d has no u
+    assert c.cheapest(0.03, "u", "v").name == "b"
+    assert c.cheapest(0.005, "u", "v") is None
     assert [r.x for r in t.where(n=1600).by("name").values()] == [2.0, 3.0]
     with pytest.raises(FindingsError, match="2 rows"):
         t.one(n=1600)

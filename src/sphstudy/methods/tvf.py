@@ -53,9 +53,10 @@ pressure p_b, the viscosity nu (normalised if asked) and eta^2, the guard's dens
 energy bounds, the wall treatment (``loop.Walls``), and EDAC's pressure diffusivity nu_e
 (0: TVF's state equation; > 0: the pressure evolved by EDAC, ``EDAC_FORM``)."""
 
-Rates = namedtuple("Rates", "acc acc_b uhat dp")
+Rates = namedtuple("Rates", "acc acc_b uhat dp x0 u0 p0")
 Rates.__doc__ = """TVF's state beyond the fluid: the acceleration a, the background-pressure
-acceleration a_b and the transport velocity u~, each (n, 2), and EDAC's dp/dt (n,)."""
+acceleration a_b and the transport velocity u~, each (n, 2), EDAC's dp/dt (n,), and the
+predictor-corrector's start of step x^n, u^n, p^n (EDAC's form)."""
 
 EDAC_FORM = """With nu_e > 0 (``--method edac --set edac_tvf=true``) the loop is EDAC's form for
 flows without a free surface, as the peer PySPH assembles it (Ramachandran & Puri 2019,
@@ -64,11 +65,12 @@ section 3.3): the pressure is evolved instead of taken from rho,
     dp_a/dt = sum_b (rho_a / rho_b) c^2 m_b u_ab . grad_a W_ab
               + 1/m_a sum_b (V_a^2 + V_b^2) eta_e,ab (p_a - p_b) (r_ab . grad_a W_ab)/(r^2 + eta^2),
 
-eta_e,ab = 2 nu_e rho_a rho_b / (rho_a + rho_b), stepped as the WCSPH density is, with the
-mid-step velocity: p^(n+1) = p^n + dt dp/dt (x^(n+1), u^(n+1/2)), before the force (by
-halves around the drift it went unstable on the Taylor-Green vortex at nx = 50), and
-the momentum equation takes the pressure less the plain mean of each particle's
-neighbours' (p_avg,a, itself included: Basa, Quinlan & Lastiwka 2009)."""
+eta_e,ab = 2 nu_e rho_a rho_b / (rho_a + rho_b); the momentum equation takes the pressure
+less the plain mean of each particle's neighbours' (p_avg,a, itself included, over the
+list's radius 2h + skin: Basa, Quinlan & Lastiwka 2009). The step is the peer's
+predictor-corrector (``_advance_pec``), not TVF's kick-drift-kick: a half step with the
+rates of the last midpoint, the rates there, then the whole step from the start with them
+(docs/schemes.md has what each step gives)."""
 
 
 @numba.njit(cache=True, parallel=True)
@@ -264,11 +266,11 @@ def tvf_rates(lists, n, h, opts, uhat, acc, acc_b):
 
 
 @numba.njit(cache=True)
-def _rates(fluid, rates, lists, domain, phys, opts, dt):
+def _rates(fluid, rates, lists, domain, phys, opts):
     """Density (3.9), pressure and both accelerations at the fluid's positions, u~ =
     rates.uhat (the lists hold those positions: ``maybe_rebuild`` was called). The
-    pressure: TVF's state equation; EDAC's form, its rate at u^(n+1/2) and the step
-    p += dt dp/dt (0 at t = 0)."""
+    pressure: TVF's state equation; in EDAC's form it is the state, and its rate goes to
+    rates.dp."""
     pos, vel, rho, p = fluid.pos, fluid.vel, fluid.rho, fluid.p
     n = pos.shape[0]
     refresh(pos, vel, rho, p, n, lists, domain)
@@ -276,13 +278,11 @@ def _rates(fluid, rates, lists, domain, phys, opts, dt):
     if opts.nu_edac > 0.0:
         refresh(pos, vel, rho, p, n, lists, domain)
         edac_rate(lists, n, phys.h, opts, rates.dp)
-        for i in range(n):
-            p[i] += dt * rates.dp[i]
     else:
         c2 = opts.c * opts.c
         for i in range(n):
             p[i] = c2 * (rho[i] - phys.rho0)
-    refresh(pos, vel, rho, p, n, lists, domain)
+        refresh(pos, vel, rho, p, n, lists, domain)
     tvf_rates(lists, n, phys.h, opts, rates.uhat, rates.acc, rates.acc_b)
     add_forces(rates.acc, pos, n, domain, phys, opts.walls)
 
@@ -291,9 +291,9 @@ def _rates(fluid, rates, lists, domain, phys, opts, dt):
 def _prime(fluid, rates, lists, domain, phys, opts):
     """Fresh lists and the rates at t = 0 (u~ = u)."""
     lists, _ = maybe_rebuild(True, fluid, (rates.acc, rates.acc_b, rates.uhat), (), lists,
-                             domain, phys.h, opts.skin, True)
+                             domain, phys.h, opts.skin, opts.nu_edac > 0.0)
     rates.uhat[:] = fluid.vel
-    _rates(fluid, rates, lists, domain, phys, opts, 0.0)
+    _rates(fluid, rates, lists, domain, phys, opts)
     return lists
 
 
@@ -319,13 +319,57 @@ def _advance(n_steps, dt, fluid, rates, lists, domain, phys, opts, tally):
                           tally.reflections, tally.reflected)
         t0 = lap(on, tacc, OTHER, t0)
         lists, _ = maybe_rebuild(False, fluid, (acc, acc_b, uhat), (), lists, domain, phys.h,
-                                 opts.skin, True)
+                                 opts.skin, False)
         t0 = lap(on, tacc, NEIGHBOURS, t0)
-        _rates(fluid, rates, lists, domain, phys, opts, dt)
+        _rates(fluid, rates, lists, domain, phys, opts)
         t0 = lap(on, tacc, INTERACTIONS, t0)
         for i in range(n):
             for d in range(2):
                 vel[i, d] += half * acc[i, d]
+        if (step + 1) % GUARD_EVERY == 0 or step == n_steps - 1:
+            status = guard.check(pos, vel, rho, m, n, domain.lo, domain.hi, domain.periodic,
+                                 phys.rho0, opts.rho_dev_max, opts.ke_max)
+            if status != guard.OK:
+                return lists, status, step + 1
+        lap(on, tacc, OTHER, t0)
+    return lists, guard.OK, n_steps
+
+
+@numba.njit(cache=True)
+def _advance_pec(n_steps, dt, fluid, rates, lists, domain, phys, opts, tally):
+    """Take n_steps steps of EDAC's form (``EDAC_FORM``) in place by the peer's
+    predictor-corrector (PySPH's ``PECIntegrator`` with ``EDACTVFStep``): from y^n =
+    (x, u, p)^n and the rates of the last midpoint, u = u^n + dt/2 a, u~ = u + dt/2 a_b,
+    x = x^n + dt/2 u~, p = p^n + dt/2 dp/dt; the rates at that midpoint; then the same
+    from y^n with dt. Returns (lists, status, steps taken)."""
+    pos, vel, rho, p, m = fluid.pos, fluid.vel, fluid.rho, fluid.p, fluid.m
+    acc, acc_b, uhat, dp = rates.acc, rates.acc_b, rates.uhat, rates.dp
+    x0, u0, p0 = rates.x0, rates.u0, rates.p0
+    n = pos.shape[0]
+    tacc = tally.phase_time
+    for step in range(n_steps):
+        on = step % timers.EVERY == 0
+        t0 = timers.clock(on)
+        x0[:] = pos
+        u0[:] = vel
+        p0[:] = p
+        for stage_dt in (0.5 * dt, dt):
+            if stage_dt == dt:                  # the corrector: the midpoint's rates
+                t0 = lap(on, tacc, OTHER, t0)
+                lists, _ = maybe_rebuild(False, fluid, (acc, acc_b, uhat, x0, u0), (dp, p0),
+                                         lists, domain, phys.h, opts.skin, True)
+                t0 = lap(on, tacc, NEIGHBOURS, t0)
+                _rates(fluid, rates, lists, domain, phys, opts)
+                t0 = lap(on, tacc, INTERACTIONS, t0)
+            for i in range(n):
+                for d in range(2):
+                    vel[i, d] = u0[i, d] + stage_dt * acc[i, d]
+                    uhat[i, d] = vel[i, d] + stage_dt * acc_b[i, d]
+                    pos[i, d] = x0[i, d] + stage_dt * uhat[i, d]
+                p[i] = p0[i] + stage_dt * dp[i]
+        if opts.walls.reflect:
+            guard.reflect(pos, vel, fluid.pid, n, domain.lo, domain.hi, domain.wall_on,
+                          tally.reflections, tally.reflected)
         if (step + 1) % GUARD_EVERY == 0 or step == n_steps - 1:
             status = guard.check(pos, vel, rho, m, n, domain.lo, domain.hi, domain.periodic,
                                  phys.rho0, opts.rho_dev_max, opts.ke_max)
@@ -381,12 +425,14 @@ class TVF(Method):
     def prime(self, sim):
         n = sim.n
         st = sim.method_state
-        st.rates = Rates(np.zeros((n, 2)), np.zeros((n, 2)), np.zeros((n, 2)), np.zeros(n))
+        st.rates = Rates(np.zeros((n, 2)), np.zeros((n, 2)), np.zeros((n, 2)), np.zeros(n),
+                         np.zeros((n, 2)), np.zeros((n, 2)), np.zeros(n))
         sim.lists = _prime(sim.fluid, st.rates, sim.lists, sim.domain, sim.physics,
                            self.options(sim))
 
     def advance(self, sim, n_steps, dt):
-        sim.lists, status, done = _advance(n_steps, dt, sim.fluid, sim.method_state.rates,
+        step = _advance_pec if self.edac else _advance
+        sim.lists, status, done = step(n_steps, dt, sim.fluid, sim.method_state.rates,
                                            sim.lists, sim.domain, sim.physics,
                                            self.options(sim), sim.tally)
         return status, done

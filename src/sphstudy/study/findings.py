@@ -12,7 +12,9 @@ In the template each table is a :class:`Table` under its key in :data:`TABLES`:
 * ``summary.where(scene="cavity", method="isph").by("n_particles")[3600]``: rows by a column;
 * ``peer.prefix(code="PySPH").one()``: the row whose text starts so;
 * ``variants.where(n_particles=3600).ranked("botella_u_rms", "botella_v_rms")``: the rows,
-  smallest of the larger of the two first.
+  smallest of the larger of the two first;
+* ``time_vs_error.cheapest(0.02, "botella_u_rms", "botella_v_rms")``: the row of least CPU
+  time whose larger of the two is at most 0.02 (None if none is).
 
 and the filters format a number: ``sig(n)`` (n significant digits, positional), ``sci(n)``
 (``1.5e-3``), ``pow10(n)`` (``1.69·10⁶``), ``pct(n)`` (a fraction as ``4.8 %``), ``fix(d)``
@@ -99,6 +101,18 @@ class Table:
         worst = self.frame[list(columns)].astype(float).max(axis=1)
         return [Row(self.name, r) for _, r in self.frame.loc[worst.sort_values(
             kind="stable").index].iterrows()]
+
+    def cheapest(self, level, *columns, cost="cpu_time_s"):
+        """The row of least ``cost`` among those whose largest of ``columns`` is at most
+        ``level`` (a missing value never is), or None if no row reaches it."""
+        for column in (*columns, cost):
+            if column not in self.frame.columns:
+                raise FindingsError(f"{self.name}: no column {column!r}")
+        worst = self.frame[list(columns)].astype(float).max(axis=1, skipna=False)
+        reach = self.frame[(worst <= level).to_numpy()]
+        if not len(reach):
+            return None
+        return Row(self.name, reach.loc[reach[cost].astype(float).idxmin()])
 
     def column(self, column):
         """A column's values, as a list (for ``min``, ``max``, ``sum``)."""

@@ -357,9 +357,10 @@ def _pareto(t, e):
 
 
 def _series_order(series):
-    """Paper mode first (WCSPH, ISPH), then the option sets by name."""
+    """Paper mode first (WCSPH, ISPH, then the schemes beyond the paper by name), then the
+    option sets by name."""
     method, variant = series
-    return variant != "paper", variant, method != "wcsph"
+    return variant != "paper", variant, method not in ("wcsph", "isph"), method != "wcsph", method
 
 
 def time_vs_error(df, runs):
