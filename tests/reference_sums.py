@@ -107,3 +107,18 @@ def tvf_rates(lists, n, h, nu, eta2, pb, uhat, edac):
                          + (eta_ab * fij * r2 / (r2 + eta2))[:, None] * (vv[i] - vv[j]))
     acc_b = -pb * (w2 * fij)[:, None] * r
     return density, total(acc), total(acc_b)
+
+
+def iisph_diagonal(lists, n, h, dt):
+    """IISPH's a_aa (Ihmsen et al. 2014, eq. 12), gather over the full list:
+    -dt^2 / rho_a^2 (|sum_b m_b grad_a W_ab|^2 + m_a sum_b m_b |grad_a W_ab|^2)."""
+    pos, _, _, rho, _, m = lists.all
+    start, idx = lists.full.start, lists.full.idx
+    i = np.repeat(np.arange(n), np.diff(start[:n + 1]))
+    j = idx[:start[n]]
+    r = pos[i] - pos[j]
+    grad = grad_factor(np.sqrt(np.sum(r * r, axis=1)), h)[:, None] * r
+    g, g2 = np.zeros((n, 2)), np.zeros(n)
+    np.add.at(g, i, m[j][:, None] * grad)
+    np.add.at(g2, i, m[j] * np.sum(grad * grad, axis=1))
+    return -dt ** 2 / rho[:n] ** 2 * (np.sum(g * g, axis=1) + m[:n] * g2)

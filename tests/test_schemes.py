@@ -13,7 +13,8 @@ import reference_sums
 import sphstudy
 from sphstudy.core.ghosts import Domain
 from sphstudy.core.lists import rebuild
-from sphstudy.methods import tvf
+from sphstudy.core.pairs import summation_density
+from sphstudy.methods import iisph, tvf
 from sphstudy.runner.loop import Walls
 from sphstudy.flows.scenes import CAVITY, SCENES, TAYLOR_GREEN, taylor_green_exact
 
@@ -238,11 +239,12 @@ def test_pps_projection_solves_its_equation_and_removes_the_divergence():
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.integers(30, 150), st.integers(0, 2**31 - 1), st.booleans(), st.booleans())
-def test_tvf_loops_equal_plain_formulas(n, seed, walls, edac):
-    """TVF's pair loops (summation density and the two accelerations, each pair once,
-    both partners updated, a ghost's own sums dropped) give the sums of the plain
-    formulas (numpy gather over full lists), between ghost walls (a moving lid) and in a
-    periodic box, per-particle masses, with and without EDAC's mean-pressure subtraction."""
+def test_scheme_loops_equal_plain_formulas(n, seed, walls, edac):
+    """The schemes' pair loops (summation density, TVF's two accelerations, IISPH's
+    diagonal; each pair once, both partners updated, a ghost's own sums dropped) give the
+    sums of the plain formulas (numpy gather over full lists), between ghost walls (a
+    moving lid) and in a periodic box, per-particle masses, TVF with and without EDAC's
+    mean-pressure subtraction."""
     rng = np.random.default_rng(seed)
     pos = 0.02 + 0.96 * rng.random((n, 2))
     vel = rng.normal(size=(n, 2))
@@ -257,10 +259,13 @@ def test_tvf_loops_equal_plain_formulas(n, seed, walls, edac):
     opts = tvf.Options(10.0, 0.1 * h, pb, nu, 0.01 * h * h, 0.1, 1e9, Walls(False, 0.0, 0.0),
                        1.0 if edac else 0.0)
     density = np.zeros(n)
-    tvf.summation_density(lists, n, h, density)
+    summation_density(lists, n, h, density)
     acc, acc_b = np.zeros((n, 2)), np.zeros((n, 2))
     tvf.tvf_rates(lists, n, h, opts, uhat, acc, acc_b)
     ref = reference_sums.tvf_rates(lists, n, h, nu, 0.01 * h * h, pb, uhat, edac)
-    for name, a, b in zip(("density", "acceleration", "background"), (density, acc, acc_b),
-                          ref):
+    diag = np.zeros(n)
+    iisph.diagonal(lists, n, h, 1e-3, diag)
+    ref += (reference_sums.iisph_diagonal(lists, n, h, 1e-3),)
+    for name, a, b in zip(("density", "acceleration", "background", "IISPH diagonal"),
+                          (density, acc, acc_b, diag), ref):
         assert np.allclose(a, b, rtol=1e-10, atol=1e-10 * np.abs(b).max()), name

@@ -37,8 +37,8 @@ from collections import namedtuple
 import numba
 import numpy as np
 
-from .cells import SUB
-from .kernel import grad_coef, grad_factor, grad_factor_of, w
+from .cells import CHUNKS, SUB
+from .kernel import SIGMA, grad_coef, grad_factor, grad_factor_of, w
 
 Physics = namedtuple("Physics", "h nu eta2 viscous_form rho0 force has_force uniform_mass")
 Physics.__doc__ = """The constants of a run's pair passes and body force, as the compiled loops take
@@ -174,7 +174,7 @@ def _row(at, runs, vals, fk, sums, consts, f_mode, continuity, viscous, pressure
 
 
 @numba.njit(cache=True, inline="always")
-def _chunk_total(sums, k, s):
+def chunk_total(sums, k, s):
     """Quantity k of slot s summed over the chunks' rows of ``Slots.sums``, in chunk order
     (the same whatever the thread count)."""
     total = 0.0
@@ -263,9 +263,59 @@ def pair_rates(lists, n, phys, drho, acc, f_mode, continuity, viscous, pressure,
     for i in numba.prange(n):
         s = slot[i]
         if continuity:
-            drho[i] = scale * _chunk_total(sums, 0, s)
-        acc[i, 0] = scale * _chunk_total(sums, 1, s)
-        acc[i, 1] = scale * _chunk_total(sums, 2, s)
+            drho[i] = scale * chunk_total(sums, 0, s)
+        acc[i, 0] = scale * chunk_total(sums, 1, s)
+        acc[i, 1] = scale * chunk_total(sums, 2, s)
+
+
+# rows of the slot record of ``summation_density`` (position, mass)
+QX, QY, QM = range(3)
+
+
+@numba.njit(cache=True, inline="always")
+def _density_row(s, c, runs, vals, sums, inv_h, w_coef):
+    """The pairs of slot s for summation density: m_t W_st to s and m_s W_st to t."""
+    xi, yi, mi = vals[QX, s], vals[QY, s], vals[QM, s]
+    total = 0.0
+    for d in range(SUB + 1):
+        first = numba.uint64(runs[s, d, 0])
+        for t in range(first, numba.uint64(runs[s, d, 1])):
+            dx = xi - vals[QX, t]
+            dy = yi - vals[QY, t]
+            q = math.sqrt(dx * dx + dy * dy) * inv_h
+            tq = max(1.0 - 0.5 * q, 0.0)
+            wk = w_coef * (tq * tq * tq * tq * (2.0 * q + 1.0))
+            total += vals[QM, t] * wk
+            sums[c, 0, t] += mi * wk
+    sums[c, 0, s] += total
+
+
+# reassoc only, as ``pair_rates``: SIMD sums of a run, in a fixed order for a build
+@numba.njit(cache=True, parallel=True, fastmath={"reassoc"})
+def summation_density(lists, n, h, rho):
+    """Summation density (3.9), the self term included, into rho[:n], on the symmetric
+    pair loop (each pair within rc once, in the runs of ``cells.cell_runs``)."""
+    pos, m = lists.all.pos, lists.all.m
+    order, slot, runs = lists.runs.order, lists.runs.slot, lists.runs.runs
+    nslot = order.shape[0]
+    vals = np.empty((3, nslot))
+    for s in numba.prange(nslot):
+        a = order[s]
+        if a >= 0:
+            vals[QX, s], vals[QY, s], vals[QM, s] = pos[a, 0], pos[a, 1], m[a]
+        else:                                   # an empty slot: far away, no mass
+            vals[QX, s], vals[QY, s], vals[QM, s] = 1e9, 1e9, 0.0
+    sums = np.empty((CHUNKS, 1, nslot))
+    inv_h, w_coef = 1.0 / h, SIGMA / (h * h)
+    for c in numba.prange(CHUNKS):
+        sums[c, 0, :] = 0.0
+        for s in range(c * nslot // CHUNKS, (c + 1) * nslot // CHUNKS):
+            if order[s] >= 0:
+                _density_row(s, c, runs, vals, sums, inv_h, w_coef)
+    w0 = w(0.0, h)
+    for i in numba.prange(n):
+        rho[i] = chunk_total(sums, 0, slot[i]) + m[i] * w0
+
 
 
 @numba.njit(cache=True, parallel=True)
@@ -378,8 +428,8 @@ def concentration_gradient(lists, n, h, out):
                 _gradient_row((s, c), runs, vals, sums, (1.0 / h, grad_coef(h)))
     for i in numba.prange(n):
         s = slot[i]
-        out[i, 0] = _chunk_total(sums, 1, s)
-        out[i, 1] = _chunk_total(sums, 2, s)
+        out[i, 0] = chunk_total(sums, 1, s)
+        out[i, 1] = chunk_total(sums, 2, s)
 
 
 @numba.njit(cache=True)

@@ -17,7 +17,8 @@ One step, all at the positions x^n (every sum over the fluid and its ghosts (5.1
    ``iisph_tol`` (0.1 %, the paper's eta) or ``iisph_max_iter`` is reached (the residual
    less its mean: no pressure changes the mean density of a closed box); each
    iteration is two passes of the pair loop (the pressure acceleration, then its
-   continuity sum);
+   continuity sum), which read back the kernel gradients of the step's first pass (all
+   sums are at x^n: ``pairs.F_STORE``);
 4. u^(n+1) = u_adv + dt a^p, x^(n+1) = x^n + dt u^(n+1).
 
 The paper's omega = 0.5 diverges here: at h = 2 dx a particle has ~50 neighbours (the
@@ -39,13 +40,13 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from ..core.kernel import grad_factor
+from ..core.cells import CHUNKS, SUB
+from ..core.kernel import grad_coef, grad_factor_of
 from ..core.lists import maybe_rebuild, refresh
-from ..core.pairs import F_COMPUTE, add_forces, pair_rates
+from ..core.pairs import F_LOAD, F_STORE, add_forces, chunk_total, pair_rates, summation_density
 from ..runner import guard, timers
 from ..runner.loop import Method
 from ..runner.timers import INTERACTIONS, NEIGHBOURS, OTHER, POISSON, lap
-from .wcsph import _summation
 
 GUARD_EVERY = 16
 
@@ -60,24 +61,62 @@ density, the diagonal a_aa, the pressure acceleration, its density rate, and rec
 (last iterations, last density error, iterations summed, steps, cap hits)."""
 
 
-@numba.njit(cache=True, parallel=True)
+# rows of the slot record of ``diagonal`` (position, mass)
+DX, DY, DM = range(3)
+
+
+@numba.njit(cache=True, inline="always")
+def _diagonal_row(s, c, runs, vals, sums, inv_h, coef):
+    """The pairs of slot s for ``diagonal``: m_t grad_s W_st and m_t |grad W_st|^2 to s,
+    m_s grad_t W_ts = -m_s grad_s W_st and m_s |grad W_st|^2 to t."""
+    xi, yi, mi = vals[DX, s], vals[DY, s], vals[DM, s]
+    gx = 0.0
+    gy = 0.0
+    g2 = 0.0
+    for d in range(SUB + 1):
+        first = numba.uint64(runs[s, d, 0])
+        for t in range(first, numba.uint64(runs[s, d, 1])):
+            dx = xi - vals[DX, t]
+            dy = yi - vals[DY, t]
+            r2 = dx * dx + dy * dy
+            f = grad_factor_of(math.sqrt(r2), inv_h, coef)
+            mt = vals[DM, t]
+            gx += mt * f * dx
+            gy += mt * f * dy
+            g2 += mt * f * f * r2
+            sums[c, 0, t] -= mi * f * dx
+            sums[c, 1, t] -= mi * f * dy
+            sums[c, 2, t] += mi * f * f * r2
+    sums[c, 0, s] += gx
+    sums[c, 1, s] += gy
+    sums[c, 2, s] += g2
+
+
+# reassoc only, as ``pairs.pair_rates``: SIMD sums of a run, in a fixed order for a build
+@numba.njit(cache=True, parallel=True, fastmath={"reassoc"})
 def diagonal(lists, n, h, dt, out):
-    """a_aa of step 3 (Ihmsen et al. eq. 12) for every fluid particle, by gather over the
-    full list."""
+    """a_aa of step 3 (Ihmsen et al. eq. 12) for every fluid particle, on the symmetric
+    pair loop (each pair within rc once, a ghost's own sums dropped)."""
     pos, rho, m = lists.all.pos, lists.all.rho, lists.all.m
-    start, idx = lists.full.start, lists.full.idx
+    order, slot, runs = lists.runs.order, lists.runs.slot, lists.runs.runs
+    nslot = order.shape[0]
+    vals = np.empty((3, nslot))
+    for s in numba.prange(nslot):
+        a = order[s]
+        if a >= 0:
+            vals[DX, s], vals[DY, s], vals[DM, s] = pos[a, 0], pos[a, 1], m[a]
+        else:                                   # an empty slot: far away, no mass
+            vals[DX, s], vals[DY, s], vals[DM, s] = 1e9, 1e9, 0.0
+    sums = np.empty((CHUNKS, 3, nslot))
+    inv_h, coef = 1.0 / h, grad_coef(h)
+    for c in numba.prange(CHUNKS):
+        sums[c, :, :] = 0.0
+        for s in range(c * nslot // CHUNKS, (c + 1) * nslot // CHUNKS):
+            if order[s] >= 0:
+                _diagonal_row(s, c, runs, vals, sums, inv_h, coef)
     for a in numba.prange(n):
-        gx = 0.0
-        gy = 0.0
-        g2 = 0.0
-        for k in range(start[a], start[a + 1]):
-            b = idx[k]
-            dx = pos[a, 0] - pos[b, 0]
-            dy = pos[a, 1] - pos[b, 1]
-            f = grad_factor(math.sqrt(dx * dx + dy * dy), h)
-            gx += m[b] * f * dx
-            gy += m[b] * f * dy
-            g2 += m[b] * f * f * (dx * dx + dy * dy)
+        s = slot[a]
+        gx, gy, g2 = chunk_total(sums, 0, s), chunk_total(sums, 1, s), chunk_total(sums, 2, s)
         out[a] = -dt * dt / (rho[a] * rho[a]) * (gx * gx + gy * gy + m[a] * g2)
 
 
@@ -86,7 +125,7 @@ def _density_rate(lists, n, domain, phys, fluid, vel, out, scratch):
     """sum_b m_b (v_a - v_b) . grad_a W_ab of a velocity-like field v (fluid rows: vel;
     ghosts: mirrored as a velocity, kinematically), into out."""
     refresh(fluid.pos, vel, fluid.rho, fluid.p, n, lists, domain)
-    pair_rates(lists, n, phys, out, scratch, f_mode=F_COMPUTE, continuity=True,
+    pair_rates(lists, n, phys, out, scratch, f_mode=F_LOAD, continuity=True,
                viscous=False, pressure=False, diffusion=None, uniform_mass=phys.uniform_mass)
 
 
@@ -102,7 +141,7 @@ def solve_pressure(lists, n, domain, phys, fluid, dt, opts, work):
     it = 0
     while it < opts.max_iter:
         refresh(fluid.pos, fluid.vel, rho, p, n, lists, domain)
-        pair_rates(lists, n, phys, np.empty(0), ap, f_mode=F_COMPUTE, continuity=False,
+        pair_rates(lists, n, phys, np.empty(0), ap, f_mode=F_LOAD, continuity=False,
                    viscous=False, pressure=True, diffusion=None,
                    uniform_mass=phys.uniform_mass)
         _density_rate(lists, n, domain, phys, fluid, ap, dens, work.acc)
@@ -138,12 +177,12 @@ def _advance(n_steps, dt, fluid, lists, domain, phys, opts, work, tally):
     for step in range(n_steps):
         on = step % timers.EVERY == 0
         t0 = timers.clock(on)
-        lists, _ = maybe_rebuild(False, fluid, (), (), lists, domain, h, opts.skin, True)
+        lists, _ = maybe_rebuild(False, fluid, (), (), lists, domain, h, opts.skin, False)
         t0 = lap(on, tacc, NEIGHBOURS, t0)
         refresh(pos, vel, rho, p, n, lists, domain)
-        _summation(rho, n, lists, h)
+        summation_density(lists, n, h, rho)
         refresh(pos, vel, rho, p, n, lists, domain)
-        pair_rates(lists, n, phys, np.empty(0), acc, f_mode=F_COMPUTE, continuity=False,
+        pair_rates(lists, n, phys, np.empty(0), acc, f_mode=F_STORE, continuity=False,
                    viscous=True, pressure=False, diffusion=None, uniform_mass=phys.uniform_mass)
         add_forces(acc, pos, n, domain, phys, opts.walls)
         for a in range(n):
@@ -161,7 +200,7 @@ def _advance(n_steps, dt, fluid, lists, domain, phys, opts, work, tally):
         if it >= opts.max_iter:
             rec[4] += 1
         refresh(pos, vel, rho, p, n, lists, domain)       # a^p of the solved p
-        pair_rates(lists, n, phys, np.empty(0), work.ap, f_mode=F_COMPUTE, continuity=False,
+        pair_rates(lists, n, phys, np.empty(0), work.ap, f_mode=F_LOAD, continuity=False,
                    viscous=False, pressure=True, diffusion=None, uniform_mass=phys.uniform_mass)
         t0 = lap(on, tacc, POISSON, t0)
         for a in range(n):
@@ -195,14 +234,14 @@ class IISPH(Method):
     phases = (timers.NEIGHBOURS, timers.INTERACTIONS, timers.POISSON, timers.OTHER)
 
     def full_list(self, prm):
-        """Summation density and the diagonal gather over the full list."""
-        return True
+        """Every sum is on the symmetric pair loop."""
+        return False
 
     def setup(self, sim):
         """The rest density: the mean summation density of the initial particles."""
         n = sim.n
         rho = sim.fluid.rho.copy()
-        _summation(rho, n, sim.lists, sim.h)
+        summation_density(sim.lists, n, sim.h, rho)
         work = Work(np.zeros((n, 2)), np.zeros((n, 2)), np.zeros(n), np.zeros(n),
                     np.zeros((n, 2)), np.zeros(n), np.zeros(5))
         return State(rho_rest=float(rho.mean()), work=work)
@@ -214,7 +253,7 @@ class IISPH(Method):
 
     def prime(self, sim):
         sim.lists, _ = maybe_rebuild(True, sim.fluid, (), (), sim.lists, sim.domain, sim.h,
-                                     sim.skin, True)
+                                     sim.skin, False)
 
     def advance(self, sim, n_steps, dt):
         st = sim.method_state

@@ -38,10 +38,10 @@ import numba
 import numpy as np
 
 from ..core.cells import CHUNKS, SUB
-from ..core.kernel import SIGMA, grad_coef, grad_factor, grad_factor_of, w
+from ..core.kernel import grad_coef, grad_factor, grad_factor_of
 from ..core.lattice import lattice_laplacian
 from ..core.lists import maybe_rebuild, refresh
-from ..core.pairs import MORRIS, add_forces
+from ..core.pairs import MORRIS, add_forces, chunk_total, summation_density
 from ..runner import guard, timers
 from ..runner.loop import Method
 from ..runner.timers import INTERACTIONS, NEIGHBOURS, OTHER, lap
@@ -100,27 +100,9 @@ def edac_rate(lists, n, h, opts, dp):
 
 # rows of the slot record of TVF's pair loops (``cells.Runs`` order, as ``pairs.pair_rates``):
 # position, no-slip velocity, density, pressure, V^2 = (m / rho)^2, the artificial stress
-# A_xx, A_xy, A_yx, A_yy of (4), mass
-TX, TY, TVX, TVY, TRHO, TP, TV2, TA, TM = 0, 1, 2, 3, 4, 5, 6, 7, 11
-NROW = 12
-
-
-@numba.njit(cache=True, inline="always")
-def _density_row(s, c, runs, vals, sums, inv_h, w_coef):
-    """The pairs of slot s for summation density: m_t W_st to s and m_s W_st to t."""
-    xi, yi, mi = vals[TX, s], vals[TY, s], vals[TM, s]
-    total = 0.0
-    for d in range(SUB + 1):
-        first = numba.uint64(runs[s, d, 0])
-        for t in range(first, numba.uint64(runs[s, d, 1])):
-            dx = xi - vals[TX, t]
-            dy = yi - vals[TY, t]
-            q = math.sqrt(dx * dx + dy * dy) * inv_h
-            tq = max(1.0 - 0.5 * q, 0.0)
-            wk = w_coef * (tq * tq * tq * tq * (2.0 * q + 1.0))
-            total += vals[TM, t] * wk
-            sums[c, 0, t] += mi * wk
-    sums[c, 0, s] += total
+# A_xx, A_xy, A_yx, A_yy of (4)
+TX, TY, TVX, TVY, TRHO, TP, TV2, TA = range(8)
+NROW = 11
 
 
 @numba.njit(cache=True, inline="always")
@@ -163,42 +145,6 @@ def _rates_row(s, c, runs, vals, sums, consts):
     sums[c, 1, s] += ay
     sums[c, 2, s] += gx
     sums[c, 3, s] += gy
-
-
-@numba.njit(cache=True, inline="always")
-def _chunk_sum(sums, k, s):
-    """Row k of slot s summed over the chunks, in chunk order (any thread count)."""
-    total = 0.0
-    for c in range(sums.shape[0]):
-        total += sums[c, k, s]
-    return total
-
-
-# reassoc only, as ``pairs.pair_rates``: SIMD sums of a run, in a fixed order for a build
-@numba.njit(cache=True, parallel=True, fastmath={"reassoc"})
-def summation_density(lists, n, h, rho):
-    """Summation density (3.9), the self term included, into rho[:n], on the symmetric
-    pair loop (each pair within rc once, in the runs of ``cells.cell_runs``)."""
-    pos, m = lists.all.pos, lists.all.m
-    order, slot, runs = lists.runs.order, lists.runs.slot, lists.runs.runs
-    nslot = order.shape[0]
-    vals = np.empty((NROW, nslot))
-    for s in numba.prange(nslot):
-        a = order[s]
-        if a >= 0:
-            vals[TX, s], vals[TY, s], vals[TM, s] = pos[a, 0], pos[a, 1], m[a]
-        else:                                   # an empty slot: far away, no mass
-            vals[TX, s], vals[TY, s], vals[TM, s] = 1e9, 1e9, 0.0
-    sums = np.empty((CHUNKS, 1, nslot))
-    inv_h, w_coef = 1.0 / h, SIGMA / (h * h)
-    for c in numba.prange(CHUNKS):
-        sums[c, 0, :] = 0.0
-        for s in range(c * nslot // CHUNKS, (c + 1) * nslot // CHUNKS):
-            if order[s] >= 0:
-                _density_row(s, c, runs, vals, sums, inv_h, w_coef)
-    w0 = w(0.0, h)
-    for i in numba.prange(n):
-        rho[i] = _chunk_sum(sums, 0, slot[i]) + m[i] * w0
 
 
 @numba.njit(cache=True, parallel=True, fastmath={"reassoc"})
@@ -258,9 +204,9 @@ def tvf_rates(lists, n, h, opts, uhat, acc, acc_b):
     for i in numba.prange(n):
         s = slot[i]
         inv_m = 1.0 / m[i]
-        gx, gy = _chunk_sum(sums, 2, s), _chunk_sum(sums, 3, s)
-        acc[i, 0] = (_chunk_sum(sums, 0, s) + pavg[i] * gx) * inv_m
-        acc[i, 1] = (_chunk_sum(sums, 1, s) + pavg[i] * gy) * inv_m
+        gx, gy = chunk_total(sums, 2, s), chunk_total(sums, 3, s)
+        acc[i, 0] = (chunk_total(sums, 0, s) + pavg[i] * gx) * inv_m
+        acc[i, 1] = (chunk_total(sums, 1, s) + pavg[i] * gy) * inv_m
         acc_b[i, 0] = -pb * gx * inv_m
         acc_b[i, 1] = -pb * gy * inv_m
 
