@@ -32,10 +32,12 @@ from sphstudy.runner.io import atomic  # noqa: E402
 
 # sphstudy's form of each PySPH scheme (method, parameters): its defaults, h = 2 dx
 # sphstudy's configurations for each of PySPH's schemes (PySPH's edac here is its
-# transport-velocity form, edac_tvf's; with 5x the background pressure, the least of those
-# tried (1, 2, 5) that keeps it stable at nx = 50, docs/schemes.md)
+# transport-velocity form, edac_tvf's; at half its step, and with 5x the background
+# pressure, the least of those tried (1, 2, 5) that keeps it stable at nx = 50:
+# docs/schemes.md)
 OURS = {"wcsph": [("wcsph", {})],
         "edac": [("edac", {}), ("edac", {"edac_tvf": True}),
+                 ("edac", {"edac_tvf": True, "dt_factor": 0.5}),
                  ("edac", {"edac_tvf": True, "tvf_background": 5.0})],
         "tvf": [("tvf", {})], "iisph": [("iisph", {})]}
 RUN = """
