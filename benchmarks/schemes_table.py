@@ -59,18 +59,23 @@ def main():
     cli.add_argument("--skip-long", action="store_true")
     cli.add_argument("--only", nargs="*", choices=CONFIGS, metavar="CONFIG",
                      help=f"configuration names (default: all): {', '.join(CONFIGS)}")
+    cli.add_argument("--checks", nargs="*", choices=CHECKS, metavar="CHECK",
+                     help=f"checks to run (default: all): {', '.join(CHECKS)}")
     cli.add_argument("--append", action="store_true",
-                     help="keep the rows of the other configurations in --out")
+                     help="keep the rows of the other configurations and checks in --out")
     args = cli.parse_args()
     rows = []
     kept = pd.DataFrame()
     if args.append and os.path.exists(args.out):
         kept = pd.read_csv(args.out)
-        kept = kept[~kept["config"].isin(args.only or list(CONFIGS))]
+        kept = kept[~(kept["config"].isin(args.only or list(CONFIGS))
+                      & kept["check"].isin(args.checks or list(CHECKS)))]
     for name, (method, params) in CONFIGS.items():
         if args.only and name not in args.only:
             continue
         for check, (scene, n, extra, keys) in CHECKS.items():
+            if args.checks and check not in args.checks:
+                continue
             if (args.skip_long and method == "wcsph" and scene == "cavity" and n == 3600
                     and params.get("dt_mode", "paper") == "paper"):
                 continue

@@ -53,10 +53,10 @@ pressure p_b, the viscosity nu (normalised if asked) and eta^2, the guard's dens
 energy bounds, the wall treatment (``loop.Walls``), and EDAC's pressure diffusivity nu_e
 (0: TVF's state equation; > 0: the pressure evolved by EDAC, ``EDAC_FORM``)."""
 
-Rates = namedtuple("Rates", "acc acc_b uhat dp x0 u0 p0")
+Rates = namedtuple("Rates", "acc acc_b uhat dp drift u0 p0")
 Rates.__doc__ = """TVF's state beyond the fluid: the acceleration a, the background-pressure
 acceleration a_b and the transport velocity u~, each (n, 2), EDAC's dp/dt (n,), and the
-predictor-corrector's start of step x^n, u^n, p^n (EDAC's form)."""
+predictor-corrector's drift dt/2 u~ and start of step u^n, p^n (EDAC's form)."""
 
 EDAC_FORM = """With nu_e > 0 (``--method edac --set edac_tvf=true``) the loop is EDAC's form for
 flows without a free surface, as the peer PySPH assembles it (Ramachandran & Puri 2019,
@@ -287,32 +287,39 @@ def _advance_pec(n_steps, dt, fluid, rates, lists, domain, phys, opts, tally):
     predictor-corrector (PySPH's ``PECIntegrator`` with ``EDACTVFStep``): from y^n =
     (x, u, p)^n and the rates of the last midpoint, u = u^n + dt/2 a, u~ = u + dt/2 a_b,
     x = x^n + dt/2 u~, p = p^n + dt/2 dp/dt; the rates at that midpoint; then the same
-    from y^n with dt. Returns (lists, status, steps taken)."""
+    from y^n with dt. The corrector moves a particle from its midpoint by dt u~ less the
+    predictor's drift, not from x^n: a rebuild at the midpoint may have wrapped it across
+    a periodic edge. Returns (lists, status, steps taken)."""
     pos, vel, rho, p, m = fluid.pos, fluid.vel, fluid.rho, fluid.p, fluid.m
     acc, acc_b, uhat, dp = rates.acc, rates.acc_b, rates.uhat, rates.dp
-    x0, u0, p0 = rates.x0, rates.u0, rates.p0
+    drift, u0, p0 = rates.drift, rates.u0, rates.p0
     n = pos.shape[0]
+    half = 0.5 * dt
     tacc = tally.phase_time
     for step in range(n_steps):
         on = step % timers.EVERY == 0
         t0 = timers.clock(on)
-        x0[:] = pos
-        u0[:] = vel
-        p0[:] = p
-        for stage_dt in (0.5 * dt, dt):
-            if stage_dt == dt:                  # the corrector: the midpoint's rates
-                t0 = lap(on, tacc, OTHER, t0)
-                lists, _ = maybe_rebuild(False, fluid, (acc, acc_b, uhat, x0, u0), (dp, p0),
-                                         lists, domain, phys.h, opts.skin, True)
-                t0 = lap(on, tacc, NEIGHBOURS, t0)
-                _rates(fluid, rates, lists, domain, phys, opts)
-                t0 = lap(on, tacc, INTERACTIONS, t0)
-            for i in range(n):
-                for d in range(2):
-                    vel[i, d] = u0[i, d] + stage_dt * acc[i, d]
-                    uhat[i, d] = vel[i, d] + stage_dt * acc_b[i, d]
-                    pos[i, d] = x0[i, d] + stage_dt * uhat[i, d]
-                p[i] = p0[i] + stage_dt * dp[i]
+        for i in range(n):                      # the predictor, with the last rates
+            for d in range(2):
+                u0[i, d] = vel[i, d]
+                vel[i, d] = u0[i, d] + half * acc[i, d]
+                uhat[i, d] = vel[i, d] + half * acc_b[i, d]
+                drift[i, d] = half * uhat[i, d]
+                pos[i, d] += drift[i, d]
+            p0[i] = p[i]
+            p[i] = p0[i] + half * dp[i]
+        t0 = lap(on, tacc, OTHER, t0)
+        lists, _ = maybe_rebuild(False, fluid, (acc, acc_b, uhat, drift, u0), (dp, p0), lists,
+                                 domain, phys.h, opts.skin, True)
+        t0 = lap(on, tacc, NEIGHBOURS, t0)
+        _rates(fluid, rates, lists, domain, phys, opts)     # at the midpoint
+        t0 = lap(on, tacc, INTERACTIONS, t0)
+        for i in range(n):                      # the corrector, from y^n
+            for d in range(2):
+                vel[i, d] = u0[i, d] + dt * acc[i, d]
+                uhat[i, d] = vel[i, d] + dt * acc_b[i, d]
+                pos[i, d] += dt * uhat[i, d] - drift[i, d]
+            p[i] = p0[i] + dt * dp[i]
         if opts.walls.reflect:
             guard.reflect(pos, vel, fluid.pid, n, domain.lo, domain.hi, domain.wall_on,
                           tally.reflections, tally.reflected)
