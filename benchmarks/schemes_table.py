@@ -1,7 +1,7 @@
 """The schemes side by side: every method and its best option set on the same checks.
 
     python benchmarks/schemes_table.py [--out results/benchmarks/schemes.csv] [--skip-long]
-                                       [--only CONFIG ...] [--append]
+                                       [--only CONFIG ...] [--checks CHECK ...] [--append]
 
 For each configuration (method + option set, ``CONFIGS``), one thread:
 - Couette, N = 1600, t = 0.25: max error (6.7) against the exact series;
