@@ -90,6 +90,7 @@ def test_table_selection():
     assert c.cheapest(0.02, "u", "v").name == "c"       # b too coarse, d has no u
     assert c.cheapest(0.03, "u", "v").name == "b"
     assert c.cheapest(0.005, "u", "v") is None
+    assert [r.name for r in t.without(n=1600, x=2.0).by("name").values()] == ["a", "c"]
     assert [r.x for r in t.where(n=1600).by("name").values()] == [2.0, 3.0]
     with pytest.raises(FindingsError, match="2 rows"):
         t.one(n=1600)

@@ -72,6 +72,15 @@ class Table:
             keep &= (self.frame[column] == value).to_numpy()
         return Table(f"{self.name}{match}", self.frame[keep])
 
+    def without(self, **match):
+        """The rows that do not match every column of ``match``."""
+        keep = np.ones(len(self.frame), bool)
+        for column, value in match.items():
+            if column not in self.frame.columns:
+                raise FindingsError(f"{self.name}: no column {column!r}")
+            keep &= (self.frame[column] == value).to_numpy()
+        return Table(f"{self.name} without {match}", self.frame[~keep])
+
     def prefix(self, **match):
         """The rows whose (text) columns start with the values of ``match``."""
         keep = np.ones(len(self.frame), bool)
