@@ -268,8 +268,24 @@ def pair_rates(lists, n, phys, drho, acc, f_mode, continuity, viscous, pressure,
         acc[i, 1] = scale * chunk_total(sums, 2, s)
 
 
-# rows of the slot record of ``summation_density`` (position, mass)
+# rows of the slot record of ``mass_slots`` (position, mass)
 QX, QY, QM = range(3)
+
+
+@numba.njit(cache=True, parallel=True)
+def mass_slots(lists):
+    """Every particle's position and mass in slot order (``cells.Runs``), rows QX, QY, QM,
+    for the symmetric loops that need no more (summation density, IISPH's diagonal): an
+    empty slot is far away with no mass, so its terms are exact zeros."""
+    pos, m, order = lists.all.pos, lists.all.m, lists.runs.order
+    vals = np.empty((3, order.shape[0]))
+    for s in numba.prange(order.shape[0]):
+        a = order[s]
+        if a >= 0:
+            vals[QX, s], vals[QY, s], vals[QM, s] = pos[a, 0], pos[a, 1], m[a]
+        else:
+            vals[QX, s], vals[QY, s], vals[QM, s] = 1e9, 1e9, 0.0
+    return vals
 
 
 @numba.njit(cache=True, inline="always")
@@ -295,16 +311,10 @@ def _density_row(s, c, runs, vals, sums, inv_h, w_coef):
 def summation_density(lists, n, h, rho):
     """Summation density (3.9), the self term included, into rho[:n], on the symmetric
     pair loop (each pair within rc once, in the runs of ``cells.cell_runs``)."""
-    pos, m = lists.all.pos, lists.all.m
+    m = lists.all.m
     order, slot, runs = lists.runs.order, lists.runs.slot, lists.runs.runs
     nslot = order.shape[0]
-    vals = np.empty((3, nslot))
-    for s in numba.prange(nslot):
-        a = order[s]
-        if a >= 0:
-            vals[QX, s], vals[QY, s], vals[QM, s] = pos[a, 0], pos[a, 1], m[a]
-        else:                                   # an empty slot: far away, no mass
-            vals[QX, s], vals[QY, s], vals[QM, s] = 1e9, 1e9, 0.0
+    vals = mass_slots(lists)
     sums = np.empty((CHUNKS, 1, nslot))
     inv_h, w_coef = 1.0 / h, SIGMA / (h * h)
     for c in numba.prange(CHUNKS):
@@ -315,7 +325,6 @@ def summation_density(lists, n, h, rho):
     w0 = w(0.0, h)
     for i in numba.prange(n):
         rho[i] = chunk_total(sums, 0, slot[i]) + m[i] * w0
-
 
 
 @numba.njit(cache=True, parallel=True)

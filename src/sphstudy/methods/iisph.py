@@ -43,7 +43,8 @@ import numpy as np
 from ..core.cells import CHUNKS, SUB
 from ..core.kernel import grad_coef, grad_factor_of
 from ..core.lists import maybe_rebuild, refresh
-from ..core.pairs import F_LOAD, F_STORE, add_forces, chunk_total, pair_rates, summation_density
+from ..core.pairs import (F_LOAD, F_STORE, QM, QX, QY, add_forces, chunk_total, mass_slots,
+                          pair_rates, summation_density)
 from ..runner import guard, timers
 from ..runner.loop import Method
 from ..runner.timers import INTERACTIONS, NEIGHBOURS, OTHER, POISSON, lap
@@ -61,26 +62,22 @@ density, the diagonal a_aa, the pressure acceleration, its density rate, and rec
 (last iterations, last density error, iterations summed, steps, cap hits)."""
 
 
-# rows of the slot record of ``diagonal`` (position, mass)
-DX, DY, DM = range(3)
-
-
 @numba.njit(cache=True, inline="always")
 def _diagonal_row(s, c, runs, vals, sums, inv_h, coef):
     """The pairs of slot s for ``diagonal``: m_t grad_s W_st and m_t |grad W_st|^2 to s,
     m_s grad_t W_ts = -m_s grad_s W_st and m_s |grad W_st|^2 to t."""
-    xi, yi, mi = vals[DX, s], vals[DY, s], vals[DM, s]
+    xi, yi, mi = vals[QX, s], vals[QY, s], vals[QM, s]
     gx = 0.0
     gy = 0.0
     g2 = 0.0
     for d in range(SUB + 1):
         first = numba.uint64(runs[s, d, 0])
         for t in range(first, numba.uint64(runs[s, d, 1])):
-            dx = xi - vals[DX, t]
-            dy = yi - vals[DY, t]
+            dx = xi - vals[QX, t]
+            dy = yi - vals[QY, t]
             r2 = dx * dx + dy * dy
             f = grad_factor_of(math.sqrt(r2), inv_h, coef)
-            mt = vals[DM, t]
+            mt = vals[QM, t]
             gx += mt * f * dx
             gy += mt * f * dy
             g2 += mt * f * f * r2
@@ -97,16 +94,10 @@ def _diagonal_row(s, c, runs, vals, sums, inv_h, coef):
 def diagonal(lists, n, h, dt, out):
     """a_aa of step 3 (Ihmsen et al. eq. 12) for every fluid particle, on the symmetric
     pair loop (each pair within rc once, a ghost's own sums dropped)."""
-    pos, rho, m = lists.all.pos, lists.all.rho, lists.all.m
+    rho, m = lists.all.rho, lists.all.m
     order, slot, runs = lists.runs.order, lists.runs.slot, lists.runs.runs
     nslot = order.shape[0]
-    vals = np.empty((3, nslot))
-    for s in numba.prange(nslot):
-        a = order[s]
-        if a >= 0:
-            vals[DX, s], vals[DY, s], vals[DM, s] = pos[a, 0], pos[a, 1], m[a]
-        else:                                   # an empty slot: far away, no mass
-            vals[DX, s], vals[DY, s], vals[DM, s] = 1e9, 1e9, 0.0
+    vals = mass_slots(lists)
     sums = np.empty((CHUNKS, 3, nslot))
     inv_h, coef = 1.0 / h, grad_coef(h)
     for c in numba.prange(CHUNKS):

@@ -63,23 +63,22 @@ class Table:
     def __init__(self, name, frame):
         self.name, self.frame = name, frame
 
-    def where(self, **match):
-        """The rows whose columns equal ``match`` (numbers compared as numbers)."""
+    def _matches(self, match):
+        """Whether each row's columns equal ``match`` (numbers compared as numbers)."""
         keep = np.ones(len(self.frame), bool)
         for column, value in match.items():
             if column not in self.frame.columns:
                 raise FindingsError(f"{self.name}: no column {column!r}")
             keep &= (self.frame[column] == value).to_numpy()
-        return Table(f"{self.name}{match}", self.frame[keep])
+        return keep
+
+    def where(self, **match):
+        """The rows whose columns equal ``match`` (numbers compared as numbers)."""
+        return Table(f"{self.name}{match}", self.frame[self._matches(match)])
 
     def without(self, **match):
         """The rows that do not match every column of ``match``."""
-        keep = np.ones(len(self.frame), bool)
-        for column, value in match.items():
-            if column not in self.frame.columns:
-                raise FindingsError(f"{self.name}: no column {column!r}")
-            keep &= (self.frame[column] == value).to_numpy()
-        return Table(f"{self.name} without {match}", self.frame[~keep])
+        return Table(f"{self.name} without {match}", self.frame[~self._matches(match)])
 
     def prefix(self, **match):
         """The rows whose (text) columns start with the values of ``match``."""
