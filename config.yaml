@@ -100,6 +100,31 @@ campaigns:                  # studies beyond the paper; list values are swept (o
     base: {method: isph}    # spectral solve; Figs. 6 and 11 draw both
     grids:
       - {scene: [couette, cavity], n: [400, 1600, 3600], poisson_solver: [spectral, sor]}
+  ensemble:                 # `snakemake --cores 2 ensemble`: K = 5 realisations of each
+    base: {scene: cavity, jitter: 1.0e-6, seed: [1, 2, 3, 4, 5]}   # configuration, the
+    grids:                  # lattice perturbed by up to 1e-6 dx (seeded); left out for cost:
+      - {method: isph, n: [400, 1600, 3600]}      # WCSPH at the paper's dt at N = 1600 and
+      - {method: wcsph, n: [400]}                 # 3600 (5 x 10 and 5 x 22 CPU min)
+      - {method: isph, variant: isph_best, n: [3600]}
+      - {method: wcsph, variant: wcsph_shift, n: [3600]}
+  steady:                   # `snakemake --cores 2 steady`: the cavity at Re = 100, 400 and
+    base: {scene: cavity, n: 1600}   # 1000 near its steady state, against Ghia's columns
+    grids:
+      - {method: [wcsph, isph], Re: [100], t_end: [20]}
+      - {method: [wcsph, isph], Re: [400], t_end: [40]}
+      - {method: [wcsph, isph]}                    # Re = 1000: the study's runs
+      - {method: isph, variant: isph_best, Re: [100], t_end: [20]}
+      - {method: isph, variant: isph_best, Re: [400], t_end: [40]}
+      - {method: isph, variant: isph_best}
+      - {method: wcsph, variant: wcsph_shift, Re: [100], t_end: [20]}
+      - {method: wcsph, variant: wcsph_shift, Re: [400], t_end: [40]}
+      - {method: wcsph, variant: wcsph_shift}
+  flow:                     # `snakemake --cores 2 flow`: the fields of the cavity at N = 3600,
+    base: {scene: cavity, n: 3600, jitter: 1.0e-6, seed: [1]}   # paper mode and the best
+    grids:                  # option sets (the ensemble's first realisations, reused)
+      - {method: [wcsph, isph]}
+      - {method: isph, variant: isph_best}
+      - {method: wcsph, variant: wcsph_shift}
 resources:                  # per run, for cluster executors (workflow/profiles/slurm)
   runtime_min: 240
   mem_mb: 2000

@@ -134,28 +134,10 @@ def test_load_state_reproduces_the_runs_final_profiles():
         sim.load_state(np.zeros((3, 2)), np.zeros((3, 2)), np.ones(3))
 
 
-def test_whole_field_measures_of_a_known_vortex_and_the_reference_values():
-    """The primary-vortex measures every cavity run records, on the field of the stream
-    function psi = -A sin^2(pi x) sin^2(pi y) set on the lattice: centre (0.5, 0.5) by
-    symmetry, psi_min = -A to the kernel's smoothing of the interpolated u (2 % at
-    N = 1600), kinetic energy 3 pi^2 A^2 / 16 exactly (the lattice sums the products of
-    sines exactly). The Re = 1000 reference values are the published ones, and a state
-    with exactly those values has no error."""
+def test_the_re1000_reference_values_and_their_errors():
+    """The Re = 1000 reference values are the published ones, and a state with exactly
+    those values has no error (the measures themselves: tests/test_field.py)."""
     from sphstudy.flows.reference import global_errors, global_values
-    from sphstudy.runner.loop import Simulation
-    from sphstudy.runner.params import resolve
-    sc, side, prm = resolve("cavity", "wcsph", 1600, {})
-    sim = Simulation(sc, "wcsph", side, prm)
-    a = 0.12
-    x, y = sim.fluid.pos[:, 0], sim.fluid.pos[:, 1]
-    sim.fluid.vel[:, 0] = -a * np.pi * np.sin(np.pi * x) ** 2 * np.sin(2 * np.pi * y)
-    sim.fluid.vel[:, 1] = a * np.pi * np.sin(2 * np.pi * x) * np.sin(np.pi * y) ** 2
-    sim.refresh_ghosts()
-    cx, cy, psi = diagnostics.vortex_centre(sim)
-    assert abs(cx - 0.5) < 1e-9 and abs(cy - 0.5) < 1e-9
-    assert -a < psi < -0.97 * a
-    assert diagnostics.kinetic_energy(sim) == pytest.approx(3 * np.pi ** 2 * a * a / 16,
-                                                            rel=1e-12)
     ref = global_values()
     assert ref == {"psi_min": -0.1189366, "vortex_x": 0.5308, "vortex_y": 0.5652,
                    "vorticity_centre": 2.06775, "kinetic_energy": 0.044503}

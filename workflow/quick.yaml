@@ -61,3 +61,16 @@ campaigns:                  # tiny versions of the campaigns, same rules
     base: {method: isph}
     grids:
       - {scene: [couette, cavity], n: [256, 400], poisson_solver: [spectral, sor]}
+  ensemble:
+    base: {scene: cavity, n: 256, jitter: 1.0e-6, seed: [1, 2]}
+    grids:
+      - {method: isph}
+  steady:
+    base: {scene: cavity, n: 256, method: isph}
+    grids:
+      - {Re: [100], t_end: [0.3]}
+      - {}
+  flow:
+    base: {scene: cavity, n: 256, jitter: 1.0e-6, seed: [1]}
+    grids:
+      - {method: isph}

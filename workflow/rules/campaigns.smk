@@ -6,12 +6,14 @@ from sphstudy.study.campaigns import set_args
 TABLES = {"stability": "stability.csv", "time_vs_error": "benchmarks/time_vs_error.csv",
           "variants": "variants.csv", "convergence": "convergence.csv",
           "poiseuille": "poiseuille.csv", "gauge": "gauge.csv", "hdx": "hdx.csv",
-          "sound": "sound.csv", "walls": "walls.csv", "solvers": "solvers.csv"}
+          "sound": "sound.csv", "walls": "walls.csv", "solvers": "solvers.csv",
+          "ensemble": "ensemble.csv", "steady": "steady.csv", "flow": "flow.csv"}
 CAMPAIGN_FIGURES = {"stability": "stability_map", "time_vs_error": "time_vs_error",
                     "variants": "variants_ghia", "convergence": "convergence",
                     "poiseuille": "poiseuille_convergence", "gauge": "pressure_gauge",
                     "hdx": "smoothing_length", "sound": "sound_speed",
-                    "walls": "wall_safety_net", "solvers": "poisson_cost"}
+                    "walls": "wall_safety_net", "solvers": "poisson_cost",
+                    "ensemble": "ensemble", "steady": "steady_re", "flow": "cavity_fields"}
 
 PEER = f"{RESULTS}/benchmarks/peer.csv"
 

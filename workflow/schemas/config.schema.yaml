@@ -103,6 +103,9 @@ properties:
       sound: {$ref: "#/$defs/campaign"}
       walls: {$ref: "#/$defs/campaign"}
       solvers: {$ref: "#/$defs/campaign"}
+      ensemble: {$ref: "#/$defs/campaign"}
+      steady: {$ref: "#/$defs/campaign"}
+      flow: {$ref: "#/$defs/campaign"}
   reference:                # the finite-difference cavity reference (sphstudy reference)
     type: object
     additionalProperties: false

@@ -19,6 +19,8 @@ runs = {name: xr.load_dataset(p) for name, p in zip(snakemake.params.names,
                                                    snakemake.input.runs)}
 # the variants figure: PySPH's Ghia errors (benchmarks/peer_pysph.py), where measured
 extra = {"peer": pd.read_csv(snakemake.input.peer[0])} if snakemake.input.peer else {}
+if snakemake.params.campaign == "flow" and snakemake.input.reference:   # beside the runs
+    extra["reference"] = xr.load_dataset(snakemake.input.reference[0])
 fig = plots.CAMPAIGN_PLOTS[snakemake.params.campaign](df, runs, **extra)
 with atomic(snakemake.output.figure) as tmp:
     fig.savefig(tmp, dpi=110)

@@ -1,6 +1,7 @@
 """Measurements: node density (5.3), kinetic energy, profiles, Ghia errors, vortex centre."""
 import numpy as np
 
+from . import field
 from ..core.pairs import divergence_sums, kernel_sums
 from ..core.cells import POINTS, neighbour_list
 
@@ -99,13 +100,18 @@ N_LINE = 129
 
 
 def cavity_profile(sim):
-    """u along x = 0.5 and v along y = 0.5, 129 points wall to wall, SPH-interpolated."""
+    """u along x = 0.5 and v along y = 0.5, 129 points wall to wall, SPH-interpolated, and
+    the whole-field measures of the interpolated velocity on the measuring grid
+    (``field.measures``: kinetic energy, psi_min, vortex and corner eddies)."""
     s = np.linspace(0.0, sim.scene.L, N_LINE)
     half = np.full(N_LINE, 0.5 * sim.scene.L)
     u = interpolate_velocity(sim, np.column_stack([half, s]))[:, 0]
     v = interpolate_velocity(sim, np.column_stack([s, half]))[:, 1]
+    ug, vg, _ = cavity_grid(sim)
+    whole = field.measures(ug, vg, sim.scene.L / field.FIELD_CELLS)
     return ({"y_line": s, "x_line": s},
-            {"u_vertical": (("y_line",), u), "v_horizontal": (("x_line",), v)})
+            {"u_vertical": (("y_line",), u), "v_horizontal": (("x_line",), v),
+             **{k: ((), val) for k, val in whole.items()}})
 
 
 def centreline_errors(ds, table, name):
@@ -151,8 +157,10 @@ def reference_errors(ds, ref):
     the same time and Re: the rms error of the centreline profiles over the interior points
     of the 129-point lines (``fd_u_rms``, ``fd_v_rms``) and the relative error of the
     kinetic energy, E / E_ref - 1 (``fd_ke_error``: the particles' sum against the
-    reference's trapezoidal integral); {} where the reference has no profile at that time or
-    another Re."""
+    reference's trapezoidal integral) and, where both have the final velocity on the
+    measuring grid at that time, the field-wide rms of |u - u_ref| over its interior nodes
+    (``fd_field_rms``, ``field.field_error``); {} where the reference has no profile at that
+    time or another Re."""
     t = float(ds["t_out"].values[-1])
     if float(ref.attrs["Re"]) != float(ds.attrs["Re"]) or t not in ref["t_out"].values:
         return {}
@@ -163,29 +171,44 @@ def reference_errors(ds, ref):
         out[f"fd_{key}_rms"] = float(np.sqrt(np.mean((ds[var].values[-1][1:-1] - r) ** 2)))
     e_ref = np.interp(t, ref["t_sample"].values, ref["kinetic_energy"].values)
     out["fd_ke_error"] = float(ds["kinetic_energy"].values[-1] / e_ref - 1.0)
+    if ("u_field" in ds and "u_field" in ref and float(ref.attrs["t_end"]) == t
+            and ds.sizes["x_field"] == ref.sizes["x_field"]):
+        out["fd_field_rms"] = field.field_error(ds["u_field"].values, ds["v_field"].values,
+                                                ref["u_field"].values, ref["v_field"].values)
     return out
 
 
-def vortex_centre(sim, n_grid=101):
-    """Primary-vortex centre: the minimum of the stream function psi = int_0^y u dy' of the
-    interpolated velocity on a regular grid, refined by a quadratic fit."""
-    g = np.linspace(0.0, sim.scene.L, n_grid)
+def interpolate_pressure(sim, pts):
+    """Shepard-normalised SPH interpolation (2.8) of the pressure at pts, ghosts included."""
+    everyone = sim.lists.all
+    s0, s = _sums(sim, pts, everyone.m / everyone.rho, everyone.p[:, None])
+    return s[:, 0] / np.maximum(s0, 1e-300)
+
+
+def cavity_grid(sim, cells=field.FIELD_CELLS):
+    """The SPH-interpolated velocity (walls at their own velocity, ``field.impose_walls``:
+    the lid's is the scene's top wall's) and pressure on the (cells + 1)^2 nodes of the
+    measuring grid, as [j, i] arrays."""
+    g = field.nodes(cells, sim.scene.L)
     X, Y = np.meshgrid(g, g)
-    u = interpolate_velocity(sim, np.column_stack([X.ravel(), Y.ravel()]))[:, 0]
-    u = u.reshape(n_grid, n_grid)
-    dy = g[1] - g[0]
-    psi = np.concatenate([np.zeros((1, n_grid)),
-                          np.cumsum(0.5 * (u[1:] + u[:-1]) * dy, axis=0)])
-    j, i = np.unravel_index(np.argmin(psi[1:-1, 1:-1]), (n_grid - 2, n_grid - 2))
-    j, i = j + 1, i + 1
+    pts = np.column_stack([X.ravel(), Y.ravel()])
+    vel = interpolate_velocity(sim, pts)
+    shape = (cells + 1, cells + 1)
+    u, v = field.impose_walls(vel[:, 0].reshape(shape).copy(),
+                              vel[:, 1].reshape(shape).copy(), sim.scene.walls["top"][0])
+    return u, v, interpolate_pressure(sim, pts).reshape(shape)
 
-    def vertex(fm, f0, fp):
-        d = fm - 2 * f0 + fp
-        return 0.0 if d == 0 else 0.5 * (fm - fp) / d
 
-    x = g[i] + dy * vertex(psi[j, i - 1], psi[j, i], psi[j, i + 1])
-    y = g[j] + dy * vertex(psi[j - 1, i], psi[j, i], psi[j + 1, i])
-    return float(x), float(y), float(psi[j, i])
+def cavity_field(sim):
+    """The final state on the measuring grid (``cavity_grid``): ``u_field``, ``v_field``,
+    ``p_field`` on (y_field, x_field), for the field-wide error against the
+    finite-difference reference and the figures of the flow."""
+    sim.refresh_ghosts()
+    g = field.nodes(field.FIELD_CELLS, sim.scene.L)
+    u, v, p = cavity_grid(sim)
+    return ({"y_field": g, "x_field": g},
+            {name: (("y_field", "x_field"), f) for name, f in
+             (("u_field", u), ("v_field", v), ("p_field", p))})
 
 
 STEADY_WINDOW = 0.1   # of t_end: the span of the steady-state indicator's fit
@@ -215,10 +238,12 @@ def steady_rate(time, ke, window, i=-1):
 
 def cavity_summary(ds, sim):
     """Ghia errors (at a tabulated Re), the spectral ruler's (at Re = 1000), the final
-    steady-state indicator and the primary-vortex centre of the final field."""
+    steady-state indicator and the whole-field measures of the final field (``vortex_psi``:
+    psi_min)."""
     out = ruler_errors(ds, ds.attrs["Re"])
     out["steady_indicator_final"] = float(ds["steady_indicator"].values[-1])
-    out["vortex_x"], out["vortex_y"], out["vortex_psi"] = vortex_centre(sim)
+    out.update({k: float(ds[k].values[-1]) for k in field.MEASURES})
+    out["vortex_psi"] = out["psi_min"]
     return out
 
 

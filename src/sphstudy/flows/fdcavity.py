@@ -20,6 +20,7 @@ import numpy as np
 import scipy
 import scipy.fft
 
+from . import field
 from .diagnostics import N_LINE, STEADY_WINDOW, ruler_errors, steady_indicator
 from ..provenance import versions
 from ..runner.io import annotate
@@ -136,6 +137,12 @@ class CavityFD:
         w[0] = w[-1] = 0.5
         return float(0.5 * np.sum(np.outer(w, w) * (u ** 2 + v ** 2)) * self.d ** 2)
 
+    def measures(self):
+        """The whole-field measures (``field.measures``) of the state, on this grid with its
+        own stream function and vorticity (Thom's on the walls)."""
+        u, v = self.velocity()
+        return field.measures(u, v, self.d, psi=self.psi, omega=self.omega)
+
     def centrelines(self, s):
         """u along x = 1/2 and v along y = 1/2 at the points s (linear interpolation)."""
         u, v = self.velocity()
@@ -148,7 +155,11 @@ def solve(m=256, re=1000.0, t_end=55.0, sample_dt=0.5, out_every=5.0):
     """Run the cavity from rest to t_end. Returns an xarray Dataset with the kinetic energy
     and the steady-state indicator at every sample_dt (window STEADY_WINDOW * t_end, as the
     SPH runs) and the centreline profiles ``u_vertical`` / ``v_horizontal`` (129 points, as
-    the SPH runs) every out_every and at t_end."""
+    the SPH runs) every out_every and at t_end, with the whole-field measures there
+    (``field.measures``: psi_min, the vortex and corner-eddy centres, ...) and, at t_end,
+    the velocity, stream function and vorticity on the measuring grid (``u_field``,
+    ``v_field``, ``psi_field``, ``omega_field``; on the grid itself where FIELD_CELLS does
+    not divide m)."""
     import xarray as xr
     check_run(m, re, t_end, sample_dt, out_every)
     start = time.perf_counter()
@@ -158,7 +169,7 @@ def solve(m=256, re=1000.0, t_end=55.0, sample_dt=0.5, out_every=5.0):
     times = np.unique(np.round(np.concatenate(
         [np.arange(0.0, t_end, sample_dt), sorted(outs)]), 9))
     s = np.linspace(0.0, 1.0, N_LINE)
-    energy, prof_t, prof_u, prof_v = [], [], [], []
+    energy, prof_t, prof_u, prof_v, meas = [], [], [], [], []
     for t in times:
         fd.advance(t)
         energy.append(fd.kinetic_energy())
@@ -167,17 +178,25 @@ def solve(m=256, re=1000.0, t_end=55.0, sample_dt=0.5, out_every=5.0):
             prof_t.append(t)
             prof_u.append(u)
             prof_v.append(v)
+            meas.append(fd.measures())
     energy = np.array(energy)
+    u, v = fd.velocity()
+    cells = field.FIELD_CELLS if m % field.FIELD_CELLS == 0 else m
+    grid = {f"{k}_field": (("y_field", "x_field"), field.subsample(f, cells))
+            for k, f in (("u", u), ("v", v), ("psi", fd.psi), ("omega", fd.omega))}
     indicator = steady_indicator(times, energy, STEADY_WINDOW * t_end)
     ds = xr.Dataset(
         {"kinetic_energy": (("t_sample",), energy),
          "steady_indicator": (("t_sample",), indicator),
          "u_vertical": (("t_out", "y_line"), np.array(prof_u)),
-         "v_horizontal": (("t_out", "x_line"), np.array(prof_v))},
-        coords={"t_sample": times, "t_out": np.array(prof_t), "y_line": s, "x_line": s},
+         "v_horizontal": (("t_out", "x_line"), np.array(prof_v)),
+         **{k: (("t_out",), np.array([m_[k] for m_ in meas])) for k in meas[0]},
+         **grid},
+        coords={"t_sample": times, "t_out": np.array(prof_t), "y_line": s, "x_line": s,
+                "y_field": field.nodes(cells), "x_field": field.nodes(cells)},
         attrs={"scene": "cavity", "method": "fd_vorticity_streamfunction", "grid": m + 1,
                "Re": float(re), "dt": fd.dt, "t_end": float(t_end),
-               "steady_indicator_final": float(indicator[-1])})
+               "steady_indicator_final": float(indicator[-1]), **meas[-1]})
     ds.attrs.update(ruler_errors(ds, re))
     ds.attrs.update(versions(), wall_time_s=time.perf_counter() - start)
     return annotate(ds, f"sphstudy: cavity flow, finite-difference vorticity-stream function "

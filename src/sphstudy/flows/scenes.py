@@ -33,6 +33,7 @@ class Scene:
     exact_terms: object = None       # (t, nu) -> about how many series terms exact sums
     initial: object = None           # (pos, t, nu, rho0) -> (vel, p); None: at rest, p = 0
     series: object = None            # sim -> {name: value}, more time series at each sample
+    final_field: object = None       # sim -> (coords, {name: (dims, values)}) at the end
 
     @property
     def periodic(self):
@@ -142,6 +143,7 @@ CAVITY = Scene(
     Re=1000.0, t_end=55.0, t_out=tuple(float(t) for t in range(5, 56, 5)),
     paper_dt={"wcsph": 3.25e-5, "isph": 3.25e-3, "isph_pps": 3.25e-3},   # ISPH's for its PPS
     profile=diagnostics.cavity_profile, summary=diagnostics.cavity_summary,
+    final_field=diagnostics.cavity_field,
 )
 
 def taylor_green_exact(pos, t, nu, rho0=1.0, U=1.0, L=1.0):

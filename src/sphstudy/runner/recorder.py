@@ -83,6 +83,10 @@ class Recorder:
             coords.update(self.coords)
             for name, (dims, _) in self.profiles[0].items():
                 data[name] = (("t_out",) + dims, np.stack([p[name][1] for p in self.profiles]))
+        if sim.scene.final_field is not None:
+            more, fields = sim.scene.final_field(sim)
+            coords.update(more)
+            data.update(fields)
         for name, values in particle_state(sim).items():
             data[name] = (("particle",), values)
             if self.snapshots:

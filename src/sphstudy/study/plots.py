@@ -704,8 +704,144 @@ def _end(df, scene):
     return f"{ends.max():g}" if len(ends) else "?"
 
 
+def _config(row):
+    """'ISPH isph_best N=3600': a configuration of a campaign row."""
+    v = row["variant"]
+    return f"{row['method'].upper()}{'' if v == 'paper' else ' ' + v} N={int(row['n_particles'])}"
+
+
+def ensemble(df, runs):
+    """The ensemble campaign: each configuration's K realisations (dots) and their mean
+    +- one standard deviation (bars) of the centreline rms against the spectral solution, u
+    and v, and of the final steady-state indicator, against N (configurations offset in
+    N so the bars are seen apart)."""
+    ok = df[~df["diverged"].to_numpy(bool)]
+    ruler = _ruler(ok)
+    cols = ((f"{ruler}_u_rms", f"u rms vs {RULERS[ruler]}"),
+            (f"{ruler}_v_rms", f"v rms vs {RULERS[ruler]}"),
+            ("steady_indicator_final", "steady indicator |dE/dt|/E at t_end"))
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.8))
+    groups = list(ok.groupby(["method", "variant"]))
+    for k, ((method, variant), g) in enumerate(groups):
+        style = dict(c=f"C{k}", mfc="none" if method == "isph" else f"C{k}")
+        shift = 1.0 + 0.04 * (k - (len(groups) - 1) / 2)
+        for ax, (col, _) in zip(axes, cols):
+            stats = g.groupby("n_particles")[col].agg(["mean", "std", "count"])
+            n = stats.index.to_numpy(float) * shift
+            ax.plot(g["n_particles"] * shift, g[col], ".", ms=4, c=f"C{k}", alpha=0.6)
+            ax.errorbar(n, stats["mean"], yerr=stats["std"], fmt="o-" if method == "wcsph"
+                        else "s--", capsize=4, ms=6, **style,
+                        label=f"{method.upper()} {variant} (K = {int(stats['count'].min())})")
+    for ax, (_, what) in zip(axes, cols):
+        ax.set_xscale("log"), ax.set_yscale("log")
+        ax.set_xlabel("N (offset per configuration)"), ax.set_ylabel(what)
+    axes[0].legend(fontsize=7)
+    fig.suptitle("Ensemble: realisations differing by a seeded lattice perturbation of "
+                 "1e-6 dx; mean +- one standard deviation (Re = 1000, t = 55)", fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+def steady_re(df, runs):
+    """The steady campaign: the centreline profiles u(x = 0.5) and v(y = 0.5) at the end of
+    each run, per Re, against Ghia et al.'s columns (and the spectral points at Re = 1000)."""
+    by_re = {}
+    for ds in runs.values():
+        by_re.setdefault(float(ds.attrs["Re"]), []).append(ds)
+    res = sorted(by_re)
+    fig, axes = plt.subplots(2, len(res), figsize=(5 * len(res), 9), squeeze=False)
+    for c, re in enumerate(res):
+        au, av = axes[0, c], axes[1, c]
+        for k, ds in enumerate(sorted(by_re[re], key=lambda d: (d.attrs["method"],
+                                                              d.attrs.get("variant", "")))):
+            v = ds.attrs.get("variant", "paper")
+            label = f"{ds.attrs['method'].upper()} {v}, t = {ds.attrs['t_reached']:g}"
+            if _diverged(au, ds):
+                continue
+            ls = "-" if ds.attrs["method"] == "wcsph" else "--"
+            au.plot(ds["u_vertical"].values[-1], ds["y_line"], ls, c=f"C{k}", label=label)
+            av.plot(ds["x_line"], ds["v_horizontal"].values[-1], ls, c=f"C{k}", label=label)
+        if tabulated(re):
+            reference_points(au, av, re)
+        au.set_title(f"Re = {re:g}, N = {by_re[re][0].attrs['n_particles']}")
+        au.set_xlabel("u(x = 0.5) / U"), au.set_ylabel(Y)
+        av.set_xlabel(X), av.set_ylabel("v(y = 0.5) / U")
+        au.legend(fontsize=6), av.legend(fontsize=6)
+    fig.tight_layout()
+    return fig
+
+
+# stream-function and vorticity contour levels of Ghia et al. (1982), Table III
+PSI_LEVELS = sorted([-0.1175, -0.115, -0.11, -0.1, -0.09, -0.07, -0.05, -0.03, -0.01,
+                     -1e-4, -1e-5, -1e-7, 1e-8, 1e-7, 1e-6, 1e-5, 5e-5, 1e-4, 2.5e-4, 5e-4,
+                     1e-3, 1.5e-3, 3e-3])
+OMEGA_LEVELS = [-5, -4, -3, -2, -1, -0.5, 0, 0.5, 1, 2, 3, 4, 5]
+
+
+def _fields(ds):
+    """(x, psi, omega, p or None, measures) of a run file's or the reference's final
+    field on the measuring grid."""
+    from ..flows import field
+    g = ds["x_field"].values
+    d = g[1] - g[0]
+    u, v = ds["u_field"].values, ds["v_field"].values
+    if "psi_field" in ds:             # the finite-difference reference: its own
+        psi, omega, p = ds["psi_field"].values, ds["omega_field"].values, None
+    else:
+        omega = field.vorticity(u, v, d)
+        psi, p = field.stream_function(omega, d), ds["p_field"].values
+        p = p - field.bilinear(p, d, 0.5, 0.5)      # relative to the centre, as Botella's
+    return g, psi, omega, p, field.measures(u, v, d, psi=psi, omega=omega)
+
+
+def cavity_fields(df, runs, reference=None):
+    """The flow at t_end: vorticity contours, stream-function contours (Ghia's levels, the
+    corner eddies' included; the primary vortex and the eddies' centres marked) and the
+    pressure relative to the centre's, for the finite-difference reference and each run (the
+    particles' fields SPH-interpolated on the measuring grid; psi from lap psi = -omega)."""
+    rows = ([("finite differences " f"{reference.attrs['grid'] - 1}^2", reference)]
+            if reference is not None and "u_field" in reference else [])
+    rows += [(_label(ds) + ("" if ds.attrs.get("variant", "paper") == "paper"
+                             else f" {ds.attrs['variant']}"), ds) for ds in runs.values()]
+    fig, axes = plt.subplots(len(rows), 3, figsize=(13, 4.1 * len(rows)), squeeze=False)
+    for r, (name, ds) in enumerate(rows):
+        ao, ap, ar = axes[r]
+        if "u_field" not in ds or ("status" in ds.attrs and _diverged(ao, ds)):
+            for ax in axes[r]:
+                ax.set_axis_off()
+            ao.text(0.5, 0.5, f"{name}: no field", ha="center", transform=ao.transAxes)
+            continue
+        g, psi, omega, p, m = _fields(ds)
+        ao.contour(g, g, omega, OMEGA_LEVELS, cmap="RdBu_r", linewidths=0.8)
+        ap.contour(g, g, psi, [lv for lv in PSI_LEVELS if lv < 0], colors="k",
+                   linewidths=0.6)
+        ap.contour(g, g, psi, [lv for lv in PSI_LEVELS if lv > 0], colors="C3",
+                   linewidths=0.7)
+        ap.plot(m["vortex_x"], m["vortex_y"], "b+", ms=10)
+        for e in ("eddy_br", "eddy_bl"):
+            ap.plot(m[f"{e}_x"], m[f"{e}_y"], "rx", ms=7)
+        ao.set_title(f"{name}: vorticity (levels {OMEGA_LEVELS[0]} ... {OMEGA_LEVELS[-1]})",
+                     fontsize=8)
+        ap.set_title(f"stream function: psi_min = {m['psi_min']:.4f} at "
+                     f"({m['vortex_x']:.3f}, {m['vortex_y']:.3f}); eddies (red)", fontsize=8)
+        if p is None:
+            ar.text(0.5, 0.5, "the vorticity / stream-function\nreference has no pressure",
+                    ha="center", va="center", transform=ar.transAxes, fontsize=8)
+        else:
+            cf = ar.contourf(g, g, p, 21, cmap="viridis")
+            fig.colorbar(cf, ax=ar, label="(p - p(0.5, 0.5)) / (rho0 U^2)")
+            ar.set_title("pressure", fontsize=8)
+        for ax in axes[r]:
+            ax.set_aspect("equal"), ax.set_xlim(0, 1), ax.set_ylim(0, 1)
+            ax.set_xlabel(X, fontsize=7), ax.set_ylabel(Y, fontsize=7)
+            ax.tick_params(labelsize=6)
+    fig.tight_layout()
+    return fig
+
+
 CAMPAIGN_PLOTS = {"stability": stability_map, "time_vs_error": time_vs_error,
                   "variants": variants_ghia, "convergence": convergence,
                   "poiseuille": convergence, "gauge": pressure_gauge,
                   "hdx": smoothing_length, "sound": sound_speed, "walls": wall_safety_net,
-                  "solvers": poisson_cost}
+                  "solvers": poisson_cost, "ensemble": ensemble, "steady": steady_re,
+                  "flow": cavity_fields}

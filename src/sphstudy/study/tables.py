@@ -3,14 +3,16 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from ..flows import diagnostics
+from ..flows import diagnostics, field
 from ..flows.reference import BOTELLA_RE, global_errors
 
 COLUMNS = ["scene", "method", "n_particles", "status", "dt", "n_steps", "t_reached",
            "cpu_time_s", "wall_time_s", "density_rms_final", "density_mean_final",
            "max_error", "ghia_u_rms", "ghia_u_max", "ghia_v_rms", "ghia_v_max",
            "botella_u_rms", "botella_u_max", "botella_v_rms", "botella_v_max",
-           "fd_u_rms", "fd_v_rms", "fd_ke_error", "vortex_x", "vortex_y", "vortex_psi",
+           "fd_u_rms", "fd_v_rms", "fd_ke_error", "fd_field_rms", "vortex_x", "vortex_y",
+           "vortex_psi", "vortex_omega", "field_kinetic_energy", "eddy_br_x", "eddy_br_y",
+           "eddy_br_psi", "eddy_bl_x", "eddy_bl_y", "eddy_bl_psi",
            "kinetic_energy_final", "psi_min_error", "ke_error", "vortex_distance",
            "steady_indicator_final",
            "wall_reflections", "wall_reflected_particles", "wall_reflection_speed_max",
@@ -43,10 +45,15 @@ def summary_row(path, reference=None):
         if done:
             row["kinetic_energy_final"] = float(ds["kinetic_energy"].values[-1])
         if done and "vortex_psi" in a and float(a["Re"]) == BOTELLA_RE:
+            # 1/2 int |u|^2 dA of the interpolated field where the file has it (the
+            # particles' sum misses the half-spacing strip along the lid)
             row.update(global_errors(a["vortex_psi"], a["vortex_x"], a["vortex_y"],
-                                     row["kinetic_energy_final"]))
+                                     a.get("field_kinetic_energy",
+                                           row["kinetic_energy_final"])))
         if reference is not None and done and "u_vertical" in ds:
             row.update(diagnostics.reference_errors(ds, reference))
+        if not done:           # a diverged run's final field is no measure
+            row.update({k: np.nan for k in field.MEASURES if k in row})
         row["variant"] = a.get("variant", "paper")
         row["file"] = str(path)
     return row
