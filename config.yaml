@@ -37,6 +37,7 @@ variants:                   # named option sets beyond paper mode ({} = paper mo
   isph_shift: {isph_gradient: grid, shifting: 2, viscous: morris, viscous_normalise: true}
   isph_shift_dc: {isph_gradient: grid, shifting: 2, density_correction: 0.05, viscous: morris, viscous_normalise: true}
   isph_best: {isph_gradient: grid, shifting: 2, h_factor: 1.5, viscous: morris, viscous_normalise: true}
+  isph_best_hgrow: {isph_gradient: grid, shifting: 2, viscous: morris, viscous_normalise: true}   # h / dx by the campaign
   delta_plus: {dt_mode: cfl, delta: 0.1, shifting: 2, viscous: morris, viscous_normalise: true}   # delta+-SPH (docs/schemes.md)
   edac_tvf: {edac_tvf: true}  # EDAC's transport-velocity form (docs/schemes.md)
 campaigns:                  # studies beyond the paper; list values are swept (one run each)
@@ -74,6 +75,11 @@ campaigns:                  # studies beyond the paper; list values are swept (o
     grids:
       - {n: [1600, 3600, 6400, 14400]}
       - {method: wcsph, variant: wcsph_shift, n: [1600, 3600, 6400]}   # 14400: ~40 CPU min
+      # isph_best with h / dx growing as N^(1/4) (h ~ dx^(1/2), after Quinlan et al. 2006)
+      # from its 1.5 at N = 1600 (which is isph_best's run)
+      - {variant: isph_best_hgrow, n: [3600], h_factor: [1.84]}
+      - {variant: isph_best_hgrow, n: [6400], h_factor: [2.12]}
+      # N = 14400 at h / dx = 2.6: left out (~15 CPU min, and the series is worse at every N)
   poiseuille:               # `snakemake --cores 2 poiseuille`: the body-force channel, whose
     base: {scene: poiseuille}   # steady state depends on nu: the paper's viscous operator
     grids:                  # against the consistent one, error against dx

@@ -106,3 +106,27 @@ def test_whole_field_measures_of_an_exact_field_on_the_particle_lattice():
     assert diagnostics.kinetic_energy(sim) == pytest.approx(exact, rel=1e-12)
     _, ue, ve, _, _ = _vortex(field.FIELD_CELLS)
     assert field.field_error(u, v, ue, ve) < 0.02 * A * np.pi
+
+
+def test_mls_is_exact_for_a_quadratic_where_shepard_smooths():
+    """Quadratic MLS (``diagnostics.mls_interpolate``) of a quadratic field on the particles
+    returns it exactly at points whose support lies in the fluid; the Shepard sum (2.8)
+    misses its curvature there by O(h^2)."""
+    from sphstudy.runner.loop import Simulation
+    from sphstudy.runner.params import resolve
+    sc, side, prm = resolve("cavity", "isph", 400, {"h_factor": 1.5})
+    sim = Simulation(sc, "isph", side, prm)
+
+    def quad(x, y):
+        return 0.3 + x - 2 * y + x ** 2 - x * y + 0.5 * y ** 2
+
+    everyone = sim.lists.all
+    vals = np.column_stack([quad(everyone.pos[:, 0], everyone.pos[:, 1]),
+                            np.ones(len(everyone.pos))])
+    g = np.linspace(0.2, 0.8, 7)
+    pts = np.column_stack([np.repeat(g, 7), np.tile(g, 7)])
+    exact = quad(pts[:, 0], pts[:, 1])
+    mls = diagnostics.mls_interpolate(sim, pts, vals)
+    assert np.abs(mls[:, 0] - exact).max() < 1e-12 and np.abs(mls[:, 1] - 1).max() < 1e-12
+    s0, s = diagnostics._sums(sim, pts, everyone.m / everyone.rho, vals)
+    assert np.abs(s[:, 0] / s0 - exact).max() > 1e-4

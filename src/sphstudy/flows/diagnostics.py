@@ -68,6 +68,31 @@ def interpolate_velocity(sim, pts):
     return s / np.maximum(s0, 1e-300)[:, None]
 
 
+def mls_interpolate(sim, pts, values):
+    """Quadratic moving-least-squares interpolation of the particles' (fluid and ghosts)
+    ``values`` (n_all x k) at pts: at each point the least-squares quadratic in the
+    particles' offsets, weighted by V_b W(r, h), evaluated there. Exact for quadratic fields
+    where the support is full (the ghosts fill it at a wall), where the Shepard sum (2.8) is
+    exact only for constants and smooths a curved profile by O(h^2): the centrelines'
+    measurement floor (``benchmarks/measure_floor.py``)."""
+    everyone = sim.lists.all
+    start, idx = _neighbours(sim, pts)
+    counts = np.diff(start)
+    q = np.repeat(np.arange(len(pts)), counts)
+    d = (everyone.pos[idx] - pts[q]) / sim.h
+    r = np.hypot(d[:, 0], d[:, 1])
+    t = np.maximum(1.0 - 0.5 * r, 0.0)
+    wgt = (everyone.m / everyone.rho)[idx] * t ** 4 * (2.0 * r + 1.0)   # V W up to a factor
+    basis = np.column_stack([np.ones_like(r), d[:, 0], d[:, 1], d[:, 0] ** 2,
+                             d[:, 0] * d[:, 1], d[:, 1] ** 2])
+    ends = start[:-1]
+    moment = np.add.reduceat(wgt[:, None, None] * basis[:, :, None] * basis[:, None, :],
+                             ends, axis=0)
+    rhs = np.add.reduceat((wgt[:, None] * basis)[:, :, None] * values[idx][:, None, :],
+                          ends, axis=0)
+    return np.linalg.solve(moment, rhs)[:, 0, :]
+
+
 def binned_mean(values, coord, edges):
     """Mean of values in the bins [edges[k], edges[k+1])."""
     k = np.clip(np.searchsorted(edges, coord, side="right") - 1, 0, len(edges) - 2)
@@ -126,6 +151,40 @@ def centreline_errors(ds, table, name):
         out[f"{name}_{line}_rms"] = float(np.sqrt(np.mean(err ** 2)))
         out[f"{name}_{line}_max"] = float(np.max(np.abs(err)))
     return out
+
+
+def mls_centrelines(ds):
+    """The final centrelines of a cavity run file (``u_vertical``, ``v_horizontal`` at the
+    129 line points, as a Dataset) by quadratic MLS (``mls_interpolate``) of its final
+    particles, the ghosts rebuilt from them as the run's were (its h / dx and corner
+    images)."""
+    import xarray as xr
+    from ..runner.loop import Simulation
+    from ..runner.params import resolve
+    a = ds.attrs
+    sc, side, prm = resolve("cavity", a["method"], int(a["n_particles"]),
+                            {"Re": float(a["Re"]), "h_factor": float(a["param_h_factor"]),
+                             "corner": str(a["param_corner"])})
+    sim = Simulation(sc, a["method"], side, prm)
+    sim.load_state(np.column_stack([ds["x"].values, ds["y"].values]),
+                   np.column_stack([ds["u"].values, ds["v"].values]),
+                   ds["rho"].values * sim.rho0)
+    s = np.linspace(0.0, sc.L, N_LINE)
+    half = np.full(N_LINE, 0.5 * sc.L)
+    vv = sim.lists.all.vv
+    u = mls_interpolate(sim, np.column_stack([half, s]), vv)[:, 0]
+    v = mls_interpolate(sim, np.column_stack([s, half]), vv)[:, 1]
+    return xr.Dataset({"u_vertical": (("t_out", "y_line"), u[None]),
+                       "v_horizontal": (("t_out", "x_line"), v[None])},
+                      coords={"y_line": s, "x_line": s})
+
+
+def mls_ruler_errors(ds):
+    """``ruler_errors`` of the MLS centrelines (``mls_centrelines``), named ``ghia_mls_*``
+    and ``botella_mls_*``: the run's error without the Shepard sum's smoothing of the
+    profiles' peaks."""
+    errors = ruler_errors(mls_centrelines(ds), ds.attrs["Re"])
+    return {k.replace("_", "_mls_", 1): v for k, v in errors.items()}
 
 
 def ghia_errors(ds, re):

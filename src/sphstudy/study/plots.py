@@ -466,15 +466,18 @@ def monotone_prefix(e):
 
 
 def convergence(df, runs):
-    """Error against dx (log-log) per method and variant: the cavity against Ghia's steady
-    tables and, where the table has it, against the finite-difference reference at t_end
+    """Error against dx (log-log) per method and variant: the cavity against the spectral
+    solution at Re = 1000 (Ghia's steady tables otherwise: ``_ruler``) and, where the table
+    has it, against the finite-difference reference at t_end
     (``fd_*_rms``); a channel (Couette, Poiseuille) against its exact solution
     (``max_error`` at t_end). The order is fitted over the coarsest points while the error
     still falls (``monotone_prefix``) and its N range named; WCSPH has filled markers and
     solid lines, ISPH open markers and dashed lines offset by 2 % in dx, so one is seen
     where it lies on the other."""
     fig, ax = plt.subplots(figsize=(7.5, 5.5))
-    columns = (("ghia_u_rms", "o", "u rms vs Ghia"), ("ghia_v_rms", "s", "v rms vs Ghia"),
+    ruler = _ruler(df[df["scene"] == "cavity"]) if "scene" in df else "ghia"
+    columns = ((f"{ruler}_u_rms", "o", f"u rms vs {RULERS[ruler]}"),
+               (f"{ruler}_v_rms", "s", f"v rms vs {RULERS[ruler]}"),
                ("fd_u_rms", "^", "u rms vs FD(t_end)"), ("fd_v_rms", "v", "v rms vs FD(t_end)"),
                ("max_error", "d", "max error vs exact"))
     groups = df[~df["diverged"].to_numpy(bool)].groupby(["method", "variant"])

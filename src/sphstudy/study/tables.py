@@ -10,6 +10,8 @@ COLUMNS = ["scene", "method", "n_particles", "status", "dt", "n_steps", "t_reach
            "cpu_time_s", "wall_time_s", "density_rms_final", "density_mean_final",
            "max_error", "ghia_u_rms", "ghia_u_max", "ghia_v_rms", "ghia_v_max",
            "botella_u_rms", "botella_u_max", "botella_v_rms", "botella_v_max",
+           "ghia_mls_u_rms", "ghia_mls_u_max", "ghia_mls_v_rms", "ghia_mls_v_max",
+           "botella_mls_u_rms", "botella_mls_u_max", "botella_mls_v_rms", "botella_mls_v_max",
            "fd_u_rms", "fd_v_rms", "fd_ke_error", "fd_field_rms", "vortex_x", "vortex_y",
            "vortex_psi", "vortex_omega", "field_kinetic_energy", "eddy_br_x", "eddy_br_y",
            "eddy_br_psi", "eddy_bl_x", "eddy_bl_y", "eddy_bl_psi",
@@ -42,6 +44,8 @@ def summary_row(path, reference=None):
                 diagnostics.STEADY_WINDOW * a["t_end"]))
         if done and "u_vertical" in ds:    # from the profiles: files older than the ruler
             row.update(diagnostics.ruler_errors(ds, a["Re"]))
+            if "x" in ds:                  # and by MLS of the final particles
+                row.update(diagnostics.mls_ruler_errors(ds))
         if done:
             row["kinetic_energy_final"] = float(ds["kinetic_energy"].values[-1])
         if done and "vortex_psi" in a and float(a["Re"]) == BOTELLA_RE:
