@@ -118,13 +118,13 @@ campaigns:                  # studies beyond the paper; list values are swept (o
     grids:
       - {method: [wcsph, isph], Re: [100], t_end: [20]}
       - {method: [wcsph, isph], Re: [400], t_end: [40]}
-      - {method: [wcsph, isph]}                    # Re = 1000: the study's runs
+      - {method: [wcsph, isph], Re: [1000], t_end: [55]}
       - {method: isph, variant: isph_best, Re: [100], t_end: [20]}
       - {method: isph, variant: isph_best, Re: [400], t_end: [40]}
-      - {method: isph, variant: isph_best}
+      - {method: isph, variant: isph_best, Re: [1000], t_end: [55]}
       - {method: wcsph, variant: wcsph_shift, Re: [100], t_end: [20]}
       - {method: wcsph, variant: wcsph_shift, Re: [400], t_end: [40]}
-      - {method: wcsph, variant: wcsph_shift}
+      - {method: wcsph, variant: wcsph_shift, Re: [1000], t_end: [55]}
   flow:                     # `snakemake --cores 2 flow`: the fields of the cavity at N = 3600,
     base: {scene: cavity, n: 3600, jitter: 1.0e-6, seed: [1]}   # paper mode and the best
     grids:                  # option sets (the ensemble's first realisations, reused)

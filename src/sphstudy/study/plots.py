@@ -779,6 +779,8 @@ PSI_LEVELS = sorted([-0.1175, -0.115, -0.11, -0.1, -0.09, -0.07, -0.05, -0.03, -
                      -1e-4, -1e-5, -1e-7, 1e-8, 1e-7, 1e-6, 1e-5, 5e-5, 1e-4, 2.5e-4, 5e-4,
                      1e-3, 1.5e-3, 3e-3])
 OMEGA_LEVELS = [-5, -4, -3, -2, -1, -0.5, 0, 0.5, 1, 2, 3, 4, 5]
+# one pressure scale for every panel (the lid's corners, where p is singular, clipped)
+P_LEVELS = np.linspace(-0.1, 0.3, 21)
 
 
 def _fields(ds):
@@ -831,9 +833,9 @@ def cavity_fields(df, runs, reference=None):
             ar.text(0.5, 0.5, "the vorticity / stream-function\nreference has no pressure",
                     ha="center", va="center", transform=ar.transAxes, fontsize=8)
         else:
-            cf = ar.contourf(g, g, p, 21, cmap="viridis")
+            cf = ar.contourf(g, g, p, P_LEVELS, cmap="viridis", extend="both")
             fig.colorbar(cf, ax=ar, label="(p - p(0.5, 0.5)) / (rho0 U^2)")
-            ar.set_title("pressure", fontsize=8)
+            ar.set_title("pressure (one scale; the lid's corners clipped)", fontsize=8)
         for ax in axes[r]:
             ax.set_aspect("equal"), ax.set_xlim(0, 1), ax.set_ylim(0, 1)
             ax.set_xlabel(X, fontsize=7), ax.set_ylabel(Y, fontsize=7)
