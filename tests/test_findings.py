@@ -57,11 +57,11 @@ def test_a_changed_table_number_changes_the_findings(tmp_path):
     row = (summary.scene == "cavity") & (summary.method == "isph") & (summary.n_particles == 3600)
     assert row.sum() == 1
     before = render(TEMPLATE, results)
-    summary.loc[row, "ghia_u_rms"] = 0.0123456
+    summary.loc[row, "ghia_u_rms"] = 0.0987654
     summary.to_csv(results / "summary.csv", index=False)
     after = render(TEMPLATE, results)
     assert after != before
-    assert "0.012 /" in after and "0.012 /" not in before
+    assert "0.099 /" in after and "0.099 /" not in before
 
 
 def test_a_missing_row_or_column_stops_the_rendering_with_its_name(tmp_path):
@@ -92,6 +92,11 @@ def test_table_selection():
     assert c.cheapest(0.005, "u", "v") is None
     assert [r.name for r in t.without(n=1600, x=2.0).by("name").values()] == ["a", "c"]
     assert [r.x for r in t.where(n=1600).by("name").values()] == [2.0, 3.0]
+    s = c.spread("u")                       # d's missing u left out
+    assert (s.n, s.min, s.max) == (3, 0.01, 0.03)
+    assert s.mean == pytest.approx(0.02) and s.std == pytest.approx(0.01)
+    with pytest.raises(FindingsError, match="no value"):
+        c.where(name="d").spread("u")
     with pytest.raises(FindingsError, match="2 rows"):
         t.one(n=1600)
     with pytest.raises(FindingsError, match="not distinct"):

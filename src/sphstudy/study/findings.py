@@ -14,13 +14,16 @@ In the template each table is a :class:`Table` under its key in :data:`TABLES`:
 * ``variants.where(n_particles=3600).ranked("botella_u_rms", "botella_v_rms")``: the rows,
   smallest of the larger of the two first;
 * ``time_vs_error.cheapest(0.02, "botella_u_rms", "botella_v_rms")``: the row of least CPU
-  time whose larger of the two is at most 0.02 (None if none is).
+  time whose larger of the two is at most 0.02 (None if none is);
+* ``ensemble.where(method="isph", n_particles=3600).spread("botella_u_rms")``: the mean,
+  standard deviation, count, least and largest value over the rows.
 
 and the filters format a number: ``sig(n)`` (n significant digits, positional), ``sci(n)``
 (``1.5e-3``), ``pow10(n)`` (``1.69·10⁶``), ``pct(n)`` (a fraction as ``4.8 %``), ``fix(d)``
 (d decimals) and ``thousands`` (``72,600``).
 """
 import math
+from collections import namedtuple
 from pathlib import Path
 
 import jinja2
@@ -34,7 +37,12 @@ TABLES = {"summary": "summary.csv", "series": "series.csv", "lattice": "lattice.
           "sound": "sound.csv", "walls": "walls.csv", "solvers": "solvers.csv",
           "time_vs_error": "benchmarks/time_vs_error.csv", "peer": "benchmarks/peer.csv",
           "poisson_solvers": "benchmarks/poisson_solvers.csv",
-          "throughput": "benchmarks/throughput.csv", "study_time": "benchmarks/study_time.csv"}
+          "throughput": "benchmarks/throughput.csv", "study_time": "benchmarks/study_time.csv",
+          "ensemble": "ensemble.csv", "steady": "steady.csv", "flow": "flow.csv",
+          "fd_ruler": "benchmarks/fd_ruler.csv", "measure_floor": "benchmarks/measure_floor.csv"}
+
+
+Spread = namedtuple("Spread", "mean std n min max")
 
 
 class FindingsError(LookupError):
@@ -121,6 +129,17 @@ class Table:
         if not len(reach):
             return None
         return Row(self.name, reach.loc[reach[cost].astype(float).idxmin()])
+
+    def spread(self, column):
+        """The mean, sample standard deviation (ddof 1), count, least and largest of a
+        column over the rows, missing values left out (an ensemble's error bar)."""
+        if column not in self.frame.columns:
+            raise FindingsError(f"{self.name}: no column {column!r}")
+        v = self.frame[column].astype(float).dropna().to_numpy()
+        if not len(v):
+            raise FindingsError(f"{self.name}: no value of {column!r}")
+        return Spread(float(v.mean()), float(v.std(ddof=1)) if len(v) > 1 else math.nan,
+                      len(v), float(v.min()), float(v.max()))
 
     def column(self, column):
         """A column's values, as a list (for ``min``, ``max``, ``sum``)."""
