@@ -26,8 +26,7 @@ from sphstudy.flows.reference import botella, global_errors, global_values
 from sphstudy.runner.io import atomic
 
 ROOT = Path(__file__).resolve().parents[1]
-MEASURES = ("field_kinetic_energy", "psi_min", "vortex_x", "vortex_y", "vortex_omega",
-            "eddy_br_x", "eddy_br_y", "eddy_br_psi", "eddy_bl_x", "eddy_bl_y", "eddy_bl_psi")
+MEASURES = field.MEASURES
 
 
 def at_points(ds):
