@@ -1,6 +1,6 @@
 """Bitwise regression: every result of the cases of ``bitwise_cases`` is the same, to the
-last bit, as the code of commit 9854531 gave. Guards refactors that promise "every result
-stays bitwise the same": no tolerance anywhere.
+last bit, as the code of the recorded commit (``bitwise_cases.COMMIT``) gave. Guards
+refactors that promise "every result stays bitwise the same": no tolerance anywhere.
 
 Each case of ``CASES`` (a short WCSPH / ISPH run of one option: integrators, density
 forms, delta-SPH, shifting, density correction, the isph_best set, the grid divergence,
@@ -13,14 +13,20 @@ attribute that the new code no longer gives fails; new ones may be added. The ca
 SIGKILL after their first checkpoint, resumed with ``--resume``, and must give the
 recorded values of the uninterrupted run.
 
-The values (tests/data/bitwise_e9a4ea0.npz) were recorded from commit e9a4ea0 on numba
+The values (tests/data/bitwise_47a5886.npz) were recorded from commit 47a5886 on numba
 0.68.1 (llvmlite 0.50.0, NumPy 2.4.6, SciPy 1.17.1, Python 3.11.7, glibc 2.36, x86-64, LLVM
 host CPU znver3), from the folder tests/, with
 
-    PYTHONPATH=<a checkout of e9a4ea0>/src python -c \
-        "from bitwise_cases import record; record('data/bitwise_e9a4ea0.npz')"
+    PYTHONPATH=<a checkout of 47a5886>/src python -c \
+        "from bitwise_cases import record; record('data/bitwise_47a5886.npz')"
 
-Against the index-list pair loop before it (commit 9854531) the short cases moved at
+Against the values of e9a4ea0 before them every variable and attribute of every case was
+the same to the last bit but three a cavity run derives from its final state, vortex_x,
+vortex_y and vortex_psi, whose measure was redefined (the stream function of
+lap psi = -omega on the 129^2 measuring grid, flows/field.py, instead of int_0^y u dy' on a
+101^2 grid); the whole-field measures and the final fields on that grid are new.
+
+Against the index-list pair loop before e9a4ea0 (commit 9854531) the short cases moved at
 round-off (relative change of u and x at most 1.2e-10, final kinetic energy at most 2e-11)
 and the two long cavity runs of the resume cases (N = 400 to t = 30 and 20) parted as
 round-off realisations do (final kinetic energy 1.2 % and 0.15 % apart; in the WCSPH one
