@@ -17,8 +17,6 @@ import math
 import time
 
 import numpy as np
-import scipy
-import scipy.fft
 
 from . import field
 from .diagnostics import N_LINE, STEADY_WINDOW, ruler_errors, steady_indicator
@@ -73,9 +71,7 @@ class CavityFD:
         if not 0 < re < math.inf:
             raise ValueError(f"Re must be a finite number > 0, got {re}")
         self.m, self.re, self.nu, self.d = m, float(re), 1.0 / re, 1.0 / m
-        k = np.arange(1, m)
-        lam = (2.0 * np.cos(np.pi * k / m) - 2.0) / self.d ** 2   # the 3-point stencil's
-        self.eig = lam[:, None] + lam[None, :]                   # eigenvalues, 2D
+        self.eig = field.laplacian_eigenvalues(m, self.d)   # kept: a solve per RK stage
         self.dt = time_step(self.d, self.nu)
         self.omega = np.zeros((m + 1, m + 1))       # [j, i]: y = j d, x = i d
         self.psi = np.zeros_like(self.omega)
@@ -84,9 +80,7 @@ class CavityFD:
     def stream_function(self, omega):
         """psi of lap psi = -omega, psi = 0 on the walls, with the wall vorticity of Thom's
         formula set in place on omega's boundary."""
-        psi = np.zeros_like(omega)
-        rhs = scipy.fft.dstn(-omega[1:-1, 1:-1], type=1)
-        psi[1:-1, 1:-1] = scipy.fft.idstn(rhs / self.eig, type=1)
+        psi = field.stream_function(omega, self.d, self.eig)
         d2 = self.d ** 2
         omega[0, :] = -2.0 * psi[1, :] / d2
         omega[-1, :] = -2.0 * (psi[-2, :] + self.d) / d2      # the lid: d psi/dy = U = 1
@@ -124,18 +118,11 @@ class CavityFD:
         """(u, v) on the nodes, the walls at their own velocity (the lid corners at 1/2)."""
         u = np.gradient(self.psi, self.d, axis=0)
         v = -np.gradient(self.psi, self.d, axis=1)
-        u[0, :] = u[:, 0] = u[:, -1] = 0.0
-        u[-1, :] = 1.0
-        u[-1, 0] = u[-1, -1] = 0.5
-        v[0, :] = v[-1, :] = v[:, 0] = v[:, -1] = 0.0
-        return u, v
+        return field.impose_walls(u, v)
 
     def kinetic_energy(self):
         """E = 1/2 int |u|^2 dA by the trapezoidal rule (rho0 = 1)."""
-        u, v = self.velocity()
-        w = np.ones(self.m + 1)
-        w[0] = w[-1] = 0.5
-        return float(0.5 * np.sum(np.outer(w, w) * (u ** 2 + v ** 2)) * self.d ** 2)
+        return field.kinetic_energy(*self.velocity(), self.d)
 
     def measures(self):
         """The whole-field measures (``field.measures``) of the state, on this grid with its

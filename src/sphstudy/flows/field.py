@@ -52,15 +52,23 @@ def vorticity(u, v, d):
     return np.gradient(v, d, axis=1) - np.gradient(u, d, axis=0)
 
 
-def stream_function(omega, d):
-    """psi of lap psi = -omega at the interior nodes, psi = 0 on the walls: the 5-point
-    Laplacian, inverted exactly by the type-I discrete sine transform (second order in d)."""
-    m = omega.shape[0] - 1
+def laplacian_eigenvalues(m, d):
+    """The eigenvalues of the 5-point Laplacian on the interior nodes of an m-cell grid of
+    spacing d with zero values on the walls (its eigenvectors: the type-I sine modes), [j, i]."""
     k = np.arange(1, m)
     lam = (2.0 * np.cos(np.pi * k / m) - 2.0) / d ** 2
+    return lam[:, None] + lam[None, :]
+
+
+def stream_function(omega, d, eig=None):
+    """psi of lap psi = -omega at the interior nodes, psi = 0 on the walls: the 5-point
+    Laplacian, inverted exactly by the type-I discrete sine transform (second order in d).
+    ``eig``: its ``laplacian_eigenvalues``, where a caller solving often keeps them."""
+    if eig is None:
+        eig = laplacian_eigenvalues(omega.shape[0] - 1, d)
     psi = np.zeros_like(omega, dtype=float)
     rhs = scipy.fft.dstn(-omega[1:-1, 1:-1], type=1)
-    psi[1:-1, 1:-1] = scipy.fft.idstn(rhs / (lam[:, None] + lam[None, :]), type=1)
+    psi[1:-1, 1:-1] = scipy.fft.idstn(rhs / eig, type=1)
     return psi
 
 
@@ -68,7 +76,7 @@ def kinetic_energy(u, v, d):
     """E = 1/2 int |u|^2 dA by the trapezoidal rule (rho0 = 1)."""
     w = np.ones(u.shape[0])
     w[0] = w[-1] = 0.5
-    return float(0.5 * np.sum(np.outer(w, w) * (u ** 2 + v ** 2)) * d * d)
+    return float(0.5 * np.sum(np.outer(w, w) * (u ** 2 + v ** 2)) * d ** 2)
 
 
 def _vertex(fm, f0, fp):

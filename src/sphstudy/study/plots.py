@@ -785,7 +785,7 @@ P_LEVELS = np.linspace(-0.1, 0.3, 21)
 
 def _fields(ds):
     """(x, psi, omega, p or None, measures) of a run file's or the reference's final
-    field on the measuring grid."""
+    field on the measuring grid; the measures are those the file records (the tables')."""
     from ..flows import field
     g = ds["x_field"].values
     d = g[1] - g[0]
@@ -796,7 +796,7 @@ def _fields(ds):
         omega = field.vorticity(u, v, d)
         psi, p = field.stream_function(omega, d), ds["p_field"].values
         p = p - field.bilinear(p, d, 0.5, 0.5)      # relative to the centre, as Botella's
-    return g, psi, omega, p, field.measures(u, v, d, psi=psi, omega=omega)
+    return g, psi, omega, p, {k: float(ds.attrs[k]) for k in field.MEASURES}
 
 
 def cavity_fields(df, runs, reference=None):
