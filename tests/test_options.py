@@ -4,7 +4,7 @@ import pytest
 
 import sphstudy
 from sphstudy.core.ghosts import Domain
-from sphstudy.core.pairs import concentration_gradient
+from sphstudy.core.pairs import F_COMPUTE, concentration_gradient
 from sphstudy.flows.scenes import CAVITY
 from sphstudy.core.lists import rebuild
 
@@ -69,7 +69,7 @@ def test_concentration_gradient_vanishes_on_lattice_and_points_to_crowding():
     h = 2 * dx
     nb = cavity_lists(pos, np.ones(len(pos)), h)
     g = np.zeros((len(pos), 2))
-    concentration_gradient(_unit_volume(nb, len(pos) * dx * dx), len(pos), h, g)
+    concentration_gradient(_unit_volume(nb, len(pos) * dx * dx), len(pos), h, g, f_mode=F_COMPUTE)
     assert np.max(np.abs(g)) * h < 1e-12                 # perfect lattice with images
     # (measured 1.3e-15; the old bound 1e-2 would pass a gradient missing most images)
 
@@ -81,7 +81,7 @@ def test_concentration_gradient_vanishes_on_lattice_and_points_to_crowding():
     pos[210, 0] += 0.2 * dx
     nb = cavity_lists(pos, np.ones(len(pos)), h)
     g = np.zeros((len(pos), 2))
-    concentration_gradient(_unit_volume(nb, len(pos) * dx * dx), len(pos), h, g)
+    concentration_gradient(_unit_volume(nb, len(pos) * dx * dx), len(pos), h, g, f_mode=F_COMPUTE)
     assert 0.04 < g[210, 0] * h < 0.065
     assert abs(g[210, 1]) * h < 1e-12
     assert np.argmax(np.linalg.norm(g, axis=1)) == 210  # the displaced particle is the largest

@@ -147,8 +147,9 @@ def test_random_config_values_give_one_line_or_pass(path, value):
 @given(st.integers(20, 200), st.integers(0, 2**31 - 1), st.booleans(), st.floats(0.12, 0.3))
 def test_runs_hold_every_pair_within_rc_once(n, seed, walls, rc):
     """The pair loop's runs (``cells.cell_runs``, fluid and ghosts together) hold every pair
-    closer than rc exactly once, each run a multiple of LANES long, and every other slot
-    they take in is farther than rc or empty: the loop adds each pair's terms once."""
+    closer than rc with a fluid member exactly once, each run a multiple of LANES long, and
+    every other slot they take in is farther than rc, empty, or a ghost with a ghost (whose
+    sums are dropped), at most once: the loop adds each fluid pair's terms once."""
     rng = np.random.default_rng(seed)
     pos = rng.random((n, 2))
     domain = Domain(np.zeros(2), np.ones(2), np.array([not walls, not walls]),
@@ -168,7 +169,8 @@ def test_runs_hold_every_pair_within_rc_once(n, seed, walls, rc):
                     seen[key] = seen.get(key, 0) + 1
     d2 = np.sum((everyone[:, None] - everyone[None]) ** 2, axis=2)
     a, b = np.nonzero(np.triu(d2 < rc * rc, 1))
-    assert set(seen) == set(zip(a.tolist(), b.tolist()))
+    fluid_pairs = {(i, j) for i, j in zip(a.tolist(), b.tolist()) if i < n}
+    assert {key for key in seen if key[0] < n} == fluid_pairs
     assert set(seen.values()) == {1}
     assert np.array_equal(np.sort(runs.order[runs.order >= 0]), np.arange(len(everyone)))
     assert np.array_equal(runs.order[runs.slot], np.arange(len(everyone)))

@@ -57,12 +57,18 @@ def bin_particles(pos, n, lo_x, lo_y, inv, ncx, ncy):
     """Counting sort of pos[:n] by cell: returns (order, cell_start) with the particles of
     cell c at order[cell_start[c]:cell_start[c+1]], cells numbered c = cx + ncx*cy. The sort
     is stable: within a cell the particles keep their index order."""
+    return bin_cells(pos, n, lo_x, lo_y, inv, inv, ncx, ncy)
+
+
+@numba.njit(cache=True)
+def bin_cells(pos, n, lo_x, lo_y, inv_x, inv_y, ncx, ncy):
+    """``bin_particles`` for cells of width 1/inv_x and height 1/inv_y."""
     ncell = ncx * ncy
     cell = np.empty(n, np.int64)
     count = np.zeros(ncell + 1, np.int64)
     for i in range(n):
-        cx, cy = _cell_of(pos[i, 0], pos[i, 1], lo_x, lo_y, inv, ncx, ncy)
-        c = cx + ncx * cy
+        c = _axis_cell(pos[i, 0], lo_x, inv_x, ncx) + ncx * _axis_cell(pos[i, 1], lo_y, inv_y,
+                                                                         ncy)
         cell[i] = c
         count[c + 1] += 1
     for c in range(ncell):
@@ -240,6 +246,7 @@ def row_members(pos, npart, lo_x, lo_y, hi_x, hi_y, rc):
     return Rows(rows, members)
 
 
+XSUB = 4     # the pair loop's cells are this many times narrower than high
 LANES = 4    # the pair loop's runs are padded to a multiple of this: the SIMD width in doubles
 CHUNKS = 4   # fixed slot ranges of the pair loop, each summing into its own buffer
 
@@ -252,21 +259,28 @@ candidate keeps that of t at runs[s, d, 2] + t - runs[s, d, 0] (``candidates`` i
 
 
 @numba.njit(cache=True)
-def cell_runs(pos, npart, lo_x, lo_y, hi_x, hi_y, rc):
-    """``Runs`` of pos[:npart] for a pair loop over contiguous runs of partners.
+def cell_runs(pos, npart, nkept, lo_x, lo_y, hi_x, hi_y, rc):
+    """``Runs`` of pos[:npart] for a pair loop over contiguous runs of partners, whose sums
+    are kept for the particles below nkept only (the fluid; a ghost's are dropped).
 
-    The particles are sorted by cell (side rc/SUB, row-major) into slots, each row of cells
-    followed by LANES - 1 empty slots. The partners of slot s within rc lie in SUB + 1
-    runs of consecutive slots: its own row of cells from s + 1 to the cell of x + rc, and
-    in each of the SUB rows above, the cells within sqrt(rc^2 - dy_min^2) of x (dy_min
-    the height of that row above the particle). Every pair within rc is in exactly one run
-    (of its lower slot); the others of a run are farther than rc. Each run is lengthened
-    to a multiple of LANES: the slots it takes on lie past the run's last cell, or are the
-    row's empty slots, so they are farther than rc as well (or empty) and add exact zeros,
-    and the vectorised loop has no scalar remainder."""
-    inv, ncx, ncy = _cells(lo_x, lo_y, hi_x, hi_y, rc)
-    a = 1.0 / inv
-    part, cstart = bin_particles(pos, npart, lo_x, lo_y, inv, ncx, ncy)
+    The particles are sorted by cell into slots, row-major, each row of cells followed by
+    LANES - 1 empty slots. The cells are rc/SUB high and XSUB times narrower (a few
+    particles each), so that a run ends within a particle spacing or so of the reach it
+    needs. The partners of slot s within rc lie in SUB + 1 runs of consecutive slots: its
+    own row of cells from s + 1 to the cell of x + rc, and in each of the SUB rows above,
+    the cells within sqrt(rc^2 - dy_min^2) of x (dy_min the height of that row above the
+    particle). A ghost's runs are then trimmed to the span of their kept particles: the
+    pairs of two ghosts add only to sums that are dropped. Every pair within rc with a kept
+    member is in exactly one run (of its lower slot); the others of a run are farther than
+    rc or two ghosts. Each run is lengthened to a multiple of LANES: the slots it takes on
+    lie past the run's last cell, or are the row's empty slots, so they are farther than
+    rc (or empty, or two ghosts) and add exact zeros to kept sums, and the vectorised loop
+    has no scalar remainder."""
+    inv_y, _, ncy = _cells(lo_x, lo_y, hi_x, hi_y, rc)
+    inv_x = XSUB * inv_y
+    ncx = max(1, int((hi_x - lo_x) * inv_x) + 1)
+    a = 1.0 / inv_y
+    part, cstart = bin_cells(pos, npart, lo_x, lo_y, inv_x, inv_y, ncx, ncy)
     pad = LANES - 1
     nslot = npart + ncy * pad
     order = np.full(nslot, -1, np.int64)
@@ -283,7 +297,7 @@ def cell_runs(pos, npart, lo_x, lo_y, hi_x, hi_y, rc):
         s = slot[i]
         x = pos[i, 0]
         y = pos[i, 1]
-        cy = _axis_cell(y, lo_y, inv, ncy)
+        cy = _axis_cell(y, lo_y, inv_y, ncy)
         for d in range(SUB + 1):
             r = cy + d
             if r >= ncy:
@@ -292,10 +306,15 @@ def cell_runs(pos, npart, lo_x, lo_y, hi_x, hi_y, rc):
             if dy >= rc:
                 break
             ext = math.sqrt(rc2 - dy * dy)
-            c0 = _axis_cell(x - ext, lo_x, inv, ncx) + ncx * r
-            c1 = _axis_cell(x + ext, lo_x, inv, ncx) + ncx * r
+            c0 = _axis_cell(x - ext, lo_x, inv_x, ncx) + ncx * r
+            c1 = _axis_cell(x + ext, lo_x, inv_x, ncx) + ncx * r
             first = s + 1 if d == 0 else cstart[c0] + r * pad
             last = max(cstart[c1 + 1] + r * pad, first)
+            if i >= nkept:
+                while first < last and not 0 <= order[first] < nkept:
+                    first += 1
+                while last > first and not 0 <= order[last - 1] < nkept:
+                    last -= 1
             runs[s, d, 0] = first
             runs[s, d, 1] = first + (last - first + pad) // LANES * LANES
     total = 0

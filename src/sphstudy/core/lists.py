@@ -138,5 +138,5 @@ def rebuild(pos, vel, rho, p, m, n, domain, rc, full):
         start, idx, mid = neighbour_list(pos_all, n, pos_all, ntot, *box, rc, FULL)
     else:
         start, idx, mid = np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0, np.int64)
-    runs = cell_runs(pos_all, ntot, *box, rc)
+    runs = cell_runs(pos_all, ntot, n, *box, rc)
     return Lists(ghosts, everyone, runs, _slots(runs, m_all), Pairs(start, idx, mid))

@@ -388,9 +388,10 @@ def divergence_sums(qpos, qvel, nq, start, idx, pos, vel, weight, h):
 
 
 @numba.njit(cache=True, inline="always")
-def _gradient_row(at, runs, vals, sums, consts):
+def _gradient_row(at, runs, vals, fk, sums, consts, f_mode):
     """The pairs of slot s in ``concentration_gradient``, at = (s, c), consts = (1/h,
-    grad_coef(h)): s gains V_t F_st r_st and t loses V_s F_st r_st, in chunk c's sums."""
+    grad_coef(h)): s gains V_t F_st r_st and t loses V_s F_st r_st, in chunk c's sums; F
+    computed, or read from fk (``pair_rates``' f_mode)."""
     s, c = at
     inv_h, coef = consts
     xi = vals[SX, s]
@@ -399,10 +400,15 @@ def _gradient_row(at, runs, vals, sums, consts):
     gx = 0.0
     gy = 0.0
     for d in range(SUB + 1):
-        for t in range(numba.uint64(runs[s, d, 0]), numba.uint64(runs[s, d, 1])):
+        first = numba.uint64(runs[s, d, 0])
+        base = numba.uint64(runs[s, d, 2]) - first
+        for t in range(first, numba.uint64(runs[s, d, 1])):
             dx = xi - vals[SX, t]
             dy = yi - vals[SY, t]
-            f = grad_factor_of(math.sqrt(dx * dx + dy * dy), inv_h, coef)
+            if f_mode == F_LOAD:
+                f = fk[base + t]
+            else:
+                f = grad_factor_of(math.sqrt(dx * dx + dy * dy), inv_h, coef)
             gx += vals[SV, t] * f * dx
             gy += vals[SV, t] * f * dy
             sums[c, 1, t] -= vi * f * dx
@@ -412,14 +418,17 @@ def _gradient_row(at, runs, vals, sums, consts):
 
 
 @numba.njit(cache=True, parallel=True, fastmath={"reassoc"})
-def concentration_gradient(lists, n, h, out):
+def concentration_gradient(lists, n, h, out, f_mode):
     """grad C_a = sum_b (m_b/rho_b) grad_a W_ab over fluid and ghosts (zero on a perfect,
     complete lattice); particle shifting moves particles down this gradient. Each pair once,
     in the runs of ``pair_rates`` (its slots' positions and volumes copied from ``lists.all``
-    first), antisymmetric: b gains -V_a F_ab r_ab."""
+    first), antisymmetric: b gains -V_a F_ab r_ab. ``f_mode``: F_COMPUTE evaluates F_ab;
+    F_LOAD reads those a ``pair_rates`` pass at the same positions kept (F_STORE). A
+    compile-time constant, named by keyword."""
+    numba.literally(f_mode)
     pos, m, rho = lists.all.pos, lists.all.m, lists.all.rho
     order, slot, runs = lists.runs.order, lists.runs.slot, lists.runs.runs
-    vals, sums = lists.slots.vals, lists.slots.sums
+    vals, sums, fk = lists.slots.vals, lists.slots.sums, lists.slots.f
     nslot = order.shape[0]
     for s in numba.prange(nslot):
         a = order[s]
@@ -434,7 +443,7 @@ def concentration_gradient(lists, n, h, out):
                 sums[c, k, t] = 0.0
         for s in range(c * nslot // nchunk, (c + 1) * nslot // nchunk):
             if order[s] >= 0:
-                _gradient_row((s, c), runs, vals, sums, (1.0 / h, grad_coef(h)))
+                _gradient_row((s, c), runs, vals, fk, sums, (1.0 / h, grad_coef(h)), f_mode)
     for i in numba.prange(n):
         s = slot[i]
         out[i, 0] = chunk_total(sums, 1, s)

@@ -33,7 +33,6 @@ the target would leave as a density error that never falls below the tolerance. 
 surface: the pressure is not clamped at zero. The time step is the CFL one (cfl h / U; the
 scheme is not in the paper).
 """
-import math
 from collections import namedtuple
 from dataclasses import dataclass
 
@@ -41,7 +40,6 @@ import numba
 import numpy as np
 
 from ..core.cells import CHUNKS, SUB
-from ..core.kernel import grad_coef, grad_factor_of
 from ..core.lists import maybe_rebuild, refresh
 from ..core.pairs import (F_LOAD, F_STORE, QM, QX, QY, add_forces, chunk_total, mass_slots,
                           pair_rates, summation_density)
@@ -63,20 +61,22 @@ density, the diagonal a_aa, the pressure acceleration, its density rate, and rec
 
 
 @numba.njit(cache=True, inline="always")
-def _diagonal_row(s, c, runs, vals, sums, inv_h, coef):
+def _diagonal_row(s, c, runs, vals, fk, sums):
     """The pairs of slot s for ``diagonal``: m_t grad_s W_st and m_t |grad W_st|^2 to s,
-    m_s grad_t W_ts = -m_s grad_s W_st and m_s |grad W_st|^2 to t."""
+    m_s grad_t W_ts = -m_s grad_s W_st and m_s |grad W_st|^2 to t; F_st read from fk
+    (``pairs.pair_rates``' F_STORE)."""
     xi, yi, mi = vals[QX, s], vals[QY, s], vals[QM, s]
     gx = 0.0
     gy = 0.0
     g2 = 0.0
     for d in range(SUB + 1):
         first = numba.uint64(runs[s, d, 0])
+        base = numba.uint64(runs[s, d, 2]) - first
         for t in range(first, numba.uint64(runs[s, d, 1])):
             dx = xi - vals[QX, t]
             dy = yi - vals[QY, t]
             r2 = dx * dx + dy * dy
-            f = grad_factor_of(math.sqrt(r2), inv_h, coef)
+            f = fk[base + t]
             mt = vals[QM, t]
             gx += mt * f * dx
             gy += mt * f * dy
@@ -91,20 +91,21 @@ def _diagonal_row(s, c, runs, vals, sums, inv_h, coef):
 
 # reassoc only, as ``pairs.pair_rates``: SIMD sums of a run, in a fixed order for a build
 @numba.njit(cache=True, parallel=True, fastmath={"reassoc"})
-def diagonal(lists, n, h, dt, out):
+def diagonal(lists, n, dt, out):
     """a_aa of step 3 (Ihmsen et al. eq. 12) for every fluid particle, on the symmetric
-    pair loop (each pair within rc once, a ghost's own sums dropped)."""
+    pair loop (each pair within rc once, a ghost's own sums dropped), from the kernel
+    gradients a ``pairs.pair_rates`` pass kept at these positions (F_STORE)."""
     rho, m = lists.all.rho, lists.all.m
     order, slot, runs = lists.runs.order, lists.runs.slot, lists.runs.runs
     nslot = order.shape[0]
     vals = mass_slots(lists)
+    fk = lists.slots.f
     sums = np.empty((CHUNKS, 3, nslot))
-    inv_h, coef = 1.0 / h, grad_coef(h)
     for c in numba.prange(CHUNKS):
         sums[c, :, :] = 0.0
         for s in range(c * nslot // CHUNKS, (c + 1) * nslot // CHUNKS):
             if order[s] >= 0:
-                _diagonal_row(s, c, runs, vals, sums, inv_h, coef)
+                _diagonal_row(s, c, runs, vals, fk, sums)
     for a in numba.prange(n):
         s = slot[a]
         gx, gy, g2 = chunk_total(sums, 0, s), chunk_total(sums, 1, s), chunk_total(sums, 2, s)
@@ -182,7 +183,7 @@ def _advance(n_steps, dt, fluid, lists, domain, phys, opts, work, tally):
         _density_rate(lists, n, domain, phys, fluid, u_adv, rho_adv, acc)
         for a in range(n):
             rho_adv[a] = rho[a] + dt * rho_adv[a]
-        diagonal(lists, n, h, dt, work.diag)
+        diagonal(lists, n, dt, work.diag)
         t0 = lap(on, tacc, INTERACTIONS, t0)
         it, err = solve_pressure(lists, n, domain, phys, fluid, dt, opts, work)
         rec[0], rec[1] = it, err

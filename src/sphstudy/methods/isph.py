@@ -207,9 +207,10 @@ def _advance(n_steps, dt, fluid, lists, cells, domain, phys, grid, opts, work, t
         lists, cells = _maybe_rebuild(False, fluid, lists, cells, domain, h, opts.skin)
         t0 = lap(on, tacc, NEIGHBOURS, t0)
         refresh(pos, vel, rho, p, n, lists, domain)
-        # the kernel gradients are kept for the pressure pass (3.12) only where it follows
-        # (f_mode is a compile-time constant: one call per mode)
-        if opts.sph_gradient:
+        # the kernel gradients are kept for the passes that follow at x^n, the shifting
+        # gradient and the pressure pass (3.12), where there are such (f_mode is a
+        # compile-time constant: one call per mode)
+        if opts.sph_gradient or opts.shift_coef > 0.0:
             pair_rates(lists, n, phys, drho, acc_v, f_mode=F_STORE, continuity=False,
                        viscous=True, pressure=False, diffusion=None,
                        uniform_mass=phys.uniform_mass)
@@ -218,7 +219,7 @@ def _advance(n_steps, dt, fluid, lists, cells, domain, phys, grid, opts, work, t
                        viscous=True, pressure=False, diffusion=None,
                        uniform_mass=phys.uniform_mass)
         if opts.shift_coef > 0.0:
-            concentration_gradient(lists, n, h, shift)
+            concentration_gradient(lists, n, h, shift, f_mode=F_LOAD)
         add_forces(acc_v, pos, n, domain, phys, opts.walls)
         for a in range(n):
             ustar[a, 0] = vel[a, 0] + dt * acc_v[a, 0]

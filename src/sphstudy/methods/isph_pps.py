@@ -101,7 +101,7 @@ def _predict(fluid, lists, domain, phys, walls, dt, acc_v, ustar, shift, shift_o
     pair_rates(lists, n, phys, np.empty(0), acc_v, f_mode=F_COMPUTE, continuity=False,
                viscous=True, pressure=False, diffusion=None, uniform_mass=phys.uniform_mass)
     if shift_on:
-        concentration_gradient(lists, n, phys.h, shift)
+        concentration_gradient(lists, n, phys.h, shift, f_mode=F_COMPUTE)
     add_forces(acc_v, pos, n, domain, phys, walls)
     for a in range(n):
         for d in range(2):

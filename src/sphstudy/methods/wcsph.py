@@ -145,7 +145,7 @@ def _advance(n_steps, dt, fluid, rates, lists, domain, phys, opts, work, tally):
                                  opts.skin, opts.full)
         t0 = lap(on, tacc, NEIGHBOURS, t0)
         if opts.shift_coef > 0.0:    # the list values are those of x^n (the last step's refresh)
-            concentration_gradient(lists, n, h, work.shift)
+            concentration_gradient(lists, n, h, work.shift, f_mode=F_COMPUTE)
         for i in range(n):
             for d in range(2):
                 uh[i, d] = vel[i, d] + half * (acc_p[i, d] + acc_v[i, d])
@@ -232,7 +232,7 @@ def _advance_ab3(n_steps, dt, fluid, history, lists, domain, phys, opts, work, t
         _equation_of_state(rho, p, n, phys.rho0, opts)
         refresh(pos, vel, rho, p, n, lists, domain)
         if opts.shift_coef > 0.0:
-            concentration_gradient(lists, n, h, work.shift)
+            concentration_gradient(lists, n, h, work.shift, f_mode=F_COMPUTE)
         pair_rates(lists, n, phys, drho, acc, f_mode=F_COMPUTE, continuity=True,
                    viscous=True, pressure=True, diffusion=opts.diffusion,
                    uniform_mass=phys.uniform_mass)
