@@ -11,8 +11,8 @@ for the kill to land mid-run. Their recorded values come from uninterrupted runs
 The values are recorded with the code of the commit they guard (COMMIT), never with the code
 under test. From this folder::
 
-    PYTHONPATH=<a checkout of 47a5886>/src python -c \
-        "from bitwise_cases import record; record('data/bitwise_47a5886.npz')"
+    PYTHONPATH=<a checkout of 1cba534>/src python -c \
+        "from bitwise_cases import record; record('data/bitwise_1cba534.npz')"
 
 Keys of the file: ``<case>/<variable>`` for every data variable and coordinate of the
 returned Dataset, and ``<case>/attrs``: one structured array, a field of its own dtype per
@@ -24,7 +24,7 @@ import time
 
 import numpy as np
 
-COMMIT = "47a5886"
+COMMIT = "1cba534"
 DATA = os.path.join(os.path.dirname(os.path.abspath(__file__)), "data",
                     f"bitwise_{COMMIT}.npz")
 

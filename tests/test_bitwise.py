@@ -13,24 +13,27 @@ attribute that the new code no longer gives fails; new ones may be added. The ca
 SIGKILL after their first checkpoint, resumed with ``--resume``, and must give the
 recorded values of the uninterrupted run.
 
-The values (tests/data/bitwise_47a5886.npz) were recorded from commit 47a5886 on numba
+The values (tests/data/bitwise_1cba534.npz) were recorded from commit 1cba534 on numba
 0.68.1 (llvmlite 0.50.0, NumPy 2.4.6, SciPy 1.17.1, Python 3.11.7, glibc 2.36, x86-64, LLVM
 host CPU znver3), from the folder tests/, with
 
-    PYTHONPATH=<a checkout of 47a5886>/src python -c \
-        "from bitwise_cases import record; record('data/bitwise_47a5886.npz')"
+    PYTHONPATH=<a checkout of 1cba534>/src python -c \
+        "from bitwise_cases import record; record('data/bitwise_1cba534.npz')"
 
-Against the values of e9a4ea0 before them every variable and attribute of every case was
-the same to the last bit but three a cavity run derives from its final state, vortex_x,
-vortex_y and vortex_psi, whose measure was redefined (the stream function of
-lap psi = -omega on the 129^2 measuring grid, flows/field.py, instead of int_0^y u dy' on a
-101^2 grid); the whole-field measures and the final fields on that grid are new.
+Against the values of 47a5886 before them (the pair loop's runs cut from cells four times
+narrower and its ghost-ghost pairs dropped, so each sum is taken in another order; ISPH's
+shifting gradient and IISPH's diagonal from the kept kernel gradients) the short cases
+moved at round-off: the relative change of u at most 2.6e-10 and of x at most 6.8e-11
+(isph_cavity_best and isph_cavity_shift, the shifted ones), 7e-12 and below in the others,
+the final kinetic energy at most 4e-11. The two long cavity runs of the resume cases
+(N = 400 to t = 30 and 20) parted as round-off realisations do: final kinetic energy 5.1 %
+(WCSPH) and 3.4 % (ISPH) apart.
 
-Against the index-list pair loop before e9a4ea0 (commit 9854531) the short cases moved at
-round-off (relative change of u and x at most 1.2e-10, final kinetic energy at most 2e-11)
-and the two long cavity runs of the resume cases (N = 400 to t = 30 and 20) parted as
-round-off realisations do (final kinetic energy 1.2 % and 0.15 % apart; in the WCSPH one
-the difference grows from 1e-12 at t ~ 3 to 1e-2 at t ~ 10).
+Before that, 47a5886 against e9a4ea0: every variable and attribute the same to the last bit
+but vortex_x, vortex_y and vortex_psi, whose measure was redefined (the stream function of
+lap psi = -omega on the 129^2 measuring grid, flows/field.py). e9a4ea0 against the
+index-list pair loop (commit 9854531): the short cases at round-off (u and x at most
+1.2e-10, final kinetic energy at most 2e-11), the two resume cases 1.2 % and 0.15 % apart.
 
 They are machine-specific to the extent that the libm is, and the CPU target: the pair
 loop is compiled with reassociation only (no fused multiply-add, no finite-math), so LLVM
