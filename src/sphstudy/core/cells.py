@@ -290,6 +290,9 @@ def cell_runs(pos, npart, nkept, lo_x, lo_y, hi_x, hi_y, rc):
         for k in range(cstart[c], cstart[c + 1]):
             order[k + shift] = part[k]
             slot[part[k]] = k + shift
+    kept_before = np.zeros(nslot + 1, np.int64)     # kept particles in slots [0, t)
+    for t in range(nslot):
+        kept_before[t + 1] = kept_before[t] + (0 <= order[t] < nkept)
     runs = np.zeros((nslot, SUB + 1, 3), np.int64)
     rc2 = rc * rc
     for k in range(npart):
@@ -310,7 +313,9 @@ def cell_runs(pos, npart, nkept, lo_x, lo_y, hi_x, hi_y, rc):
             c1 = _axis_cell(x + ext, lo_x, inv_x, ncx) + ncx * r
             first = s + 1 if d == 0 else cstart[c0] + r * pad
             last = max(cstart[c1 + 1] + r * pad, first)
-            if i >= nkept:
+            if i >= nkept and kept_before[last] == kept_before[first]:
+                first = last
+            elif i >= nkept:
                 while first < last and not 0 <= order[first] < nkept:
                     first += 1
                 while last > first and not 0 <= order[last - 1] < nkept:
