@@ -3,7 +3,7 @@ formulas and independent of the solver's loops: the fast kernels are tested agai
 import numba
 import numpy as np
 
-from sphstudy.core.pairs import F_COMPUTE, Diffusion, Physics, pair_rates
+from sphstudy.core.pairs import CLEARY, F_COMPUTE, F_STORE, Diffusion, Physics, pair_rates
 from sphstudy.core.kernel import SIGMA
 
 
@@ -64,6 +64,16 @@ def _fast_rates(lists, n, h, nu, eta2, form, dif, uniform_mass):
     pair_rates(lists, n, phys, unused, visc, f_mode=F_COMPUTE, continuity=False,
                viscous=True, pressure=False, diffusion=None, uniform_mass=uniform_mass)
     return drho, pres, visc
+
+
+@numba.njit
+def keep_kernel_gradients(lists, n, h):
+    """A viscous pass with F_STORE: F_ab of every candidate kept in ``lists.slots.f``, as
+    the first pass of an IISPH step leaves them for its diagonal (compiled: a call of
+    ``pair_rates`` from Python redoes its literal dispatch, seconds a call)."""
+    phys = Physics(h, 0.0, 0.0, CLEARY, 1.0, np.zeros(2), False, None)
+    pair_rates(lists, n, phys, np.empty(0), np.zeros((n, 2)), f_mode=F_STORE, continuity=False,
+               viscous=True, pressure=False, diffusion=None, uniform_mass=None)
 
 
 def kernel(r, h):

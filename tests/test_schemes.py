@@ -13,7 +13,7 @@ import reference_sums
 import sphstudy
 from sphstudy.core.ghosts import Domain
 from sphstudy.core.lists import rebuild
-from sphstudy.core.pairs import CLEARY, F_STORE, Physics, pair_rates, summation_density
+from sphstudy.core.pairs import summation_density
 from sphstudy.methods import iisph, tvf
 from sphstudy.runner.loop import Walls
 from sphstudy.flows.scenes import CAVITY, SCENES, TAYLOR_GREEN, taylor_green_exact
@@ -264,10 +264,7 @@ def test_scheme_loops_equal_plain_formulas(n, seed, walls, edac):
     tvf.tvf_rates(lists, n, h, opts, uhat, acc, acc_b)
     ref = reference_sums.tvf_rates(lists, n, h, nu, 0.01 * h * h, pb, uhat, edac)
     diag = np.zeros(n)
-    # the diagonal reads the kernel gradients a pass kept, as after the IISPH step's first
-    pair_rates(lists, n, Physics(h, nu, 0.01 * h * h, CLEARY, 1.0, np.zeros(2), False, None),
-               np.empty(0), np.zeros((n, 2)), f_mode=F_STORE, continuity=False, viscous=True,
-               pressure=False, diffusion=None, uniform_mass=None)
+    reference_sums.keep_kernel_gradients(lists, n, h)    # what the diagonal reads
     iisph.diagonal(lists, n, 1e-3, diag)
     ref += (reference_sums.iisph_diagonal(lists, n, h, 1e-3),)
     for name, a, b in zip(("density", "acceleration", "background", "IISPH diagonal"),
