@@ -2,9 +2,9 @@
 
 A rebuild sorts the fluid by cell (cache locality), lists the ghosts of every particle within
 rc = 2h + skin of the box edges, and sorts fluid and ghosts together by cell into the runs
-of the symmetric pair loop (``cells.cell_runs``: each pair within rc once, in runs of
-consecutive slots) and, where an option needs it, builds the full neighbour list of radius
-rc (every partner of each particle: summation density). Between
+of the symmetric pair loop (``cells.cell_runs``: each pair within rc with a fluid member
+once, in runs of consecutive slots) and, where an option needs it, builds the full
+neighbour list of radius rc (every partner of each particle: summation density). Between
 rebuilds the same ghosts and pairs are reused; only their values are refreshed
 (``ghosts.update_ghosts``). A rebuild is due when some particle has moved more than skin/2
 since the last one, so no pair closer than 2h at the checked positions is missed. KDK sums
@@ -39,9 +39,9 @@ a_x | a_y, slot) and F_ab of every candidate (``pairs.pair_rates``, f_mode)."""
 
 Lists = namedtuple("Lists", "ghosts all runs slots full")
 Lists.__doc__ = """What a rebuild makes: the ``Ghosts``, the ``Particles`` (fluid rows, then
-ghosts) the sums read, the pair loop's ``cells.Runs`` (each pair within rc once, fluid and
-ghosts alike) and its ``Slots``, and the full list (every partner of each particle, as
-``Pairs``; empty unless asked for)."""
+ghosts) the sums read, the pair loop's ``cells.Runs`` (each pair within rc with a fluid
+member once; a ghost's own sums are dropped) and its ``Slots``, and the full list (every
+partner of each particle, as ``Pairs``; empty unless asked for)."""
 
 
 @numba.njit(cache=True)
