@@ -313,9 +313,9 @@ def cell_runs(pos, npart, nkept, lo_x, lo_y, hi_x, hi_y, rc):
             c1 = _axis_cell(x + ext, lo_x, inv_x, ncx) + ncx * r
             first = s + 1 if d == 0 else cstart[c0] + r * pad
             last = max(cstart[c1 + 1] + r * pad, first)
-            if i >= nkept and kept_before[last] == kept_before[first]:
-                first = last
-            elif i >= nkept:
+            if i >= nkept:       # a ghost: trimmed to its run's kept slots, if any
+                if kept_before[last] == kept_before[first]:
+                    first = last
                 while first < last and not 0 <= order[first] < nkept:
                     first += 1
                 while last > first and not 0 <= order[last - 1] < nkept:
