@@ -4,10 +4,15 @@ plotting post_process), beside
 sphstudy's implementation of scheme S, same N, threads and machine, in one sitting.
 
     python benchmarks/peer_taylor_green.py [--threads 2] [--schemes wcsph edac tvf iisph]
-                                           [--tf 5] [--skip-peer] [--append]
+                                           [--peer-kernels example wendland] [--tf 5]
+                                           [--skip-peer] [--append]
 
 PySPH (1.0b2, its own virtual environment: ``peer_pysph.ensure_pysph``) runs each scheme
-with the example's settings (quintic spline, h = dx, c0 = 10 U, its dt). Both codes' final
+with the example's settings (quintic spline, h = dx, c0 = 10 U, its dt) and, with
+``--peer-kernels ... wendland``, again with sphstudy's kernel and smoothing length (the
+Wendland C2 kernel, PySPH's ``WendlandQuintic``, at h = 2 dx; the example's dt, EDAC
+diffusivity and viscous eta^2 follow h as ours do), which leaves the scheme the only
+difference. Both codes' final
 particles are scored by the same function (``diagnostics.taylor_green_metrics``: the peer's
 metrics, the pressure less its mean). A scheme sphstudy does not have yet gets a PySPH row
 only. Writes results/benchmarks/peer_taylor_green.csv.
@@ -30,20 +35,32 @@ from peer_pysph import ROOT, ensure_pysph  # noqa: E402
 from sphstudy.flows.diagnostics import taylor_green_metrics  # noqa: E402
 from sphstudy.runner.io import atomic  # noqa: E402
 
-# sphstudy's form of each PySPH scheme (method, parameters): its defaults, h = 2 dx
-# sphstudy's configurations for each of PySPH's schemes (PySPH's edac here is its
-# transport-velocity form, edac_tvf's; at half its step, and with 5x the background
-# pressure, the least of those tried (1, 2, 5) that keeps it stable at nx = 50:
-# docs/schemes.md)
+# sphstudy's configurations for each of PySPH's schemes (method, parameters), h = 2 dx
+# (PySPH's edac here is its transport-velocity form, edac_tvf's; the lattice-scaled
+# viscosity too, as its decay rate depends on it: docs/schemes.md)
 OURS = {"wcsph": [("wcsph", {})],
         "edac": [("edac", {}), ("edac", {"edac_tvf": True}),
-                 ("edac", {"edac_tvf": True, "dt_factor": 0.5}),
-                 ("edac", {"edac_tvf": True, "tvf_background": 5.0})],
+                 ("edac", {"edac_tvf": True, "viscous_normalise": True})],
         "tvf": [("tvf", {})], "iisph": [("iisph", {})]}
+# PySPH's kernels: the example's, or sphstudy's (``--hdx 2`` with it)
+PEER_KERNELS = {"example": ("PySPH 1.0b2", []),
+                "wendland": ("PySPH 1.0b2 WendlandQuintic h=2dx", ["--hdx", "2"])}
 RUN = """
 import sys
+from pysph.base.kernels import WendlandQuintic
 from pysph.examples.taylor_green import TaylorGreen
-TaylorGreen().run(sys.argv[1:])
+
+
+class WendlandTaylorGreen(TaylorGreen):
+    def configure_scheme(self):
+        super().configure_scheme()
+        pfreq = 10 if self.options.scheme.endswith("isph") else 100   # the example's
+        self.scheme.configure_solver(kernel=WendlandQuintic(dim=2), tf=self.tf, dt=self.dt,
+                                     pfreq=pfreq)
+
+
+kernel, args = sys.argv[1], sys.argv[2:]
+(WendlandTaylorGreen if kernel == "wendland" else TaylorGreen)().run(args)
 """
 EXPORT = """
 import sys, numpy as np
@@ -54,12 +71,12 @@ np.savez(sys.argv[1], x=a.x, y=a.y, u=a.u, v=a.v, p=a.p, t=d["solver_data"]["t"]
 """
 
 
-def run_pysph(py, scheme, nx, tf, threads, out):
+def run_pysph(py, scheme, kernel, nx, tf, threads, out):
     shutil.rmtree(out, ignore_errors=True)      # no output of an earlier run is read
     env = dict(os.environ, OMP_NUM_THREADS=str(threads))
     # the example's application without its post_process (plots: matplotlib, not installed)
-    cmd = [str(py), "-c", RUN, "--scheme", scheme, "--nx", str(nx), "--tf", str(tf),
-           "--openmp", "-d", str(out)]
+    cmd = [str(py), "-c", RUN, kernel, "--scheme", scheme, "--nx", str(nx), "--tf", str(tf),
+           "--openmp", "-d", str(out), *PEER_KERNELS[kernel][1]]
     t0 = time.perf_counter()
     subprocess.run(cmd, check=True, env=env, stdout=subprocess.DEVNULL)
     wall = time.perf_counter() - t0
@@ -94,6 +111,8 @@ def main():
     ap.add_argument("--nx", type=int, default=50)
     ap.add_argument("--tf", type=float, default=5.0)
     ap.add_argument("--schemes", nargs="+", default=["wcsph", "edac", "tvf"])
+    ap.add_argument("--peer-kernels", nargs="+", default=["example"],
+                    choices=sorted(PEER_KERNELS))
     ap.add_argument("--skip-peer", action="store_true")
     ap.add_argument("--append", action="store_true",
                     help="keep the rows of the other schemes in the table")
@@ -111,10 +130,11 @@ def main():
     rows = []
     py = None if args.skip_peer else ensure_pysph()
     for scheme in args.schemes:
-        if py is not None:
-            out = ROOT / "results" / "benchmarks" / f"peer_tg_{scheme}_output"
-            wall, t, m = run_pysph(py, scheme, args.nx, args.tf, args.threads, out)
-            rows.append({"scheme": scheme, "code": "PySPH 1.0b2", "wall_s": wall,
+        for kernel in args.peer_kernels if py is not None else []:
+            suffix = "" if kernel == "example" else f"_{kernel}"
+            out = ROOT / "results" / "benchmarks" / f"peer_tg_{scheme}{suffix}_output"
+            wall, t, m = run_pysph(py, scheme, kernel, args.nx, args.tf, args.threads, out)
+            rows.append({"scheme": scheme, "code": PEER_KERNELS[kernel][0], "wall_s": wall,
                          "t_reached": t, "status": "completed", **m})
             print(rows[-1], flush=True)
         for method, params in OURS.get(scheme, []):

@@ -82,12 +82,14 @@ def kernel(r, h):
     return SIGMA / h ** 2 * np.clip(1.0 - 0.5 * q, 0, None) ** 4 * (2 * q + 1)
 
 
-def tvf_rates(lists, n, h, nu, eta2, pb, uhat, edac):
-    """(summation density, acceleration, background-pressure acceleration) of the
-    transport-velocity formulation (``methods.tvf`` docstring: Adami, Hu & Adams 2013,
-    eqs. 4, 5, 8, 9), gather over the full list; with ``edac`` the pressure less the
-    mean of each particle's neighbours' (itself included) in the momentum sum. The
-    density sum is at the list's positions and the rates take the list's rho."""
+def tvf_rates(lists, n, h, nu, eta2, pb, uhat, edac, c=0.0, nu_e=0.0):
+    """(summation density, acceleration, background-pressure acceleration, EDAC's dp/dt)
+    of the transport-velocity formulation (``methods.tvf`` docstring: Adami, Hu & Adams
+    2013, eqs. 4, 5, 8, 9), gather over the full list; with ``edac`` the pressure less the
+    mean of each particle's neighbours' within 2h (itself included) in the momentum sum,
+    and the pressure rate of ``tvf.EDAC_FORM`` (sound speed c, diffusivity nu_e; zeros
+    without). The density sum is at the list's positions and the rates take the list's
+    rho."""
     pos, vk, vv, rho, p, m = lists.all
     src, mirror = lists.ghosts.src, lists.ghosts.mirror
     start, idx = lists.full.start, lists.full.idx
@@ -103,7 +105,9 @@ def tvf_rates(lists, n, h, nu, eta2, pb, uhat, edac):
         np.add.at(out, i, values)
         return out
     density = total(m[j] * kernel(np.sqrt(r2), h)) + m[:n] * kernel(0.0, h)
-    pavg = (p[:n] + total(p[j])) / (count + 1) if edac else np.zeros(n)
+    near = r2 < 4 * h * h
+    pavg = ((p[:n] + total(np.where(near, p[j], 0.0))) / (total(near * 1.0) + 1) if edac
+            else np.zeros(n))
     stress = np.zeros((len(pos), 2, 2))                   # A = rho u (u~ - u), eq. 4
     stress[:n] = rho[:n, None, None] * vv[:n, :, None] * (uhat[:n] - vv[:n])[:, None, :]
     periodic = (mirror[:, 0] == 0) & (mirror[:, 1] == 0)  # a wall image carries none
@@ -116,7 +120,11 @@ def tvf_rates(lists, n, h, nu, eta2, pb, uhat, edac):
     acc = w2[:, None] * ((a_r - p_ab[:, None] * r) * fij[:, None]
                          + (eta_ab * fij * r2 / (r2 + eta2))[:, None] * (vv[i] - vv[j]))
     acc_b = -pb * (w2 * fij)[:, None] * r
-    return density, total(acc), total(acc_b)
+    cont = rho[i] / rho[j] * c ** 2 * m[j] * fij * np.sum((vk[i] - vk[j]) * r, axis=1)
+    eta_e = 2 * nu_e * rho[i] * rho[j] / (rho[i] + rho[j])
+    damp = w2 * eta_e * fij * r2 / (r2 + eta2) * (p[i] - p[j])
+    dp = total(cont + damp) if edac else np.zeros(n)
+    return density, total(acc), total(acc_b), dp
 
 
 def iisph_diagonal(lists, n, h, dt):

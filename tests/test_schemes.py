@@ -67,12 +67,15 @@ def test_edac_leaves_a_uniform_state_at_rest_unchanged(monkeypatch, walled):
     assert np.array_equal(np.column_stack([ds["x"].values, ds["y"].values]), lattice)
 
 
+@pytest.mark.parametrize("shifting", [0.0, 2.0])
 @pytest.mark.parametrize("walled", [False, True])
-def test_iisph_leaves_a_uniform_state_at_rest(monkeypatch, walled):
+def test_iisph_leaves_a_uniform_state_at_rest(monkeypatch, walled, shifting):
     """At rest on the lattice (ghost images completing it at walls) the summation density
-    is rho_rest everywhere: no pressure, no motion beyond round-off."""
+    is rho_rest everywhere: no pressure, no motion beyond round-off; with shifting, the
+    concentration gradient of the complete lattice is zero too."""
     _rest_scene(monkeypatch, walled)
-    ds = sphstudy.run("rest", "iisph", 400, t_end=0.5, t_out="0.5", n_samples=2)
+    ds = sphstudy.run("rest", "iisph", 400, t_end=0.5, t_out="0.5", n_samples=2,
+                      shifting=shifting)
     lattice, _ = SCENES["rest"].lattice(20)
     assert ds.attrs["n_steps"] > 10
     assert np.max(np.hypot(ds["u"].values, ds["v"].values)) < 1e-10
@@ -113,12 +116,13 @@ def test_tvf_leaves_a_uniform_state_at_rest(monkeypatch, walled, method, params)
 
 @pytest.mark.parametrize("method,params", [
     ("edac", {"integrator": "kdk"}), ("edac", {"integrator": "ab3"}), ("tvf", {}),
-    ("iisph", {})])
+    ("iisph", {}), ("iisph", {"shifting": 2})])
 def test_conserves_momentum_in_a_periodic_box(method, params):
     """Each pair's pressure, viscous and continuity terms are equal and opposite
     (TVF's background pressure moves positions only); periodic images are copies: the
     total momentum of a disordered Taylor-Green state (lattice jittered by 0.2 dx) stays
-    where it was to round-off, EDAC with both integrators, TVF and IISPH."""
+    where it was to round-off, EDAC with both integrators, TVF and IISPH (shifting moves
+    positions only)."""
     ds = sphstudy.run("taylor_green", method, 400, t_end=0.2, t_out="0,0.2", n_samples=2,
                       jitter=0.2, seed=3, dt_mode="cfl", snapshots=True, **params)
     u, v = ds["u_out"].values, ds["v_out"].values        # (t = 0, 0.2) x particle
@@ -160,6 +164,24 @@ def test_taylor_green_decays_at_the_exact_rate(method, params, t_end, bound):
     for name in ("tg_u_max", "tg_l1_u", "tg_l1_p", "tg_linf"):
         assert ds[name].dims == ("t_sample",) and np.all(np.isfinite(ds[name].values))
     assert ds["tg_l1_u"].values[0] < 1e-12       # the exact field at t = 0
+
+
+def test_edac_tvf_rides_through_the_lattice_rearrangement():
+    """From the square lattice, edac_tvf's transport velocity rearranges the Taylor-Green
+    vortex's particles (nx = 50: the summation density's rms deviation near 0.12 at
+    t ~ 0.45, its largest beyond 0.2) and orders them again, as PySPH's EDAC does with the
+    same kernel (docs/schemes.md). That density is a number density, not EDAC's state: the
+    guard does not stop the run for it (it did, at t = 0.26), and u stays on the exact
+    field; EDAC refuses the density bound."""
+    from sphstudy.runner.params import ParameterError, resolve
+    ds = sphstudy.run("taylor_green", "edac", 50 ** 2, t_end=0.7, t_out="0.7", n_samples=14,
+                      edac_tvf=True)
+    assert ds.attrs["status"] == "completed"
+    rms = ds["density_rms"].values
+    assert rms.max() > 0.08 and rms[-1] < 0.7 * rms.max(), rms
+    assert ds["tg_l1_u"].values[-1] < 0.05
+    with pytest.raises(ParameterError, match="rho_dev_max"):
+        resolve("taylor_green", "edac", 2500, {"rho_dev_max": 0.5})
 
 
 def _pps_lattice(n=900, **params):
@@ -244,7 +266,7 @@ def test_scheme_loops_equal_plain_formulas(n, seed, walls, edac):
     diagonal; each pair once, both partners updated, a ghost's own sums dropped) give the
     sums of the plain formulas (numpy gather over full lists), between ghost walls (a
     moving lid) and in a periodic box, per-particle masses, TVF with and without EDAC's
-    mean-pressure subtraction."""
+    form (the mean-pressure subtraction and the pressure rate)."""
     rng = np.random.default_rng(seed)
     pos = 0.02 + 0.96 * rng.random((n, 2))
     vel = rng.normal(size=(n, 2))
@@ -256,17 +278,18 @@ def test_scheme_loops_equal_plain_formulas(n, seed, walls, edac):
     domain = Domain(np.zeros(2), np.ones(2), np.array([not walls, not walls]),
                     np.array([walls] * 4), np.array([[0, 0], [0, 0], [0, 0], [1.0, 0]]), 0)
     lists = rebuild(pos, vel, rho, p, m, n, domain, 2.1 * h, True)
-    opts = tvf.Options(10.0, 0.1 * h, pb, nu, 0.01 * h * h, 0.1, 1e9, Walls(False, 0.0, 0.0),
-                       1.0 if edac else 0.0)
+    c, nu_e = 10.0, 0.3 if edac else 0.0
+    opts = tvf.Options(c, 0.1 * h, pb, nu, 0.01 * h * h, 0.1, 1e9, Walls(False, 0.0, 0.0),
+                       nu_e)
     density = np.zeros(n)
     summation_density(lists, n, h, density)
-    acc, acc_b = np.zeros((n, 2)), np.zeros((n, 2))
-    tvf.tvf_rates(lists, n, h, opts, uhat, acc, acc_b)
-    ref = reference_sums.tvf_rates(lists, n, h, nu, 0.01 * h * h, pb, uhat, edac)
+    acc, acc_b, dp = np.zeros((n, 2)), np.zeros((n, 2)), np.zeros(n)
+    tvf.tvf_rates(lists, n, h, opts, uhat, acc, acc_b, dp)
+    ref = reference_sums.tvf_rates(lists, n, h, nu, 0.01 * h * h, pb, uhat, edac, c, nu_e)
     diag = np.zeros(n)
     reference_sums.keep_kernel_gradients(lists, n, h)    # what the diagonal reads
     iisph.diagonal(lists, n, 1e-3, diag)
     ref += (reference_sums.iisph_diagonal(lists, n, h, 1e-3),)
-    for name, a, b in zip(("density", "acceleration", "background", "IISPH diagonal"),
-                          (density, acc, acc_b, diag), ref):
+    for name, a, b in zip(("density", "acceleration", "background", "EDAC's dp/dt",
+                           "IISPH diagonal"), (density, acc, acc_b, dp, diag), ref):
         assert np.allclose(a, b, rtol=1e-10, atol=1e-10 * np.abs(b).max()), name

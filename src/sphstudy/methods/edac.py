@@ -40,7 +40,7 @@ class EDAC(WCSPH):
     edac = True
 
     def full_list(self, prm):
-        return bool(prm["edac_tvf"])
+        return TRANSPORT.full_list(prm) if prm["edac_tvf"] else super().full_list(prm)
 
     def sums_at_checked_positions(self, sim):
         return True if sim.prm["edac_tvf"] else super().sums_at_checked_positions(sim)

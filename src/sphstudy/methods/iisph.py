@@ -19,7 +19,9 @@ One step, all at the positions x^n (every sum over the fluid and its ghosts (5.1
    iteration is two passes of the pair loop (the pressure acceleration, then its
    continuity sum), which read back the kernel gradients of the step's first pass (all
    sums are at x^n: ``pairs.F_STORE``);
-4. u^(n+1) = u_adv + dt a^p, x^(n+1) = x^n + dt u^(n+1).
+4. u^(n+1) = u_adv + dt a^p, x^(n+1) = x^n + dt u^(n+1); with ``shifting`` (not in Ihmsen
+   et al.: the particle shifting of ``methods.isph``, Xu et al. 2009, Lind et al. 2012),
+   then down the concentration gradient of x^n, by shifting h U dt.
 
 The paper's omega = 0.5 diverges here: at h = 2 dx a particle has ~50 neighbours (the
 paper's ~30 in 3-D with a smaller support), the off-diagonal part of A outweighs a_aa, and
@@ -41,23 +43,25 @@ import numpy as np
 
 from ..core.cells import CHUNKS, SUB
 from ..core.lists import maybe_rebuild, refresh
-from ..core.pairs import (F_LOAD, F_STORE, QM, QX, QY, add_forces, chunk_total, mass_slots,
-                          pair_rates, summation_density)
+from ..core.pairs import (F_LOAD, F_STORE, QM, QX, QY, add_forces, chunk_total,
+                          concentration_gradient, mass_slots, pair_rates, shift_particles,
+                          summation_density)
 from ..runner import guard, timers
 from ..runner.loop import Method
 from ..runner.timers import INTERACTIONS, NEIGHBOURS, OTHER, POISSON, lap
 
 GUARD_EVERY = 16
 
-Options = namedtuple("Options", "skin ke_max omega tol max_iter rho_rest walls")
+Options = namedtuple("Options", "skin ke_max omega tol max_iter rho_rest walls shift_coef")
 Options.__doc__ = """IISPH's settings: the Verlet skin, the guard's energy bound, the Jacobi
-relaxation, the mean density error to reach, the iteration cap, the rest density and the
-wall treatment (``loop.Walls``)."""
+relaxation, the mean density error to reach, the iteration cap, the rest density, the
+wall treatment (``loop.Walls``) and the shifting coefficient (shifting U; 0: off)."""
 
-Work = namedtuple("Work", "u_adv acc rho_adv diag ap dens record")
+Work = namedtuple("Work", "u_adv acc rho_adv diag ap dens record shift")
 Work.__doc__ = """The step's arrays: the advected velocity, an acceleration, the advected
-density, the diagonal a_aa, the pressure acceleration, its density rate, and record =
-(last iterations, last density error, iterations summed, steps, cap hits)."""
+density, the diagonal a_aa, the pressure acceleration, its density rate, record =
+(last iterations, last density error, iterations summed, steps, cap hits), and the
+concentration gradient of shifting."""
 
 
 @numba.njit(cache=True, inline="always")
@@ -177,6 +181,8 @@ def _advance(n_steps, dt, fluid, lists, domain, phys, opts, work, tally):
         pair_rates(lists, n, phys, np.empty(0), acc, f_mode=F_STORE, continuity=False,
                    viscous=True, pressure=False, diffusion=None, uniform_mass=phys.uniform_mass)
         add_forces(acc, pos, n, domain, phys, opts.walls)
+        if opts.shift_coef > 0.0:      # at x^n, from the kernel gradients just kept
+            concentration_gradient(lists, n, h, work.shift, f_mode=F_LOAD)
         for a in range(n):
             for d in range(2):
                 u_adv[a, d] = vel[a, d] + dt * acc[a, d]
@@ -199,6 +205,8 @@ def _advance(n_steps, dt, fluid, lists, domain, phys, opts, work, tally):
             for d in range(2):
                 vel[a, d] = u_adv[a, d] + dt * work.ap[a, d]
                 pos[a, d] += dt * vel[a, d]
+        if opts.shift_coef > 0.0:
+            shift_particles(pos, n, opts.shift_coef * h * dt, work.shift)
         if opts.walls.reflect:
             guard.reflect(pos, vel, fluid.pid, n, domain.lo, domain.hi, domain.wall_on,
                           tally.reflections, tally.reflected)
@@ -235,13 +243,14 @@ class IISPH(Method):
         rho = sim.fluid.rho.copy()
         summation_density(sim.lists, n, sim.h, rho)
         work = Work(np.zeros((n, 2)), np.zeros((n, 2)), np.zeros(n), np.zeros(n),
-                    np.zeros((n, 2)), np.zeros(n), np.zeros(5))
+                    np.zeros((n, 2)), np.zeros(n), np.zeros(5), np.zeros((n, 2)))
         return State(rho_rest=float(rho.mean()), work=work)
 
     def options(self, sim):
         prm = sim.prm
         return Options(sim.skin, sim.ke_max, prm["iisph_omega"], prm["iisph_tol"],
-                       int(prm["iisph_max_iter"]), sim.method_state.rho_rest, sim.walls)
+                       int(prm["iisph_max_iter"]), sim.method_state.rho_rest, sim.walls,
+                       prm["shifting"] * sim.scene.U)
 
     def prime(self, sim):
         sim.lists, _ = maybe_rebuild(True, sim.fluid, (), (), sim.lists, sim.domain, sim.h,

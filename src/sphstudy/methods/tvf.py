@@ -38,14 +38,14 @@ import numba
 import numpy as np
 
 from ..core.cells import CHUNKS, SUB
-from ..core.kernel import grad_coef, grad_factor, grad_factor_of
+from ..core.kernel import grad_coef, grad_factor_of
 from ..core.lattice import lattice_laplacian
 from ..core.lists import maybe_rebuild, refresh
 from ..core.pairs import MORRIS, add_forces, chunk_total, summation_density
 from ..runner import guard, timers
 from ..runner.loop import Method
 from ..runner.timers import INTERACTIONS, NEIGHBOURS, OTHER, lap
-from .wcsph import GUARD_EVERY
+from .wcsph import GUARD_EVERY, density_bound
 
 Options = namedtuple("Options", "c skin pb nu eta2 rho_dev_max ke_max walls nu_edac")
 Options.__doc__ = """The TVF loops' settings: sound speed c, the Verlet skin, the background
@@ -65,44 +65,24 @@ section 3.3): the pressure is evolved instead of taken from rho,
     dp_a/dt = sum_b (rho_a / rho_b) c^2 m_b u_ab . grad_a W_ab
               + 1/m_a sum_b (V_a^2 + V_b^2) eta_e,ab (p_a - p_b) (r_ab . grad_a W_ab)/(r^2 + eta^2),
 
-eta_e,ab = 2 nu_e rho_a rho_b / (rho_a + rho_b); the momentum equation takes the pressure
-less the plain mean of each particle's neighbours' (p_avg,a, itself included, over the
-list's radius 2h + skin: Basa, Quinlan & Lastiwka 2009). The step is the peer's
-predictor-corrector (``_advance_pec``), not TVF's kick-drift-kick: a half step with the
-rates of the last midpoint, the rates there, then the whole step from the start with them
-(docs/schemes.md has what each step gives)."""
-
-
-@numba.njit(cache=True, parallel=True)
-def edac_rate(lists, n, h, opts, dp):
-    """EDAC's dp/dt (``EDAC_FORM``) of every fluid particle into dp, by gather over the
-    full list, ghosts with their kinematic velocities (as in (3.8))."""
-    pos, vk, rho, p, m = lists.all.pos, lists.all.vk, lists.all.rho, lists.all.p, lists.all.m
-    start, idx = lists.full.start, lists.full.idx
-    # the settings as scalars: a parallel loop takes no nested tuple (opts.walls)
-    c2, nu_edac, eta2 = opts.c * opts.c, opts.nu_edac, opts.eta2
-    for a in numba.prange(n):
-        va = m[a] / rho[a]
-        total = 0.0
-        for k in range(start[a], start[a + 1]):
-            b = idx[k]
-            dx = pos[a, 0] - pos[b, 0]
-            dy = pos[a, 1] - pos[b, 1]
-            r2 = dx * dx + dy * dy
-            f = grad_factor(math.sqrt(r2), h)
-            vb = m[b] / rho[b]
-            eta = 2.0 * nu_edac * rho[a] * rho[b] / (rho[a] + rho[b])
-            total += rho[a] / rho[b] * c2 * m[b] * f * ((vk[a, 0] - vk[b, 0]) * dx +
-                                                        (vk[a, 1] - vk[b, 1]) * dy)
-            total += (va * va + vb * vb) / m[a] * eta * (p[a] - p[b]) * f * r2 / (r2 + eta2)
-        dp[a] = total
-
+eta_e,ab = 2 nu_e rho_a rho_b / (rho_a + rho_b), u_ab with the kinematic ghost velocity (as
+in (3.8)); the momentum equation takes the pressure less the plain mean of each particle's
+neighbours' within the kernel's support 2h, itself included (p_avg,a: Basa, Quinlan &
+Lastiwka 2009; PySPH's ``ComputeAveragePressure``). All on the symmetric pair loop, with
+TVF's sums. The step is the peer's predictor-corrector (``_advance_pec``), not TVF's
+kick-drift-kick: a half step with the rates of the last midpoint, the rates there, then the
+whole step from the start with them (docs/schemes.md has what each step gives)."""
 
 # rows of the slot record of TVF's pair loops (``cells.Runs`` order, as ``pairs.pair_rates``):
 # position, no-slip velocity, density, pressure, V^2 = (m / rho)^2, the artificial stress
-# A_xx, A_xy, A_yx, A_yy of (4)
+# A_xx, A_xy, A_yx, A_yy of (4); for EDAC's form also the kinematic velocity and V
 TX, TY, TVX, TVY, TRHO, TP, TV2, TA = range(8)
-NROW = 11
+TKX, TKY, TVOL = 11, 12, 13
+NROW = 14
+# rows of the sums: a m (x, y), the background sum (x, y); EDAC's form: sum_b V_b u_ab .
+# grad W_ab, the diffusion sum times m_a, and the sum and count of the pressures within 2h
+NSUM_TVF, NSUM_EDAC = 4, 8
+
 
 
 @numba.njit(cache=True, inline="always")
@@ -147,28 +127,89 @@ def _rates_row(s, c, runs, vals, sums, consts):
     sums[c, 3, s] += gy
 
 
+@numba.njit(cache=True, inline="always")
+def _edac_row(s, c, runs, vals, sums, consts):
+    """The pairs of slot s for ``tvf_rates`` in EDAC's form: ``_rates_row``'s terms and the
+    pressure rate's (``EDAC_FORM``): V_t u_st . grad_s W_st to s and V_s u_st . grad_s W_st
+    to t (continuity, times c^2 rho at the end), the diffusion term D_st times m_s to s and
+    -D_st times m_t to t, and each partner's pressure and a count where r < 2h (the
+    mean)."""
+    two_nu, eta2, inv_h, coef, two_nu_e, r2_mean = consts
+    xi, yi, vxi, vyi = vals[TX, s], vals[TY, s], vals[TVX, s], vals[TVY, s]
+    kxi, kyi, voli = vals[TKX, s], vals[TKY, s], vals[TVOL, s]
+    rhoi, pri, v2i = vals[TRHO, s], vals[TP, s], vals[TV2, s]
+    a0, a1, a2, a3 = vals[TA, s], vals[TA + 1, s], vals[TA + 2, s], vals[TA + 3, s]
+    ax = 0.0
+    ay = 0.0
+    gx = 0.0
+    gy = 0.0
+    cont = 0.0
+    dif = 0.0
+    psum = 0.0
+    count = 0.0
+    for d in range(SUB + 1):
+        first = numba.uint64(runs[s, d, 0])
+        for t in range(first, numba.uint64(runs[s, d, 1])):
+            dx = xi - vals[TX, t]
+            dy = yi - vals[TY, t]
+            r2 = dx * dx + dy * dy
+            rhoj = vals[TRHO, t]
+            prj = vals[TP, t]
+            f = grad_factor_of(math.sqrt(r2), inv_h, coef)
+            w2f = (v2i + vals[TV2, t]) * f
+            inv_sum = 1.0 / (rhoi + rhoj)
+            pab = (rhoj * pri + rhoi * prj) * inv_sum
+            damp = rhoi * rhoj * inv_sum * r2 / (r2 + eta2)
+            visc = two_nu * damp
+            sx = 0.5 * ((a0 + vals[TA, t]) * dx + (a1 + vals[TA + 1, t]) * dy)
+            sy = 0.5 * ((a2 + vals[TA + 2, t]) * dx + (a3 + vals[TA + 3, t]) * dy)
+            fx = w2f * (sx - pab * dx + visc * (vxi - vals[TVX, t]))
+            fy = w2f * (sy - pab * dy + visc * (vyi - vals[TVY, t]))
+            k = f * ((kxi - vals[TKX, t]) * dx + (kyi - vals[TKY, t]) * dy)
+            dst = two_nu_e * damp * w2f * (pri - prj)
+            near = 1.0 if r2 < r2_mean else 0.0
+            ax += fx
+            ay += fy
+            gx += w2f * dx
+            gy += w2f * dy
+            cont += vals[TVOL, t] * k
+            dif += dst
+            psum += near * prj
+            count += near
+            sums[c, 0, t] -= fx
+            sums[c, 1, t] -= fy
+            sums[c, 2, t] -= w2f * dx
+            sums[c, 3, t] -= w2f * dy
+            sums[c, 4, t] += voli * k
+            sums[c, 5, t] -= dst
+            sums[c, 6, t] += near * pri
+            sums[c, 7, t] += near
+    sums[c, 0, s] += ax
+    sums[c, 1, s] += ay
+    sums[c, 2, s] += gx
+    sums[c, 3, s] += gy
+    sums[c, 4, s] += cont
+    sums[c, 5, s] += dif
+    sums[c, 6, s] += psum
+    sums[c, 7, s] += count
+
+
 @numba.njit(cache=True, parallel=True, fastmath={"reassoc"})
-def tvf_rates(lists, n, h, opts, uhat, acc, acc_b):
+def tvf_rates(lists, n, h, opts, uhat, acc, acc_b, dp):
     """Fill acc[:n] and acc_b[:n] with the two sums of the module docstring, u~ =
     uhat[:n], fluid and ghosts alike; for EDAC's form (opts.nu_edac > 0) with the pressure
-    less its neighbours' mean (``EDAC_FORM``), which needs the full list. On the symmetric
-    pair loop of ``pairs.pair_rates``: each pair within rc once, its force to both
-    partners (a ghost's own sums dropped), the sums in an order that does not depend on
-    the thread count. With p_avg,a the mean, the momentum sum is that of p less
+    less its neighbours' mean, and its rate dp/dt into dp[:n] (``EDAC_FORM``). On the
+    symmetric pair loop of ``pairs.pair_rates``: each pair within rc once, its terms to
+    both partners (a ghost's own sums dropped), the sums in an order that does not depend
+    on the thread count. With p_avg,a the mean, the momentum sum is that of p less
     p_avg,a (V_a^2 + V_b^2) grad_a W_ab summed, which is -a_b,a m_a / p_b: one more term
     per particle, not per pair."""
-    pos, vv, rho, p, m = lists.all.pos, lists.all.vv, lists.all.rho, lists.all.p, lists.all.m
+    pos, vk, vv, rho, p, m = (lists.all.pos, lists.all.vk, lists.all.vv, lists.all.rho,
+                              lists.all.p, lists.all.m)
     src, mirror = lists.ghosts.src, lists.ghosts.mirror
     order, slot, runs = lists.runs.order, lists.runs.slot, lists.runs.runs
+    edac = opts.nu_edac > 0.0
     ntot = pos.shape[0]
-    pavg = np.zeros(n)
-    if opts.nu_edac > 0.0:
-        start, idx = lists.full.start, lists.full.idx
-        for a in numba.prange(n):
-            total = p[a]
-            for k in range(start[a], start[a + 1]):
-                total += p[idx[k]]
-            pavg[a] = total / (start[a + 1] - start[a] + 1)
     stress = np.zeros((ntot, 4))
     for a in numba.prange(n):
         for k in range(2):
@@ -189,24 +230,34 @@ def tvf_rates(lists, n, h, opts, uhat, acc, acc_b):
             vals[TRHO, s], vals[TP, s], vals[TV2, s] = rho[a], p[a], vol * vol
             for c in range(4):
                 vals[TA + c, s] = stress[a, c]
+            vals[TKX, s], vals[TKY, s], vals[TVOL, s] = vk[a, 0], vk[a, 1], vol
         else:                          # an empty slot: far away, at rest, no volume
             for r in range(NROW):
                 vals[r, s] = 0.0
             vals[TX, s], vals[TY, s], vals[TRHO, s] = 1e9, 1e9, 1.0
-    sums = np.empty((CHUNKS, 4, nslot))
+    sums = np.empty((CHUNKS, NSUM_EDAC if edac else NSUM_TVF, nslot))
     consts = (2.0 * opts.nu, opts.eta2, 1.0 / h, grad_coef(h))
+    edac_consts = consts + (2.0 * opts.nu_edac, 4.0 * h * h)
     for c in numba.prange(CHUNKS):
         sums[c, :, :] = 0.0
         for s in range(c * nslot // CHUNKS, (c + 1) * nslot // CHUNKS):
             if order[s] >= 0:
-                _rates_row(s, c, runs, vals, sums, consts)
+                if edac:
+                    _edac_row(s, c, runs, vals, sums, edac_consts)
+                else:
+                    _rates_row(s, c, runs, vals, sums, consts)
     pb = opts.pb
+    c2 = opts.c * opts.c
     for i in numba.prange(n):
         s = slot[i]
         inv_m = 1.0 / m[i]
         gx, gy = chunk_total(sums, 2, s), chunk_total(sums, 3, s)
-        acc[i, 0] = (chunk_total(sums, 0, s) + pavg[i] * gx) * inv_m
-        acc[i, 1] = (chunk_total(sums, 1, s) + pavg[i] * gy) * inv_m
+        pavg = 0.0
+        if edac:
+            pavg = (p[i] + chunk_total(sums, 6, s)) / (1.0 + chunk_total(sums, 7, s))
+            dp[i] = c2 * rho[i] * chunk_total(sums, 4, s) + chunk_total(sums, 5, s) * inv_m
+        acc[i, 0] = (chunk_total(sums, 0, s) + pavg * gx) * inv_m
+        acc[i, 1] = (chunk_total(sums, 1, s) + pavg * gy) * inv_m
         acc_b[i, 0] = -pb * gx * inv_m
         acc_b[i, 1] = -pb * gy * inv_m
 
@@ -221,15 +272,12 @@ def _rates(fluid, rates, lists, domain, phys, opts):
     n = pos.shape[0]
     refresh(pos, vel, rho, p, n, lists, domain)
     summation_density(lists, n, phys.h, rho)
-    if opts.nu_edac > 0.0:
-        refresh(pos, vel, rho, p, n, lists, domain)
-        edac_rate(lists, n, phys.h, opts, rates.dp)
-    else:
+    if opts.nu_edac == 0.0:
         c2 = opts.c * opts.c
         for i in range(n):
             p[i] = c2 * (rho[i] - phys.rho0)
-        refresh(pos, vel, rho, p, n, lists, domain)
-    tvf_rates(lists, n, phys.h, opts, rates.uhat, rates.acc, rates.acc_b)
+    refresh(pos, vel, rho, p, n, lists, domain)
+    tvf_rates(lists, n, phys.h, opts, rates.uhat, rates.acc, rates.acc_b, rates.dp)
     add_forces(rates.acc, pos, n, domain, phys, opts.walls)
 
 
@@ -237,7 +285,7 @@ def _rates(fluid, rates, lists, domain, phys, opts):
 def _prime(fluid, rates, lists, domain, phys, opts):
     """Fresh lists and the rates at t = 0 (u~ = u)."""
     lists, _ = maybe_rebuild(True, fluid, (rates.acc, rates.acc_b, rates.uhat), (), lists,
-                             domain, phys.h, opts.skin, opts.nu_edac > 0.0)
+                             domain, phys.h, opts.skin, False)
     rates.uhat[:] = fluid.vel
     _rates(fluid, rates, lists, domain, phys, opts)
     return lists
@@ -310,7 +358,7 @@ def _advance_pec(n_steps, dt, fluid, rates, lists, domain, phys, opts, tally):
             p[i] = p0[i] + half * dp[i]
         t0 = lap(on, tacc, OTHER, t0)
         lists, _ = maybe_rebuild(False, fluid, (acc, acc_b, uhat, drift, u0), (dp, p0), lists,
-                                 domain, phys.h, opts.skin, True)
+                                 domain, phys.h, opts.skin, False)
         t0 = lap(on, tacc, NEIGHBOURS, t0)
         _rates(fluid, rates, lists, domain, phys, opts)     # at the midpoint
         t0 = lap(on, tacc, INTERACTIONS, t0)
@@ -355,9 +403,8 @@ class TVF(Method):
         return sim.prm["c_factor"] * sim.scene.U
 
     def full_list(self, prm):
-        """EDAC's form (its pressure rate and neighbour mean) gathers over the full list;
-        TVF's own sums take the symmetric pair loop only."""
-        return self.edac
+        """Every sum, EDAC's form's too, is on the symmetric pair loop."""
+        return False
 
     def setup(self, sim):
         """c, p_b and the viscosity of Adami et al.'s operator (Morris's on a lattice, so
@@ -372,8 +419,8 @@ class TVF(Method):
 
     def options(self, sim):
         st, prm = sim.method_state, sim.prm
-        return Options(st.c, sim.skin, st.pb, st.nu, sim.eta2, prm["rho_dev_max"], sim.ke_max,
-                       sim.walls, st.nu_edac)
+        return Options(st.c, sim.skin, st.pb, st.nu, sim.eta2, density_bound(prm, self.edac),
+                       sim.ke_max, sim.walls, st.nu_edac)
 
     def prime(self, sim):
         n = sim.n

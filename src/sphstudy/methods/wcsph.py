@@ -32,6 +32,7 @@ lambda dt < 6/11 on the negative real axis (viscous decay; ~1 for the lagged vis
 predictor), so ``integrator: auto`` (the default) takes it only where the step is within
 half of both limits -- the paper's cavity dt is 30x inside -- and KDK elsewhere.
 """
+import math
 from collections import namedtuple
 from dataclasses import dataclass
 
@@ -286,6 +287,17 @@ class State:
     rates: object = None
 
 
+def density_bound(prm, edac):
+    """The guard's bound on |rho/rho0 - 1|: ``rho_dev_max``, where the density is what the
+    state equation reads; none for EDAC, whose density is a number density of the
+    particles (in ``edac_tvf``, the summation density of their volumes), no state: the
+    disorder a square lattice passes through as the transport velocity rearranges it takes
+    it past 0.2 (the Taylor-Green vortex at nx = 50, t ~ 0.3) and back, and PySPH's EDAC
+    the same (docs/schemes.md). A diverging EDAC run is stopped by the energy, a
+    non-finite value or an escaped particle."""
+    return math.inf if edac else prm["rho_dev_max"]
+
+
 class WCSPH(Method):
     """Weakly compressible SPH (module docstring)."""
 
@@ -340,8 +352,8 @@ class WCSPH(Method):
         """The loops' ``Options`` for this run."""
         st, prm = sim.method_state, sim.prm
         return Options(st.c, prm["gamma"], sim.skin, st.summation, self.full_list(prm),
-                       prm["rho_dev_max"], sim.ke_max, st.diffusion, st.shift_coef, sim.walls,
-                       self.edac)
+                       density_bound(prm, self.edac), sim.ke_max, st.diffusion, st.shift_coef,
+                       sim.walls, self.edac)
 
     def prime(self, sim):
         """The integrator for this dt, a fresh neighbour list and, for KDK, the initial

@@ -77,7 +77,8 @@ PARAMETERS = {
     "wall_force_reach": (0.5, "the wall force's reach r0 / dx (0.5: the lattice's first row "
                               "feels none)"),
     "rho_dev_max": (0.2, "guard: the run stops once |rho/rho0 - 1| exceeds this (WCSPH, "
-                         "TVF)"),
+                         "TVF: the density is what their state equation reads; EDAC's is "
+                         "no state, and its runs are stopped by the other checks)"),
     "ke_factor": (4.0, "guard: the run stops once E exceeds this times M U^2 / 2"),
     "stop_at_steady": (0.0, "end once the steady-state indicator (the slope of E over the "
                             "last 10 % of t_end, over E) has stayed below this for 10 % of "
@@ -109,9 +110,9 @@ INTEGER = {"n_samples", "poisson_max_iter", "threads", "seed", "iisph_max_iter"}
 ONLY = {"wcsph": ("c_factor", "gamma", "density", "integrator", "delta", "rho_dev_max",
                   "shifting"),
         "edac": ("c_factor", "integrator", "edac_alpha", "shifting", "edac_tvf",
-                 "tvf_background", "rho_dev_max"),
+                 "tvf_background"),
         "tvf": ("c_factor", "tvf_background", "rho_dev_max"),
-        "iisph": ("iisph_omega", "iisph_tol", "iisph_max_iter"),
+        "iisph": ("iisph_omega", "iisph_tol", "iisph_max_iter", "shifting"),
         "isph_pps": ("poisson_tol", "poisson_max_iter", "pps_laplacian", "background_pressure",
                      "shifting"),
         "isph": ("poisson_solver", "poisson_tol", "poisson_max_iter", "sor_omega",
