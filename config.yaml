@@ -40,6 +40,7 @@ variants:                   # named option sets beyond paper mode ({} = paper mo
   isph_best_hgrow: {isph_gradient: grid, shifting: 2, viscous: morris, viscous_normalise: true}   # h / dx by the campaign
   delta_plus: {dt_mode: cfl, delta: 0.1, shifting: 2, viscous: morris, viscous_normalise: true}   # delta+-SPH (docs/schemes.md)
   edac_tvf: {edac_tvf: true}  # EDAC's transport-velocity form (docs/schemes.md)
+  iisph_shift: {shifting: 2}   # IISPH with particle shifting (docs/schemes.md)
 campaigns:                  # studies beyond the paper; list values are swept (one run each)
   stability:                # `snakemake --cores 2 stability`
     base: {scene: cavity, n: 1600, t_end: 10, n_samples: 50}   # samples every 0.2 > dt
@@ -61,6 +62,7 @@ campaigns:                  # studies beyond the paper; list values are swept (o
       - {scene: [cavity, couette], method: [edac, isph_pps, iisph, tvf], n: [400, 900, 1600, 3600]}
       - {scene: [cavity, couette], method: edac, variant: edac_tvf, n: [400, 900, 1600, 3600]}
       - {scene: [cavity, couette], method: wcsph, variant: delta_plus, n: [400, 900, 1600, 3600]}
+      - {scene: [cavity, couette], method: iisph, variant: iisph_shift, n: [400, 900, 1600, 3600]}
   variants:                 # `snakemake --cores 2 variants`: cavity N = 3600 at t = 55, and
     grids:                  # each variant's Couette and Re = 100 checks
       - {scene: cavity, n: 3600, method: wcsph, variant: [paper, wcsph_cfl, wcsph_delta, wcsph_shift]}

@@ -41,6 +41,7 @@ CONFIGS = {
     "isph_pps": ("isph_pps", {}),
     "isph_pps_consistent": ("isph_pps", {"pps_laplacian": "consistent"}),
     "iisph": ("iisph", {}),
+    "iisph_shift": ("iisph", {"shifting": 2}),
 }
 CHECKS = {
     "couette": ("couette", 1600, {}, ("max_error",)),
