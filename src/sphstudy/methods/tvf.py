@@ -86,59 +86,19 @@ NSUM_TVF, NSUM_EDAC = 4, 8
 
 
 @numba.njit(cache=True, inline="always")
-def _rates_row(s, c, runs, vals, sums, consts):
+def _rates_row(s, c, runs, vals, sums, consts, edac):
     """The pairs of slot s for ``tvf_rates``: each pair's force T_st (module docstring,
     the sum's terms before 1/m_a) and (V_s^2 + V_t^2) grad_s W_st, to s and, negated, to t
-    (both are odd in the pair)."""
-    two_nu, eta2, inv_h, coef = consts
-    xi, yi, vxi, vyi = vals[TX, s], vals[TY, s], vals[TVX, s], vals[TVY, s]
-    rhoi, pri, v2i = vals[TRHO, s], vals[TP, s], vals[TV2, s]
-    a0, a1, a2, a3 = vals[TA, s], vals[TA + 1, s], vals[TA + 2, s], vals[TA + 3, s]
-    ax = 0.0
-    ay = 0.0
-    gx = 0.0
-    gy = 0.0
-    for d in range(SUB + 1):
-        first = numba.uint64(runs[s, d, 0])
-        for t in range(first, numba.uint64(runs[s, d, 1])):
-            dx = xi - vals[TX, t]
-            dy = yi - vals[TY, t]
-            r2 = dx * dx + dy * dy
-            rhoj = vals[TRHO, t]
-            w2f = (v2i + vals[TV2, t]) * grad_factor_of(math.sqrt(r2), inv_h, coef)
-            inv_sum = 1.0 / (rhoi + rhoj)
-            pab = (rhoj * pri + rhoi * vals[TP, t]) * inv_sum
-            visc = two_nu * rhoi * rhoj * inv_sum * r2 / (r2 + eta2)
-            sx = 0.5 * ((a0 + vals[TA, t]) * dx + (a1 + vals[TA + 1, t]) * dy)
-            sy = 0.5 * ((a2 + vals[TA + 2, t]) * dx + (a3 + vals[TA + 3, t]) * dy)
-            fx = w2f * (sx - pab * dx + visc * (vxi - vals[TVX, t]))
-            fy = w2f * (sy - pab * dy + visc * (vyi - vals[TVY, t]))
-            ax += fx
-            ay += fy
-            gx += w2f * dx
-            gy += w2f * dy
-            sums[c, 0, t] -= fx
-            sums[c, 1, t] -= fy
-            sums[c, 2, t] -= w2f * dx
-            sums[c, 3, t] -= w2f * dy
-    sums[c, 0, s] += ax
-    sums[c, 1, s] += ay
-    sums[c, 2, s] += gx
-    sums[c, 3, s] += gy
-
-
-@numba.njit(cache=True, inline="always")
-def _edac_row(s, c, runs, vals, sums, consts):
-    """The pairs of slot s for ``tvf_rates`` in EDAC's form: ``_rates_row``'s terms and the
-    pressure rate's (``EDAC_FORM``): V_t u_st . grad_s W_st to s and V_s u_st . grad_s W_st
-    to t (continuity, times c^2 rho at the end), the diffusion term D_st times m_s to s and
-    -D_st times m_t to t, and each partner's pressure and a count where r < 2h (the
-    mean)."""
+    (both are odd in the pair). With ``edac`` (a constant of each copy of the loop) also
+    the pressure rate's terms (``EDAC_FORM``): V_t u_st . grad_s W_st to s and
+    V_s u_st . grad_s W_st to t (the continuity sum, times c^2 rho at the end), the
+    diffusion term D_st to s and -D_st to t (each divided by its own mass at the end), and
+    each partner's pressure and a count where r < 2h (the mean)."""
     two_nu, eta2, inv_h, coef, two_nu_e, r2_mean = consts
     xi, yi, vxi, vyi = vals[TX, s], vals[TY, s], vals[TVX, s], vals[TVY, s]
-    kxi, kyi, voli = vals[TKX, s], vals[TKY, s], vals[TVOL, s]
     rhoi, pri, v2i = vals[TRHO, s], vals[TP, s], vals[TV2, s]
     a0, a1, a2, a3 = vals[TA, s], vals[TA + 1, s], vals[TA + 2, s], vals[TA + 3, s]
+    kxi, kyi, voli = vals[TKX, s], vals[TKY, s], vals[TVOL, s]
     ax = 0.0
     ay = 0.0
     gx = 0.0
@@ -159,39 +119,40 @@ def _edac_row(s, c, runs, vals, sums, consts):
             w2f = (v2i + vals[TV2, t]) * f
             inv_sum = 1.0 / (rhoi + rhoj)
             pab = (rhoj * pri + rhoi * prj) * inv_sum
-            damp = rhoi * rhoj * inv_sum * r2 / (r2 + eta2)
-            visc = two_nu * damp
+            visc = two_nu * rhoi * rhoj * inv_sum * r2 / (r2 + eta2)
             sx = 0.5 * ((a0 + vals[TA, t]) * dx + (a1 + vals[TA + 1, t]) * dy)
             sy = 0.5 * ((a2 + vals[TA + 2, t]) * dx + (a3 + vals[TA + 3, t]) * dy)
             fx = w2f * (sx - pab * dx + visc * (vxi - vals[TVX, t]))
             fy = w2f * (sy - pab * dy + visc * (vyi - vals[TVY, t]))
-            k = f * ((kxi - vals[TKX, t]) * dx + (kyi - vals[TKY, t]) * dy)
-            dst = two_nu_e * damp * w2f * (pri - prj)
-            near = 1.0 if r2 < r2_mean else 0.0
             ax += fx
             ay += fy
             gx += w2f * dx
             gy += w2f * dy
-            cont += vals[TVOL, t] * k
-            dif += dst
-            psum += near * prj
-            count += near
             sums[c, 0, t] -= fx
             sums[c, 1, t] -= fy
             sums[c, 2, t] -= w2f * dx
             sums[c, 3, t] -= w2f * dy
-            sums[c, 4, t] += voli * k
-            sums[c, 5, t] -= dst
-            sums[c, 6, t] += near * pri
-            sums[c, 7, t] += near
+            if edac:
+                k = f * ((kxi - vals[TKX, t]) * dx + (kyi - vals[TKY, t]) * dy)
+                dst = two_nu_e * rhoi * rhoj * inv_sum * r2 / (r2 + eta2) * w2f * (pri - prj)
+                near = 1.0 if r2 < r2_mean else 0.0
+                cont += vals[TVOL, t] * k
+                dif += dst
+                psum += near * prj
+                count += near
+                sums[c, 4, t] += voli * k
+                sums[c, 5, t] -= dst
+                sums[c, 6, t] += near * pri
+                sums[c, 7, t] += near
     sums[c, 0, s] += ax
     sums[c, 1, s] += ay
     sums[c, 2, s] += gx
     sums[c, 3, s] += gy
-    sums[c, 4, s] += cont
-    sums[c, 5, s] += dif
-    sums[c, 6, s] += psum
-    sums[c, 7, s] += count
+    if edac:
+        sums[c, 4, s] += cont
+        sums[c, 5, s] += dif
+        sums[c, 6, s] += psum
+        sums[c, 7, s] += count
 
 
 @numba.njit(cache=True, parallel=True, fastmath={"reassoc"})
@@ -236,16 +197,15 @@ def tvf_rates(lists, n, h, opts, uhat, acc, acc_b, dp):
                 vals[r, s] = 0.0
             vals[TX, s], vals[TY, s], vals[TRHO, s] = 1e9, 1e9, 1.0
     sums = np.empty((CHUNKS, NSUM_EDAC if edac else NSUM_TVF, nslot))
-    consts = (2.0 * opts.nu, opts.eta2, 1.0 / h, grad_coef(h))
-    edac_consts = consts + (2.0 * opts.nu_edac, 4.0 * h * h)
+    consts = (2.0 * opts.nu, opts.eta2, 1.0 / h, grad_coef(h), 2.0 * opts.nu_edac, 4.0 * h * h)
     for c in numba.prange(CHUNKS):
         sums[c, :, :] = 0.0
         for s in range(c * nslot // CHUNKS, (c + 1) * nslot // CHUNKS):
             if order[s] >= 0:
-                if edac:
-                    _edac_row(s, c, runs, vals, sums, edac_consts)
+                if edac:       # the form as a constant of each copy of the row loop
+                    _rates_row(s, c, runs, vals, sums, consts, True)
                 else:
-                    _rates_row(s, c, runs, vals, sums, consts)
+                    _rates_row(s, c, runs, vals, sums, consts, False)
     pb = opts.pb
     c2 = opts.c * opts.c
     for i in numba.prange(n):
