@@ -78,7 +78,8 @@ def run_pysph(py, scheme, kernel, nx, tf, threads, out):
     cmd = [str(py), "-c", RUN, kernel, "--scheme", scheme, "--nx", str(nx), "--tf", str(tf),
            "--openmp", "-d", str(out), *PEER_KERNELS[kernel][1]]
     t0 = time.perf_counter()
-    subprocess.run(cmd, check=True, env=env, stdout=subprocess.DEVNULL)
+    run = subprocess.run(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                         text=True)
     wall = time.perf_counter() - t0
     # outputs <name>_<iteration>.npz / .hdf5 (the name is the script's: "-c" here)
     files = [f for f in glob.glob(f"{out}/*_*.*") if Path(f).suffix in (".npz", ".hdf5")
@@ -90,7 +91,12 @@ def run_pysph(py, scheme, kernel, nx, tf, threads, out):
     metrics = taylor_green_metrics(np.column_stack([d["x"], d["y"]]),
                                    np.column_stack([d["u"], d["v"]]), d["p"], float(d["t"]),
                                    0.01)
-    return wall, float(d["t"]), metrics
+    # PySPH has no guard: a run that blows up stops on an error (its particles beyond
+    # any cell grid), scored at its last output
+    lines = run.stderr.strip().splitlines()
+    status = "completed" if run.returncode == 0 else \
+        f"failed: {lines[-1] if lines else run.returncode}"
+    return wall, float(d["t"]), metrics, status
 
 
 def run_ours(method, params, nx, tf, threads):
@@ -133,9 +139,10 @@ def main():
         for kernel in args.peer_kernels if py is not None else []:
             suffix = "" if kernel == "example" else f"_{kernel}"
             out = ROOT / "results" / "benchmarks" / f"peer_tg_{scheme}{suffix}_output"
-            wall, t, m = run_pysph(py, scheme, kernel, args.nx, args.tf, args.threads, out)
+            wall, t, m, status = run_pysph(py, scheme, kernel, args.nx, args.tf, args.threads,
+                                           out)
             rows.append({"scheme": scheme, "code": PEER_KERNELS[kernel][0], "wall_s": wall,
-                         "t_reached": t, "status": "completed", **m})
+                         "t_reached": t, "status": status, **m})
             print(rows[-1], flush=True)
         for method, params in OURS.get(scheme, []):
             wall, t, m, status = run_ours(method, params, args.nx, args.tf, args.threads)
