@@ -57,11 +57,11 @@ def test_a_changed_table_number_changes_the_findings(tmp_path):
     row = (summary.scene == "cavity") & (summary.method == "isph") & (summary.n_particles == 3600)
     assert row.sum() == 1
     before = render(TEMPLATE, results)
-    summary.loc[row, "ghia_u_rms"] = 0.0987654
+    summary.loc[row, "ghia_u_rms"] = 0.0765432
     summary.to_csv(results / "summary.csv", index=False)
     after = render(TEMPLATE, results)
     assert after != before
-    assert "0.099 /" in after and "0.099 /" not in before
+    assert "0.077 /" in after and "0.077 /" not in before
 
 
 def test_a_missing_row_or_column_stops_the_rendering_with_its_name(tmp_path):
