@@ -130,3 +130,6 @@ def test_mls_is_exact_for_a_quadratic_where_shepard_smooths():
     assert np.abs(mls[:, 0] - exact).max() < 1e-12 and np.abs(mls[:, 1] - 1).max() < 1e-12
     s0, s = diagnostics._sums(sim, pts, everyone.m / everyone.rho, vals)
     assert np.abs(s[:, 0] / s0 - exact).max() > 1e-4
+    # a point beyond every particle (a diverged run's): NaN, the others unchanged
+    far = diagnostics.mls_interpolate(sim, np.vstack([pts[:1], [[5.0, 5.0]]]), vals)
+    assert np.isnan(far[1]).all() and abs(far[0, 0] - exact[0]) < 1e-12

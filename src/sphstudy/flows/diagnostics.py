@@ -74,7 +74,9 @@ def mls_interpolate(sim, pts, values):
     particles' offsets, weighted by V_b W(r, h), evaluated there. Exact for quadratic fields
     where the support is full (the ghosts fill it at a wall), where the Shepard sum (2.8) is
     exact only for constants and smooths a curved profile by O(h^2): the centrelines'
-    measurement floor (``benchmarks/measure_floor.py``)."""
+    measurement floor (``benchmarks/measure_floor.py``). A point whose weighted particles
+    do not fix a quadratic (fewer than six, or on a line: a diverged run's particles thrown
+    clear of it) gets NaN, so one run cannot stop a table."""
     everyone = sim.lists.all
     start, idx = _neighbours(sim, pts)
     counts = np.diff(start)
@@ -85,12 +87,23 @@ def mls_interpolate(sim, pts, values):
     wgt = (everyone.m / everyone.rho)[idx] * t ** 4 * (2.0 * r + 1.0)   # V W up to a factor
     basis = np.column_stack([np.ones_like(r), d[:, 0], d[:, 1], d[:, 0] ** 2,
                              d[:, 0] * d[:, 1], d[:, 1] ** 2])
-    ends = start[:-1]
-    moment = np.add.reduceat(wgt[:, None, None] * basis[:, :, None] * basis[:, None, :],
-                             ends, axis=0)
-    rhs = np.add.reduceat((wgt[:, None] * basis)[:, :, None] * values[idx][:, None, :],
-                          ends, axis=0)
-    return np.linalg.solve(moment, rhs)[:, 0, :]
+    # per point; reduceat gives an empty segment an element, not zero: the points with
+    # particles only (their segments then also span the empty ones between)
+    has = counts > 0
+    moment = np.zeros((len(pts), 6, 6))
+    rhs = np.zeros((len(pts), 6, values.shape[1]))
+    if has.any():
+        ends = start[:-1][has]
+        moment[has] = np.add.reduceat(wgt[:, None, None] * basis[:, :, None]
+                                      * basis[:, None, :], ends, axis=0)
+        rhs[has] = np.add.reduceat((wgt[:, None] * basis)[:, :, None]
+                                   * values[idx][:, None, :], ends, axis=0)
+    # full rank: the smallest singular value against the largest (the basis is O(1) in r/h)
+    sv = np.linalg.svd(moment, compute_uv=False)
+    full = sv[:, -1] > 1e-12 * sv[:, 0]
+    out = np.full((len(pts), values.shape[1]), np.nan)
+    out[full] = np.linalg.solve(moment[full], rhs[full])[:, 0, :]
+    return out
 
 
 def binned_mean(values, coord, edges):
