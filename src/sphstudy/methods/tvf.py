@@ -84,7 +84,6 @@ NROW = 14
 NSUM_TVF, NSUM_EDAC = 4, 8
 
 
-
 @numba.njit(cache=True, inline="always")
 def _rates_row(s, c, runs, vals, sums, consts, edac):
     """The pairs of slot s for ``tvf_rates``: each pair's force T_st (module docstring,
@@ -191,7 +190,8 @@ def tvf_rates(lists, n, h, opts, uhat, acc, acc_b, dp):
             vals[TRHO, s], vals[TP, s], vals[TV2, s] = rho[a], p[a], vol * vol
             for c in range(4):
                 vals[TA + c, s] = stress[a, c]
-            vals[TKX, s], vals[TKY, s], vals[TVOL, s] = vk[a, 0], vk[a, 1], vol
+            if edac:                   # rows only EDAC's form reads
+                vals[TKX, s], vals[TKY, s], vals[TVOL, s] = vk[a, 0], vk[a, 1], vol
         else:                          # an empty slot: far away, at rest, no volume
             for r in range(NROW):
                 vals[r, s] = 0.0
