@@ -35,13 +35,16 @@ from peer_pysph import ROOT, ensure_pysph  # noqa: E402
 from sphstudy.flows.diagnostics import taylor_green_metrics  # noqa: E402
 from sphstudy.runner.io import atomic  # noqa: E402
 
-# sphstudy's configurations for each of PySPH's schemes (method, parameters), h = 2 dx
-# (PySPH's edac here is its transport-velocity form, edac_tvf's; the lattice-scaled
-# viscosity too, as its decay rate depends on it: docs/schemes.md)
-OURS = {"wcsph": [("wcsph", {})],
+# sphstudy's configurations for each of PySPH's schemes (method, parameters), h = 2 dx:
+# each scheme's default, and the terms PySPH's scheme adds to it (its WCSPH moves the
+# particles with XSPH, eps = 0.5, and its WCSPH and IISPH take Morris's viscous operator,
+# LaminarViscosity and ViscosityAcceleration, where ours take the paper's (3.13); its edac
+# here is the transport-velocity form, edac_tvf's; the lattice-scaled viscosity too, as its
+# decay rate depends on it: docs/schemes.md)
+OURS = {"wcsph": [("wcsph", {}), ("wcsph", {"xsph": 0.5, "viscous": "morris"})],
         "edac": [("edac", {}), ("edac", {"edac_tvf": True}),
                  ("edac", {"edac_tvf": True, "viscous_normalise": True})],
-        "tvf": [("tvf", {})], "iisph": [("iisph", {})]}
+        "tvf": [("tvf", {})], "iisph": [("iisph", {}), ("iisph", {"viscous": "morris"})]}
 # PySPH's kernels: the example's, or sphstudy's (``--hdx 2`` with it)
 PEER_KERNELS = {"example": ("PySPH 1.0b2", []),
                 "wendland": ("PySPH 1.0b2 WendlandQuintic h=2dx", ["--hdx", "2"])}

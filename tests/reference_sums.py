@@ -82,6 +82,21 @@ def kernel(r, h):
     return SIGMA / h ** 2 * np.clip(1.0 - 0.5 * q, 0, None) ** 4 * (2 * q + 1)
 
 
+def xsph(lists, n, h, eps):
+    """The XSPH drift correction of the fluid particles (Monaghan 1989, eq. 2.6), eps
+    sum_b m_b (u_b - u_a) W_ab / ((rho_a + rho_b) / 2), gather over the full list, a ghost
+    with its kinematic velocity."""
+    pos, vk, vv, rho, p, m = lists.all
+    start, idx = lists.full.start, lists.full.idx
+    i = np.repeat(np.arange(n), np.diff(start[:n + 1]))
+    j = idx[:start[n]]
+    wij = kernel(np.linalg.norm(pos[i] - pos[j], axis=1), h)
+    terms = (eps * m[j] * wij / (0.5 * (rho[i] + rho[j])))[:, None] * (vk[j] - vk[i])
+    out = np.zeros((n, 2))
+    np.add.at(out, i, terms)
+    return out
+
+
 def tvf_rates(lists, n, h, nu, eta2, pb, uhat, edac, c=0.0, nu_e=0.0):
     """(summation density, acceleration, background-pressure acceleration, EDAC's dp/dt)
     of the transport-velocity formulation (``methods.tvf`` docstring: Adami, Hu & Adams

@@ -4,11 +4,11 @@ import pytest
 
 import sphstudy
 from sphstudy.core.ghosts import Domain
-from sphstudy.core.pairs import F_COMPUTE, concentration_gradient
+from sphstudy.core.pairs import F_COMPUTE, concentration_gradient, xsph_velocity
 from sphstudy.flows.scenes import CAVITY
 from sphstudy.core.lists import rebuild
 
-from reference_sums import fast_rates
+from reference_sums import fast_rates, xsph
 
 LO, HI = np.zeros(2), np.ones(2)
 
@@ -85,6 +85,32 @@ def test_concentration_gradient_vanishes_on_lattice_and_points_to_crowding():
     assert 0.04 < g[210, 0] * h < 0.065
     assert abs(g[210, 1]) * h < 1e-12
     assert np.argmax(np.linalg.norm(g, axis=1)) == 210  # the displaced particle is the largest
+
+
+@pytest.mark.parametrize("periodic", [False, True])
+def test_xsph_equals_its_formula_and_conserves_momentum(periodic):
+    """The XSPH pass (symmetric, each pair once) equals the plain gather of its formula on a
+    jittered lattice with random velocities and densities, between the cavity's ghost walls
+    (lid moving) and in a periodic box; in the box sum_a m_a du_a = 0 (equal and opposite
+    pair terms, equal masses), and a uniform velocity gets no correction."""
+    pos, dx = CAVITY.lattice(20)
+    h = 2 * dx
+    n = len(pos)
+    rng = np.random.default_rng(7)
+    pos = pos + rng.uniform(-0.2, 0.2, pos.shape) * dx
+    vel = rng.normal(size=(n, 2))
+    rho = 1 + 0.01 * rng.normal(size=n)
+    nb = cavity_lists(pos, rho, h, vel=vel, periodic=periodic)
+    out = np.zeros((n, 2))
+    xsph_velocity(nb, n, h, 0.5, out)
+    ref = xsph(nb, n, h, 0.5)
+    assert np.max(np.abs(out - ref)) < 1e-12 * np.max(np.abs(ref))
+    assert np.max(np.abs(ref)) > 0.1                 # it is a correction of size O(u)
+    if periodic:
+        assert np.max(np.abs(out.sum(axis=0))) < 1e-12 * np.abs(out).sum()
+        nb = cavity_lists(pos, rho, h, vel=np.tile([0.3, -0.7], (n, 1)), periodic=True)
+        xsph_velocity(nb, n, h, 0.5, out)
+        assert np.max(np.abs(out)) < 1e-14
 
 
 def test_density_correction_reduces_node_density_rms():

@@ -116,13 +116,13 @@ def test_tvf_leaves_a_uniform_state_at_rest(monkeypatch, walled, method, params)
 
 @pytest.mark.parametrize("method,params", [
     ("edac", {"integrator": "kdk"}), ("edac", {"integrator": "ab3"}), ("tvf", {}),
-    ("iisph", {}), ("iisph", {"shifting": 2})])
+    ("iisph", {}), ("iisph", {"shifting": 2}), ("wcsph", {"xsph": 0.5})])
 def test_conserves_momentum_in_a_periodic_box(method, params):
     """Each pair's pressure, viscous and continuity terms are equal and opposite
     (TVF's background pressure moves positions only); periodic images are copies: the
     total momentum of a disordered Taylor-Green state (lattice jittered by 0.2 dx) stays
-    where it was to round-off, EDAC with both integrators, TVF and IISPH (shifting moves
-    positions only)."""
+    where it was to round-off, EDAC with both integrators, TVF, IISPH and WCSPH with XSPH
+    (shifting and XSPH move positions only)."""
     ds = sphstudy.run("taylor_green", method, 400, t_end=0.2, t_out="0,0.2", n_samples=2,
                       jitter=0.2, seed=3, dt_mode="cfl", snapshots=True, **params)
     u, v = ds["u_out"].values, ds["v_out"].values        # (t = 0, 0.2) x particle

@@ -29,7 +29,8 @@ Options beyond the paper (off in paper mode):
   density diffusion (Molteni & Colagrossi 2009), D = 2 delta h c: psi_ab . grad_a W_ab
   with psi_ab = 2 (rho_b - rho_a) r_ba / r_ab^2. With q = p it is the pressure diffusion
   of EDAC (``methods.edac``);
-* the concentration gradient grad C_a = sum_b V_b grad_a W_ab used by particle shifting.
+* the concentration gradient grad C_a = sum_b V_b grad_a W_ab used by particle shifting;
+* the XSPH drift correction eps sum_b m_b (u_b - u_a) W_ab / rho_ab (``xsph_velocity``).
 """
 import math
 from collections import namedtuple
@@ -448,6 +449,77 @@ def concentration_gradient(lists, n, h, out, f_mode):
         s = slot[i]
         out[i, 0] = chunk_total(sums, 1, s)
         out[i, 1] = chunk_total(sums, 2, s)
+
+
+@numba.njit(cache=True, inline="always")
+def _xsph_row(at, runs, vals, sums, consts):
+    """The pairs of slot s in ``xsph_velocity``, at = (s, c), consts = (1/h, SIGMA/h^2):
+    s gains m_t W_st (k_t - k_s) / (rho_s + rho_t) and t the same with m_s and the sign
+    turned, in chunk c's sums (the factor -2 eps is applied once per particle)."""
+    s, c = at
+    inv_h, w_coef = consts
+    xi = vals[SX, s]
+    yi = vals[SY, s]
+    ki = vals[SKX, s]
+    li = vals[SKY, s]
+    ri = vals[SRHO, s]
+    mi = vals[SM, s]
+    gx = 0.0
+    gy = 0.0
+    for d in range(SUB + 1):
+        first = numba.uint64(runs[s, d, 0])
+        for t in range(first, numba.uint64(runs[s, d, 1])):
+            dx = xi - vals[SX, t]
+            dy = yi - vals[SY, t]
+            q = math.sqrt(dx * dx + dy * dy) * inv_h
+            tq = max(1.0 - 0.5 * q, 0.0)
+            wk = w_coef * (tq * tq * tq * tq * (2.0 * q + 1.0)) / (ri + vals[SRHO, t])
+            ux = vals[SKX, t] - ki
+            uy = vals[SKY, t] - li
+            gx += vals[SM, t] * wk * ux
+            gy += vals[SM, t] * wk * uy
+            sums[c, 1, t] -= mi * wk * ux
+            sums[c, 2, t] -= mi * wk * uy
+    sums[c, 1, s] += gx
+    sums[c, 2, s] += gy
+
+
+@numba.njit(cache=True, parallel=True, fastmath={"reassoc"})
+def xsph_velocity(lists, n, h, eps, out):
+    """The XSPH correction of the particles' drift velocity (Monaghan 1989, J. Comput. Phys.
+    82, 1, eq. (2.6)): out[:n] = eps sum_b m_b (u_b - u_a) W_ab / rho_ab with rho_ab =
+    (rho_a + rho_b) / 2, over fluid and ghosts, a ghost with its kinematic velocity (the
+    mirror image of the continuity equation's, so a wall's normal velocity is smoothed
+    toward zero). The particles move with u + out; their momentum is not changed. Each pair
+    once, in the runs of ``pair_rates``: symmetric in a, b, so sum_a m_a out_a = 0 over a
+    periodic box (the drift conserves the centre of mass's motion). Slot values copied from
+    ``lists.all`` first."""
+    pos, vk, rho, m = lists.all.pos, lists.all.vk, lists.all.rho, lists.all.m
+    order, slot, runs = lists.runs.order, lists.runs.slot, lists.runs.runs
+    vals, sums = lists.slots.vals, lists.slots.sums
+    nslot = order.shape[0]
+    for s in numba.prange(nslot):
+        a = order[s]
+        if a >= 0:
+            vals[SX, s] = pos[a, 0]
+            vals[SY, s] = pos[a, 1]
+            vals[SKX, s] = vk[a, 0]
+            vals[SKY, s] = vk[a, 1]
+            vals[SRHO, s] = rho[a]
+            vals[SM, s] = m[a]
+    nchunk = sums.shape[0]
+    for c in numba.prange(nchunk):
+        for k in range(1, 3):
+            for t in range(nslot):
+                sums[c, k, t] = 0.0
+        for s in range(c * nslot // nchunk, (c + 1) * nslot // nchunk):
+            if order[s] >= 0:
+                _xsph_row((s, c), runs, vals, sums, (1.0 / h, SIGMA / (h * h)))
+    scale = 2.0 * eps
+    for i in numba.prange(n):
+        s = slot[i]
+        out[i, 0] = scale * chunk_total(sums, 1, s)
+        out[i, 1] = scale * chunk_total(sums, 2, s)
 
 
 @numba.njit(cache=True)

@@ -24,11 +24,10 @@ artificial stress of ``methods.tvf`` (background pressure ``tvf_background`` rho
 pressure evolved with the same two terms in Adami et al.'s pair weights and taken less its
 neighbours' mean in the momentum equation (``tvf.EDAC_FORM``).
 """
-import numpy as np
 
 from ..core.pairs import Diffusion
 from .tvf import TVF
-from .wcsph import WCSPH, State, Work
+from .wcsph import WCSPH, State, new_work
 
 TRANSPORT = TVF(edac=True)        # the loops of edac_tvf
 
@@ -74,7 +73,7 @@ class EDAC(WCSPH):
         return State(c=c, summation=False,
                      diffusion=Diffusion(2.0 * self.nu_edac(sim) / (c * c), True),
                      shift_coef=prm["shifting"] * sim.scene.U,
-                     work=Work(np.zeros((sim.n, 2))))
+                     work=new_work(sim.n))
 
     def attributes(self, sim):
         if sim.prm["edac_tvf"]:

@@ -44,7 +44,8 @@ from ..core.kernel import w
 from ..core.lattice import acoustic_dt_limit, viscous_rate_max
 from ..core.lists import maybe_rebuild, refresh
 from ..core.pairs import (F_COMPUTE, Diffusion, add_body_force, add_forces,
-                          concentration_gradient, kernel_sums, pair_rates, shift_particles)
+                          concentration_gradient, kernel_sums, pair_rates, shift_particles,
+                          xsph_velocity)
 from ..runner import guard, timers
 from ..runner.loop import Method
 from ..runner.timers import INTERACTIONS, NEIGHBOURS, OTHER, lap
@@ -58,11 +59,12 @@ PREV_ACC, PREV_VEL, PREV_DRHO, PREV2_ACC, PREV2_VEL, PREV2_DRHO = 0, 2, 4, 5, 7,
 HIST = 10
 
 Options = namedtuple("Options", "c gamma skin summation full rho_dev_max ke_max diffusion "
-                                "shift_coef walls edac")
+                                "shift_coef xsph walls edac")
 Options.__doc__ = """The WCSPH step loops' settings: sound speed c and Tait exponent of (4.1),
 the Verlet skin, summation density (else continuity), whether the full list is kept, the
 guard's density and energy bounds, the diffusion term (``pairs.Diffusion``: delta-SPH; or
-None), the shifting coefficient (shifting U), the wall treatment (``loop.Walls``) and
+None), the shifting coefficient (shifting U), the XSPH coefficient epsilon
+(``pairs.xsph_velocity``; 0: off), the wall treatment (``loop.Walls``) and
 whether the pressure is the state (``methods.edac``: the continuity pass's rate is then
 dp/dt / c^2, and rho stays rho0)."""
 
@@ -75,8 +77,14 @@ History.__doc__ = """AB3's rates: the acceleration and density rate of this step
 last two steps in past (n, HIST: columns PREV_ACC ... PREV2_DRHO), and levels = (stored
 steps, the last two step sizes)."""
 
-Work = namedtuple("Work", "shift")
-Work.__doc__ = """Scratch of the step loops: the shifting concentration gradient."""
+Work = namedtuple("Work", "shift xsph")
+Work.__doc__ = """Scratch of the step loops: the shifting concentration gradient and the XSPH
+drift correction (``pairs.xsph_velocity``)."""
+
+
+def new_work(n):
+    """Zeroed ``Work`` for n particles (a zero XSPH correction is XSPH off)."""
+    return Work(np.zeros((n, 2)), np.zeros((n, 2)))
 
 
 @numba.njit(cache=True)
@@ -161,11 +169,13 @@ def _advance(n_steps, dt, fluid, rates, lists, domain, phys, opts, work, tally):
             pair_rates(lists, n, phys, drho, acc_v, f_mode=F_COMPUTE,
                        continuity=True, viscous=True, pressure=False,
                        diffusion=opts.diffusion, uniform_mass=phys.uniform_mass)
+        if opts.xsph > 0.0:          # the drift's correction at (x_h, u_h)
+            xsph_velocity(lists, n, h, opts.xsph, work.xsph)
         t0 = lap(on, tacc, INTERACTIONS, t0)
         add_forces(acc_v, xh, n, domain, phys, opts.walls)
         for i in range(n):
             for d in range(2):
-                pos[i, d] += dt * uh[i, d]
+                pos[i, d] += dt * (uh[i, d] + work.xsph[i, d])
         if opts.shift_coef > 0.0:
             shift_particles(pos, n, opts.shift_coef * h * dt, work.shift)
         if opts.walls.reflect:
@@ -237,13 +247,15 @@ def _advance_ab3(n_steps, dt, fluid, history, lists, domain, phys, opts, work, t
         pair_rates(lists, n, phys, drho, acc, f_mode=F_COMPUTE, continuity=True,
                    viscous=True, pressure=True, diffusion=opts.diffusion,
                    uniform_mass=phys.uniform_mass)
+        if opts.xsph > 0.0:
+            xsph_velocity(lists, n, h, opts.xsph, work.xsph)
         t0 = lap(on, tacc, INTERACTIONS, t0)
         add_forces(acc, pos, n, domain, phys, opts.walls)
         c0, c1, c2 = ab_weights(int(levels[0]), dt, levels[1], levels[2])
         for i in range(n):
             for d in range(2):
                 a = acc[i, d]
-                u = vel[i, d]
+                u = vel[i, d] + work.xsph[i, d]     # the drift velocity (zero XSPH: off)
                 pos[i, d] += c0 * u + c1 * hist[i, PREV_VEL + d] + c2 * hist[i, PREV2_VEL + d]
                 vel[i, d] += c0 * a + c1 * hist[i, PREV_ACC + d] + c2 * hist[i, PREV2_ACC + d]
                 hist[i, PREV2_ACC + d] = hist[i, PREV_ACC + d]
@@ -326,7 +338,7 @@ class WCSPH(Method):
                      diffusion=(Diffusion(2.0 * prm["delta"] * sim.h * c, False)
                                 if prm["delta"] > 0 else None),
                      shift_coef=prm["shifting"] * sim.scene.U,
-                     work=Work(np.zeros((sim.n, 2))))
+                     work=new_work(sim.n))
 
     def choose_integrator(self, sim):
         """'kdk' or 'ab3' for this run's dt: ``auto`` takes AB3 where omega_max dt and
@@ -353,7 +365,7 @@ class WCSPH(Method):
         st, prm = sim.method_state, sim.prm
         return Options(st.c, prm["gamma"], sim.skin, st.summation, self.full_list(prm),
                        density_bound(prm, self.edac), sim.ke_max, st.diffusion, st.shift_coef,
-                       sim.walls, self.edac)
+                       prm["xsph"], sim.walls, self.edac)
 
     def prime(self, sim):
         """The integrator for this dt, a fresh neighbour list and, for KDK, the initial

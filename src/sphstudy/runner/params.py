@@ -61,6 +61,8 @@ PARAMETERS = {
     "delta": (0.0, "WCSPH delta-SPH density diffusion coefficient (0.1 typical; 0: off; "
                    "needs density=continuity)"),
     "shifting": (0.0, "particle shifting, D = shifting h U dt (2 typical; 0: off)"),
+    "xsph": (0.0, "WCSPH XSPH drift smoothing epsilon (Monaghan 1989; 0.5 PySPH's WCSPH "
+                  "scheme; 0: off)"),
     "density_correction": (0.0, "ISPH Pozorski-Wawrenczuk density source, relaxation per "
                                 "step (0: off)"),
     "isph_divergence": ("sph", "ISPH source of (4.7): sph, (3.8) at the nodes over fluid and "
@@ -108,7 +110,7 @@ INTEGER = {"n_samples", "poisson_max_iter", "threads", "seed", "iisph_max_iter"}
 # value other than its default, one is refused (``resolve``): it would do nothing there, yet
 # be recorded in the output as if it had. ``sphstudy params`` marks them.
 ONLY = {"wcsph": ("c_factor", "gamma", "density", "integrator", "delta", "rho_dev_max",
-                  "shifting"),
+                  "shifting", "xsph"),
         "edac": ("c_factor", "integrator", "edac_alpha", "shifting", "edac_tvf",
                  "tvf_background"),
         "tvf": ("c_factor", "tvf_background", "rho_dev_max"),
@@ -135,6 +137,8 @@ RANGES = {
                   _POSITIVE),
     **dict.fromkeys(("background_pressure", "stop_at_steady", "delta", "shifting",
                      "density_correction", "threads", "wall_force", "seed"), _NONNEGATIVE),
+    "xsph": ((">=", 0, ""), ("<=", 1, "eps > 1 moves a particle past its neighbours' mean "
+                                      "velocity")),
     "jitter": ((">=", 0, ""), ("<", 0.5, "a particle could leave its lattice cell, and the "
                                          "first row the cavity")),
     "wall_force_reach": ((">", 0, ""), ("<=", 2, "beyond 2 dx the force reaches into the "
