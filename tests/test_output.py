@@ -190,3 +190,12 @@ def test_view_and_export_refuse_bad_input_in_one_line(files, tmp_path, args, say
     assert r.returncode == 2 and says in r.stderr and len(r.stderr.strip().splitlines()) == 1
     assert sorted(f.name for f in tmp_path.iterdir()) == ["junk.nc"]      # nothing written
 
+
+
+def test_tables_name_run_files_inside_the_results_folder():
+    """A table's file column is the same on every machine: the path inside the results
+    folder, wherever the study put it."""
+    from sphstudy.study.tables import file_label
+    assert file_label("/srv/run7/out/cavity/a.nc", "/srv/run7/out") == "results/cavity/a.nc"
+    assert file_label("results/a.nc", "results") == "results/a.nc"
+    assert file_label("x/a.nc") == "x/a.nc"

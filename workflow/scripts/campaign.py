@@ -12,7 +12,8 @@ from sphstudy.study import plots
 matplotlib.use("Agg")      # files only: no display
 
 sys.stderr = open(snakemake.log[0], "w")
-df = campaign_table(snakemake.input.runs, snakemake.params.names, *snakemake.input.reference)
+df = campaign_table(snakemake.input.runs, snakemake.params.names, *snakemake.input.reference,
+                    root=snakemake.config["results"])
 with atomic(snakemake.output.table) as tmp:
     df.to_csv(tmp, index=False)
 runs = {name: xr.load_dataset(p) for name, p in zip(snakemake.params.names,

@@ -1,4 +1,6 @@
 """Study-level analysis of run files: the summary table, one row per run."""
+import os
+
 import numpy as np
 import pandas as pd
 import xarray as xr
@@ -22,11 +24,21 @@ COLUMNS = ["scene", "method", "n_particles", "status", "dt", "n_steps", "t_reach
            "cpu_poisson_s", "poisson_iterations_mean", "integrator"]
 
 
-def summary_row(path, reference=None):
+def file_label(path, root=None):
+    """The run file as a table names it: under the results folder ``root`` (wherever
+    the study put it: ``snakemake --config results=...``), results/<path inside it>, so a
+    table names the same file on every machine; without a root, the path as given."""
+    if root is None:
+        return str(path)
+    return "/".join(("results", *os.path.relpath(path, root).split(os.sep)))
+
+
+def summary_row(path, reference=None, root=None):
     """One summary row of a run file; NaN where a quantity does not apply or the run
     diverged (never a number from a diverged run's garbage). With a reference Dataset
     (``fdcavity.solve``), a cavity run's profiles are also compared with it at t_end
-    (``fd_u_rms``, ``fd_v_rms``, ``fd_ke_error``)."""
+    (``fd_u_rms``, ``fd_v_rms``, ``fd_ke_error``); ``root``: the results folder
+    (``file_label``)."""
     with xr.open_dataset(path) as ds:
         a = ds.attrs
         row = {k: a.get(k, np.nan) for k in COLUMNS}
@@ -59,7 +71,7 @@ def summary_row(path, reference=None):
         if not done:           # a diverged run's final field is no measure
             row.update({k: np.nan for k in field.MEASURES if k in row})
         row["variant"] = a.get("variant", "paper")
-        row["file"] = str(path)
+        row["file"] = file_label(path, root)
     return row
 
 
@@ -67,11 +79,11 @@ def _reference(path):
     return xr.load_dataset(path) if path else None
 
 
-def summary_table(paths, reference=None):
+def summary_table(paths, reference=None, root=None):
     """The summary rows of run files (``reference``: an optional path of the cavity's
-    finite-difference reference)."""
+    finite-difference reference; ``root``: the results folder, ``file_label``)."""
     ref = _reference(reference)
-    df = pd.DataFrame([summary_row(p, ref) for p in paths])
+    df = pd.DataFrame([summary_row(p, ref, root) for p in paths])
     df = df.sort_values(["scene", "method", "n_particles"]).reset_index(drop=True)
     return df[["variant"] + COLUMNS + ["file"]]
 
@@ -79,14 +91,14 @@ def summary_table(paths, reference=None):
 KEY_PARAMS = ("dt_mode", "dt_factor", "c_factor", "Re", "t_end", "h_factor")
 
 
-def campaign_table(paths, names, reference=None):
+def campaign_table(paths, names, reference=None, root=None):
     """One row per campaign run: the summary columns, the run's name, every parameter
     that varies across the campaign (``param_*`` attributes) and, for a diverged run,
-    the time it diverged."""
+    the time it diverged (``root``: the results folder, ``file_label``)."""
     rows = []
     ref = _reference(reference)
     for name, path in zip(names, paths):
-        row = summary_row(path, ref)
+        row = summary_row(path, ref, root)
         with xr.open_dataset(path) as ds:
             for k, v in ds.attrs.items():      # parameters; the measured dt etc. stay
                 if k.startswith("param_") and k[len("param_"):] not in row:
