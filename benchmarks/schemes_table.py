@@ -42,6 +42,12 @@ CONFIGS = {
     "isph_pps_consistent": ("isph_pps", {"pps_laplacian": "consistent"}),
     "iisph": ("iisph", {}),
     "iisph_shift": ("iisph", {"shifting": 2}),
+    # the schemes above whose best form had the paper's viscous operator, with the
+    # consistent one (the Couette target is set for it)
+    "edac_tvf_consistent": ("edac", {"edac_tvf": True, "viscous_normalise": True}),
+    "isph_pps_best": ("isph_pps", {"pps_laplacian": "consistent", "shifting": 2,
+                                   **CONSISTENT}),
+    "iisph_best": ("iisph", {"shifting": 2, **CONSISTENT}),
 }
 CHECKS = {
     "couette": ("couette", 1600, {}, ("max_error",)),

@@ -38,7 +38,7 @@ import numba
 import numpy as np
 
 from ..core.cells import CHUNKS, SUB
-from ..core.kernel import grad_coef, grad_factor_of
+from ..core.kernel import SIGMA, grad_coef, grad_factor_of, w
 from ..core.lattice import lattice_laplacian
 from ..core.lists import maybe_rebuild, refresh
 from ..core.pairs import MORRIS, add_forces, chunk_total, summation_density
@@ -53,10 +53,11 @@ pressure p_b, the viscosity nu (normalised if asked) and eta^2, the guard's dens
 energy bounds, the wall treatment (``loop.Walls``), and EDAC's pressure diffusivity nu_e
 (0: TVF's state equation; > 0: the pressure evolved by EDAC, ``EDAC_FORM``)."""
 
-Rates = namedtuple("Rates", "acc acc_b uhat dp drift u0 p0")
+Rates = namedtuple("Rates", "acc acc_b uhat dp drift u0 p0 pavg")
 Rates.__doc__ = """TVF's state beyond the fluid: the acceleration a, the background-pressure
-acceleration a_b and the transport velocity u~, each (n, 2), EDAC's dp/dt (n,), and the
-predictor-corrector's drift dt/2 u~ and start of step u^n, p^n (EDAC's form)."""
+acceleration a_b and the transport velocity u~, each (n, 2), EDAC's dp/dt (n,), the
+predictor-corrector's drift dt/2 u~ and start of step u^n, p^n, and the neighbours' mean
+pressure p_avg (EDAC's form)."""
 
 EDAC_FORM = """With nu_e > 0 (``--method edac --set edac_tvf=true``) the loop is EDAC's form for
 flows without a free surface, as the peer PySPH assembles it (Ramachandran & Puri 2019,
@@ -80,8 +81,72 @@ TX, TY, TVX, TVY, TRHO, TP, TV2, TA = range(8)
 TKX, TKY, TVOL = 11, 12, 13
 NROW = 14
 # rows of the sums: a m (x, y), the background sum (x, y); EDAC's form: sum_b V_b u_ab .
-# grad W_ab, the diffusion sum times m_a, and the sum and count of the pressures within 2h
-NSUM_TVF, NSUM_EDAC = 4, 8
+# grad W_ab and the diffusion sum times m_a
+NSUM_TVF, NSUM_EDAC = 4, 6
+# rows of the slot record of ``density_and_mean_pressure``: position, mass, pressure
+DX, DY, DM, DP = range(4)
+
+
+@numba.njit(cache=True, inline="always")
+def _density_mean_row(s, c, runs, vals, sums, consts):
+    """The pairs of slot s for ``density_and_mean_pressure``: m_t W_st to s and m_s W_st
+    to t, and where r < 2h each partner's pressure and a count to the other."""
+    inv_h, w_coef, r2_mean = consts
+    xi, yi, mi, pri = vals[DX, s], vals[DY, s], vals[DM, s], vals[DP, s]
+    total = 0.0
+    psum = 0.0
+    count = 0.0
+    for d in range(SUB + 1):
+        first = numba.uint64(runs[s, d, 0])
+        for t in range(first, numba.uint64(runs[s, d, 1])):
+            dx = xi - vals[DX, t]
+            dy = yi - vals[DY, t]
+            r2 = dx * dx + dy * dy
+            q = math.sqrt(r2) * inv_h
+            tq = max(1.0 - 0.5 * q, 0.0)
+            wk = w_coef * (tq * tq * tq * tq * (2.0 * q + 1.0))
+            near = 1.0 if r2 < r2_mean else 0.0
+            total += vals[DM, t] * wk
+            psum += near * vals[DP, t]
+            count += near
+            sums[c, 0, t] += mi * wk
+            sums[c, 1, t] += near * pri
+            sums[c, 2, t] += near
+    sums[c, 0, s] += total
+    sums[c, 1, s] += psum
+    sums[c, 2, s] += count
+
+
+# reassoc only, as ``pairs.pair_rates``: SIMD sums of a run, in a fixed order for a build
+@numba.njit(cache=True, parallel=True, fastmath={"reassoc"})
+def density_and_mean_pressure(lists, n, h, rho, pavg):
+    """Summation density (3.9), the self term included, into rho[:n], and EDAC's mean
+    pressure p_avg,a of the particles within the kernel's support 2h, a itself included
+    (``EDAC_FORM``), into pavg[:n]: one symmetric pair pass for both (each pair within rc
+    once, in the runs of ``cells.cell_runs``), so the momentum pass need not carry the
+    mean's sums (it takes p_avg,a per particle, not per pair)."""
+    pos, m, p = lists.all.pos, lists.all.m, lists.all.p
+    order, slot, runs = lists.runs.order, lists.runs.slot, lists.runs.runs
+    nslot = order.shape[0]
+    vals = np.empty((4, nslot))
+    for s in numba.prange(nslot):
+        a = order[s]
+        if a >= 0:
+            vals[DX, s], vals[DY, s], vals[DM, s], vals[DP, s] = pos[a, 0], pos[a, 1], m[a], p[a]
+        else:                  # an empty slot: far away, no mass, no pressure
+            vals[DX, s], vals[DY, s], vals[DM, s], vals[DP, s] = 1e9, 1e9, 0.0, 0.0
+    sums = np.empty((CHUNKS, 3, nslot))
+    consts = (1.0 / h, SIGMA / (h * h), 4.0 * h * h)
+    for c in numba.prange(CHUNKS):
+        sums[c, :, :] = 0.0
+        for s in range(c * nslot // CHUNKS, (c + 1) * nslot // CHUNKS):
+            if order[s] >= 0:
+                _density_mean_row(s, c, runs, vals, sums, consts)
+    w0 = w(0.0, h)
+    for i in numba.prange(n):
+        s = slot[i]
+        rho[i] = chunk_total(sums, 0, s) + m[i] * w0
+        pavg[i] = (p[i] + chunk_total(sums, 1, s)) / (1.0 + chunk_total(sums, 2, s))
 
 
 @numba.njit(cache=True, inline="always")
@@ -91,9 +156,8 @@ def _rates_row(s, c, runs, vals, sums, consts, edac):
     (both are odd in the pair). With ``edac`` (a constant of each copy of the loop) also
     the pressure rate's terms (``EDAC_FORM``): V_t u_st . grad_s W_st to s and
     V_s u_st . grad_s W_st to t (the continuity sum, times c^2 rho at the end), the
-    diffusion term D_st to s and -D_st to t (each divided by its own mass at the end), and
-    each partner's pressure and a count where r < 2h (the mean)."""
-    two_nu, eta2, inv_h, coef, two_nu_e, r2_mean = consts
+    diffusion term D_st to s and -D_st to t (each divided by its own mass at the end)."""
+    two_nu, eta2, inv_h, coef, two_nu_e = consts
     xi, yi, vxi, vyi = vals[TX, s], vals[TY, s], vals[TVX, s], vals[TVY, s]
     rhoi, pri, v2i = vals[TRHO, s], vals[TP, s], vals[TV2, s]
     a0, a1, a2, a3 = vals[TA, s], vals[TA + 1, s], vals[TA + 2, s], vals[TA + 3, s]
@@ -104,8 +168,6 @@ def _rates_row(s, c, runs, vals, sums, consts, edac):
     gy = 0.0
     cont = 0.0
     dif = 0.0
-    psum = 0.0
-    count = 0.0
     for d in range(SUB + 1):
         first = numba.uint64(runs[s, d, 0])
         for t in range(first, numba.uint64(runs[s, d, 1])):
@@ -134,15 +196,10 @@ def _rates_row(s, c, runs, vals, sums, consts, edac):
             if edac:
                 k = f * ((kxi - vals[TKX, t]) * dx + (kyi - vals[TKY, t]) * dy)
                 dst = two_nu_e * rhoi * rhoj * inv_sum * r2 / (r2 + eta2) * w2f * (pri - prj)
-                near = 1.0 if r2 < r2_mean else 0.0
                 cont += vals[TVOL, t] * k
                 dif += dst
-                psum += near * prj
-                count += near
                 sums[c, 4, t] += voli * k
                 sums[c, 5, t] -= dst
-                sums[c, 6, t] += near * pri
-                sums[c, 7, t] += near
     sums[c, 0, s] += ax
     sums[c, 1, s] += ay
     sums[c, 2, s] += gx
@@ -150,15 +207,14 @@ def _rates_row(s, c, runs, vals, sums, consts, edac):
     if edac:
         sums[c, 4, s] += cont
         sums[c, 5, s] += dif
-        sums[c, 6, s] += psum
-        sums[c, 7, s] += count
 
 
 @numba.njit(cache=True, parallel=True, fastmath={"reassoc"})
-def tvf_rates(lists, n, h, opts, uhat, acc, acc_b, dp):
+def tvf_rates(lists, n, h, opts, uhat, acc, acc_b, dp, pavg):
     """Fill acc[:n] and acc_b[:n] with the two sums of the module docstring, u~ =
     uhat[:n], fluid and ghosts alike; for EDAC's form (opts.nu_edac > 0) with the pressure
-    less its neighbours' mean, and its rate dp/dt into dp[:n] (``EDAC_FORM``). On the
+    less its neighbours' mean pavg[:n] (``density_and_mean_pressure``), and its rate dp/dt
+    into dp[:n] (``EDAC_FORM``). On the
     symmetric pair loop of ``pairs.pair_rates``: each pair within rc once, its terms to
     both partners (a ghost's own sums dropped), the sums in an order that does not depend
     on the thread count. With p_avg,a the mean, the momentum sum is that of p less
@@ -197,7 +253,7 @@ def tvf_rates(lists, n, h, opts, uhat, acc, acc_b, dp):
                 vals[r, s] = 0.0
             vals[TX, s], vals[TY, s], vals[TRHO, s] = 1e9, 1e9, 1.0
     sums = np.empty((CHUNKS, NSUM_EDAC if edac else NSUM_TVF, nslot))
-    consts = (2.0 * opts.nu, opts.eta2, 1.0 / h, grad_coef(h), 2.0 * opts.nu_edac, 4.0 * h * h)
+    consts = (2.0 * opts.nu, opts.eta2, 1.0 / h, grad_coef(h), 2.0 * opts.nu_edac)
     for c in numba.prange(CHUNKS):
         sums[c, :, :] = 0.0
         for s in range(c * nslot // CHUNKS, (c + 1) * nslot // CHUNKS):
@@ -212,12 +268,12 @@ def tvf_rates(lists, n, h, opts, uhat, acc, acc_b, dp):
         s = slot[i]
         inv_m = 1.0 / m[i]
         gx, gy = chunk_total(sums, 2, s), chunk_total(sums, 3, s)
-        pavg = 0.0
+        mean = 0.0
         if edac:
-            pavg = (p[i] + chunk_total(sums, 6, s)) / (1.0 + chunk_total(sums, 7, s))
+            mean = pavg[i]
             dp[i] = c2 * rho[i] * chunk_total(sums, 4, s) + chunk_total(sums, 5, s) * inv_m
-        acc[i, 0] = (chunk_total(sums, 0, s) + pavg * gx) * inv_m
-        acc[i, 1] = (chunk_total(sums, 1, s) + pavg * gy) * inv_m
+        acc[i, 0] = (chunk_total(sums, 0, s) + mean * gx) * inv_m
+        acc[i, 1] = (chunk_total(sums, 1, s) + mean * gy) * inv_m
         acc_b[i, 0] = -pb * gx * inv_m
         acc_b[i, 1] = -pb * gy * inv_m
 
@@ -231,13 +287,16 @@ def _rates(fluid, rates, lists, domain, phys, opts):
     pos, vel, rho, p = fluid.pos, fluid.vel, fluid.rho, fluid.p
     n = pos.shape[0]
     refresh(pos, vel, rho, p, n, lists, domain)
-    summation_density(lists, n, phys.h, rho)
     if opts.nu_edac == 0.0:
+        summation_density(lists, n, phys.h, rho)
         c2 = opts.c * opts.c
         for i in range(n):
             p[i] = c2 * (rho[i] - phys.rho0)
+    else:
+        density_and_mean_pressure(lists, n, phys.h, rho, rates.pavg)
     refresh(pos, vel, rho, p, n, lists, domain)
-    tvf_rates(lists, n, phys.h, opts, rates.uhat, rates.acc, rates.acc_b, rates.dp)
+    tvf_rates(lists, n, phys.h, opts, rates.uhat, rates.acc, rates.acc_b, rates.dp,
+              rates.pavg)
     add_forces(rates.acc, pos, n, domain, phys, opts.walls)
 
 
@@ -386,7 +445,7 @@ class TVF(Method):
         n = sim.n
         st = sim.method_state
         st.rates = Rates(np.zeros((n, 2)), np.zeros((n, 2)), np.zeros((n, 2)), np.zeros(n),
-                         np.zeros((n, 2)), np.zeros((n, 2)), np.zeros(n))
+                         np.zeros((n, 2)), np.zeros((n, 2)), np.zeros(n), np.zeros(n))
         sim.lists = _prime(sim.fluid, st.rates, sim.lists, sim.domain, sim.physics,
                            self.options(sim))
 
