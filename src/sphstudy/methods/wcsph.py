@@ -31,6 +31,11 @@ Verlet's: |omega dt| < 0.72 on the imaginary axis (acoustic waves; 2 for KDK) an
 lambda dt < 6/11 on the negative real axis (viscous decay; ~1 for the lagged viscous
 predictor), so ``integrator: auto`` (the default) takes it only where the step is within
 half of both limits -- the paper's cavity dt is 30x inside -- and KDK elsewhere.
+
+``xsph: eps`` (not in the paper; 0: off) moves the particles with the XSPH velocity
+u + eps sum_b m_b (u_b - u_a) W_ab / rho_ab (Monaghan 1989; ``pairs.xsph_velocity``) in
+both integrators' drift (AB3: the position rate; KDK: x^(n+1) = x^n + dt (u_h + XSPH at
+x_h)), the velocity itself unchanged. PySPH's WCSPH scheme takes eps = 0.5.
 """
 import math
 from collections import namedtuple
