@@ -5,7 +5,7 @@ sphstudy's implementation of scheme S, same N, threads and machine, in one sitti
 
     python benchmarks/peer_taylor_green.py [--threads 2] [--schemes wcsph edac tvf iisph]
                                            [--peer-kernels example wendland] [--tf 5]
-                                           [--skip-peer] [--append]
+                                           [--perturb X ...] [--skip-peer] [--append]
 
 PySPH (1.0b2, its own virtual environment: ``peer_pysph.ensure_pysph``) runs each scheme
 with the example's settings (quintic spline, h = dx, c0 = 10 U, its dt) and, with
@@ -16,6 +16,13 @@ difference. Both codes' final
 particles are scored by the same function (``diagnostics.taylor_green_metrics``: the peer's
 metrics, the pressure less its mean). A scheme sphstudy does not have yet gets a PySPH row
 only. Writes results/benchmarks/peer_taylor_green.csv.
+
+The square lattice is a symmetric start that round-off alone breaks, and the metrics at
+t = 5, when the exact field is 2 % of the initial one, depend on how: ``--perturb X ...``
+runs one realisation per amplitude X (in dx) in both codes, PySPH's lattice moved by its
+``--perturb X`` (a seeded shift of up to X dx), ours by ``jitter: X`` with seed k (the
+k-th amplitude), so a pair of single runs is not read as a difference of the schemes.
+The ``perturb`` column is 0 for the unperturbed lattice.
 """
 import argparse
 import glob
@@ -74,12 +81,13 @@ np.savez(sys.argv[1], x=a.x, y=a.y, u=a.u, v=a.v, p=a.p, t=d["solver_data"]["t"]
 """
 
 
-def run_pysph(py, scheme, kernel, nx, tf, threads, out):
+def run_pysph(py, scheme, kernel, nx, tf, threads, out, perturb=0.0):
     shutil.rmtree(out, ignore_errors=True)      # no output of an earlier run is read
     env = dict(os.environ, OMP_NUM_THREADS=str(threads))
     # the example's application without its post_process (plots: matplotlib, not installed)
     cmd = [str(py), "-c", RUN, kernel, "--scheme", scheme, "--nx", str(nx), "--tf", str(tf),
-           "--openmp", "-d", str(out), *PEER_KERNELS[kernel][1]]
+           "--openmp", "-d", str(out), *PEER_KERNELS[kernel][1],
+           *(["--perturb", repr(perturb)] if perturb else [])]
     t0 = time.perf_counter()
     run = subprocess.run(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
                          text=True)
@@ -102,12 +110,13 @@ def run_pysph(py, scheme, kernel, nx, tf, threads, out):
     return wall, float(d["t"]), metrics, status
 
 
-def run_ours(method, params, nx, tf, threads):
+def run_ours(method, params, nx, tf, threads, perturb=0.0, seed=0):
     import sphstudy
     sphstudy.run("taylor_green", method, 16 ** 2, t_end=0.01, n_samples=1, **params)  # compile
+    lattice = {"jitter": perturb, "seed": seed} if perturb else {}
     t0 = time.perf_counter()
     ds = sphstudy.run("taylor_green", method, nx * nx, t_end=tf, threads=threads,
-                      n_samples=50, **params)
+                      n_samples=50, **params, **lattice)
     wall = time.perf_counter() - t0
     metrics = {k: float(ds[k].values[-1]) for k in ("tg_u_max", "tg_u_max_exact", "tg_linf",
                                                     "tg_l1_u", "tg_l1_p")}
@@ -122,6 +131,8 @@ def main():
     ap.add_argument("--schemes", nargs="+", default=["wcsph", "edac", "tvf"])
     ap.add_argument("--peer-kernels", nargs="+", default=["example"],
                     choices=sorted(PEER_KERNELS))
+    ap.add_argument("--perturb", nargs="+", type=float, default=[0.0],
+                    help="lattice perturbations in dx, one realisation each (0: none)")
     ap.add_argument("--skip-peer", action="store_true")
     ap.add_argument("--append", action="store_true",
                     help="keep the rows of the other schemes in the table")
@@ -130,29 +141,36 @@ def main():
     kept = pd.DataFrame()
     if args.append and csv.exists():
         kept = pd.read_csv(csv)
-        redone = kept["scheme"].isin(args.schemes)
+        if "perturb" not in kept:
+            kept["perturb"] = 0.0
+        redone = kept["scheme"].isin(args.schemes) & kept["perturb"].isin(args.perturb)
         if args.skip_peer:          # PySPH's rows of these schemes stay
             redone &= ~kept["code"].str.startswith("PySPH")
         kept = kept[~redone]
     if not 1 <= args.threads <= (os.cpu_count() or 1) or not args.tf > 0:
         ap.error(f"--threads must be 1 to {os.cpu_count() or 1} and --tf > 0")
+    if not all(0 <= x < 0.5 for x in args.perturb):
+        ap.error("--perturb must be in [0, 0.5) dx")
     rows = []
     py = None if args.skip_peer else ensure_pysph()
     for scheme in args.schemes:
-        for kernel in args.peer_kernels if py is not None else []:
-            suffix = "" if kernel == "example" else f"_{kernel}"
-            out = ROOT / "results" / "benchmarks" / f"peer_tg_{scheme}{suffix}_output"
-            wall, t, m, status = run_pysph(py, scheme, kernel, args.nx, args.tf, args.threads,
-                                           out)
-            rows.append({"scheme": scheme, "code": PEER_KERNELS[kernel][0], "wall_s": wall,
-                         "t_reached": t, "status": status, **m})
-            print(rows[-1], flush=True)
-        for method, params in OURS.get(scheme, []):
-            wall, t, m, status = run_ours(method, params, args.nx, args.tf, args.threads)
-            name = " ".join([f"sphstudy {method}"] + [f"{k}={v}" for k, v in params.items()])
-            rows.append({"scheme": scheme, "code": name, "wall_s": wall, "t_reached": t,
-                         "status": status, **m})
-            print(rows[-1], flush=True)
+        for seed, x in enumerate(args.perturb, start=1):
+            for kernel in args.peer_kernels if py is not None else []:
+                suffix = "" if kernel == "example" else f"_{kernel}"
+                out = ROOT / "results" / "benchmarks" / f"peer_tg_{scheme}{suffix}_output"
+                wall, t, m, status = run_pysph(py, scheme, kernel, args.nx, args.tf,
+                                               args.threads, out, x)
+                rows.append({"scheme": scheme, "code": PEER_KERNELS[kernel][0], "perturb": x,
+                             "wall_s": wall, "t_reached": t, "status": status, **m})
+                print(rows[-1], flush=True)
+            for method, params in OURS.get(scheme, []):
+                wall, t, m, status = run_ours(method, params, args.nx, args.tf, args.threads,
+                                              x, seed)
+                name = " ".join([f"sphstudy {method}"] +
+                                [f"{k}={v}" for k, v in params.items()])
+                rows.append({"scheme": scheme, "code": name, "perturb": x, "wall_s": wall,
+                             "t_reached": t, "status": status, **m})
+                print(rows[-1], flush=True)
         df = pd.DataFrame(rows)
         df["threads"], df["nx"] = args.threads, args.nx
         df = pd.concat([kept, df], ignore_index=True)
