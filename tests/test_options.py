@@ -157,3 +157,14 @@ def test_jitter_makes_seeded_realisations_of_the_lattice():
         resolve("cavity", "isph", 400, {"seed": 3})
     with pytest.raises(ParameterError, match="jitter must be < 0.5"):
         resolve("cavity", "isph", 400, {"jitter": 0.5})
+
+
+def test_dt_factor_is_refused_where_the_step_is_fixed():
+    """dt_factor scales the CFL step: with the paper's dt or a given dt it would do nothing
+    yet be recorded as if it had."""
+    from sphstudy.runner.params import ParameterError, resolve
+    for params, why in (({}, "dt_mode=paper takes the paper's dt"), ({"dt": 1e-3}, "dt is given")):
+        with pytest.raises(ParameterError, match=f"dt_factor = 0.5 does nothing: {why}"):
+            resolve("cavity", "isph", 400, {"dt_factor": 0.5, **params})
+    resolve("cavity", "isph", 400, {"dt_factor": 0.5, "dt_mode": "cfl"})
+    resolve("taylor_green", "isph", 400, {"dt_factor": 0.5})   # no paper dt: the CFL step

@@ -313,6 +313,13 @@ def resolve(scene, method, n, params):
     if prm["delta"] > 0.0 and prm["density"] == "summation":
         raise ParameterError("delta > 0 needs density=continuity (delta-SPH diffuses the "
                              "continuity rate; summation density has none)")
+    if prm["dt_factor"] != DEFAULTS["dt_factor"]:
+        fixed = ("dt is given" if prm["dt"] is not None else
+                 "dt_mode=paper takes the paper's dt" if prm["dt_mode"] == "paper"
+                 and sc.paper_dt.get(method) is not None else None)
+        if fixed:
+            raise ParameterError(f"dt_factor = {prm['dt_factor']:g} does nothing: {fixed} "
+                                 "(dt_factor scales the CFL step of dt_mode=cfl)")
     if prm["seed"] and not prm["jitter"]:
         raise ParameterError(f"seed = {prm['seed']} does nothing without jitter > 0 (the "
                              "lattice is not perturbed)")
