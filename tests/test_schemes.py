@@ -286,7 +286,7 @@ def test_scheme_loops_equal_plain_formulas(n, seed, walls, edac):
     acc, acc_b, dp, pavg = np.zeros((n, 2)), np.zeros((n, 2)), np.zeros(n), np.zeros(n)
     if edac:                  # EDAC's density pass, which also takes the neighbours' mean p
         density_e = np.zeros(n)
-        tvf.density_and_mean_pressure(lists, n, h, density_e, pavg)
+        summation_density(lists, n, h, density_e, pavg)
         assert np.allclose(density_e, density, rtol=1e-12, atol=0), "EDAC's density pass"
     tvf.tvf_rates(lists, n, h, opts, uhat, acc, acc_b, dp, pavg)
     ref = reference_sums.tvf_rates(lists, n, h, nu, 0.01 * h * h, pb, uhat, edac, c, nu_e)

@@ -269,63 +269,88 @@ def pair_rates(lists, n, phys, drho, acc, f_mode, continuity, viscous, pressure,
         acc[i, 1] = scale * chunk_total(sums, 2, s)
 
 
-# rows of the slot record of ``mass_slots`` (position, mass)
-QX, QY, QM = range(3)
+# rows of the slot record of ``mass_slots`` (position, mass, pressure)
+QX, QY, QM, QP = range(4)
 
 
 @numba.njit(cache=True, parallel=True)
 def mass_slots(lists):
-    """Every particle's position and mass in slot order (``cells.Runs``), rows QX, QY, QM,
-    for the symmetric loops that need no more (summation density, IISPH's diagonal): an
-    empty slot is far away with no mass, so its terms are exact zeros."""
-    pos, m, order = lists.all.pos, lists.all.m, lists.runs.order
-    vals = np.empty((3, order.shape[0]))
+    """Every particle's position, mass and pressure in slot order (``cells.Runs``), rows
+    QX, QY, QM, QP, for the symmetric loops that need no more (summation density, IISPH's
+    diagonal): an empty slot is far away with no mass, so its terms are exact zeros."""
+    pos, m, p, order = lists.all.pos, lists.all.m, lists.all.p, lists.runs.order
+    vals = np.empty((4, order.shape[0]))
     for s in numba.prange(order.shape[0]):
         a = order[s]
         if a >= 0:
-            vals[QX, s], vals[QY, s], vals[QM, s] = pos[a, 0], pos[a, 1], m[a]
+            vals[QX, s], vals[QY, s], vals[QM, s], vals[QP, s] = pos[a, 0], pos[a, 1], m[a], p[a]
         else:
-            vals[QX, s], vals[QY, s], vals[QM, s] = 1e9, 1e9, 0.0
+            vals[QX, s], vals[QY, s], vals[QM, s], vals[QP, s] = 1e9, 1e9, 0.0, 0.0
     return vals
 
 
 @numba.njit(cache=True, inline="always")
-def _density_row(s, c, runs, vals, sums, inv_h, w_coef):
-    """The pairs of slot s for summation density: m_t W_st to s and m_s W_st to t."""
-    xi, yi, mi = vals[QX, s], vals[QY, s], vals[QM, s]
+def _density_row(s, c, runs, vals, sums, consts, mean):
+    """The pairs of slot s for summation density: m_t W_st to s and m_s W_st to t; with
+    ``mean`` (a constant of each copy of the loop) also, where r < 2h, each partner's
+    pressure and a count to the other."""
+    inv_h, w_coef, r2_mean = consts
+    xi, yi, mi, pri = vals[QX, s], vals[QY, s], vals[QM, s], vals[QP, s]
     total = 0.0
+    psum = 0.0
+    count = 0.0
     for d in range(SUB + 1):
         first = numba.uint64(runs[s, d, 0])
         for t in range(first, numba.uint64(runs[s, d, 1])):
             dx = xi - vals[QX, t]
             dy = yi - vals[QY, t]
-            q = math.sqrt(dx * dx + dy * dy) * inv_h
+            r2 = dx * dx + dy * dy
+            q = math.sqrt(r2) * inv_h
             tq = max(1.0 - 0.5 * q, 0.0)
             wk = w_coef * (tq * tq * tq * tq * (2.0 * q + 1.0))
             total += vals[QM, t] * wk
             sums[c, 0, t] += mi * wk
+            if mean:
+                near = 1.0 if r2 < r2_mean else 0.0
+                psum += near * vals[QP, t]
+                count += near
+                sums[c, 1, t] += near * pri
+                sums[c, 2, t] += near
     sums[c, 0, s] += total
+    if mean:
+        sums[c, 1, s] += psum
+        sums[c, 2, s] += count
 
 
 # reassoc only, as ``pair_rates``: SIMD sums of a run, in a fixed order for a build
 @numba.njit(cache=True, parallel=True, fastmath={"reassoc"})
-def summation_density(lists, n, h, rho):
+def summation_density(lists, n, h, rho, pavg=None):
     """Summation density (3.9), the self term included, into rho[:n], on the symmetric
-    pair loop (each pair within rc once, in the runs of ``cells.cell_runs``)."""
-    m = lists.all.m
+    pair loop (each pair within rc once, in the runs of ``cells.cell_runs``). With an
+    array ``pavg`` also the mean pressure of the particles within the kernel's support 2h,
+    a itself included, into pavg[:n] (EDAC's p_avg,a: ``methods.tvf.EDAC_FORM``; None:
+    not taken, a variant compiled by the argument's type)."""
+    m, p = lists.all.m, lists.all.p
     order, slot, runs = lists.runs.order, lists.runs.slot, lists.runs.runs
     nslot = order.shape[0]
     vals = mass_slots(lists)
-    sums = np.empty((CHUNKS, 1, nslot))
-    inv_h, w_coef = 1.0 / h, SIGMA / (h * h)
+    mean = pavg is not None
+    sums = np.empty((CHUNKS, 3 if mean else 1, nslot))
+    consts = (1.0 / h, SIGMA / (h * h), 4.0 * h * h)
     for c in numba.prange(CHUNKS):
-        sums[c, 0, :] = 0.0
+        sums[c, :, :] = 0.0
         for s in range(c * nslot // CHUNKS, (c + 1) * nslot // CHUNKS):
             if order[s] >= 0:
-                _density_row(s, c, runs, vals, sums, inv_h, w_coef)
+                if mean:
+                    _density_row(s, c, runs, vals, sums, consts, True)
+                else:
+                    _density_row(s, c, runs, vals, sums, consts, False)
     w0 = w(0.0, h)
     for i in numba.prange(n):
-        rho[i] = chunk_total(sums, 0, slot[i]) + m[i] * w0
+        s = slot[i]
+        rho[i] = chunk_total(sums, 0, s) + m[i] * w0
+        if mean:
+            pavg[i] = (p[i] + chunk_total(sums, 1, s)) / (1.0 + chunk_total(sums, 2, s))
 
 
 @numba.njit(cache=True, parallel=True)

@@ -38,7 +38,7 @@ import numba
 import numpy as np
 
 from ..core.cells import CHUNKS, SUB
-from ..core.kernel import SIGMA, grad_coef, grad_factor_of, w
+from ..core.kernel import grad_coef, grad_factor_of
 from ..core.lattice import lattice_laplacian
 from ..core.lists import maybe_rebuild, refresh
 from ..core.pairs import MORRIS, add_forces, chunk_total, summation_density
@@ -83,70 +83,6 @@ NROW = 14
 # rows of the sums: a m (x, y), the background sum (x, y); EDAC's form: sum_b V_b u_ab .
 # grad W_ab and the diffusion sum times m_a
 NSUM_TVF, NSUM_EDAC = 4, 6
-# rows of the slot record of ``density_and_mean_pressure``: position, mass, pressure
-DX, DY, DM, DP = range(4)
-
-
-@numba.njit(cache=True, inline="always")
-def _density_mean_row(s, c, runs, vals, sums, consts):
-    """The pairs of slot s for ``density_and_mean_pressure``: m_t W_st to s and m_s W_st
-    to t, and where r < 2h each partner's pressure and a count to the other."""
-    inv_h, w_coef, r2_mean = consts
-    xi, yi, mi, pri = vals[DX, s], vals[DY, s], vals[DM, s], vals[DP, s]
-    total = 0.0
-    psum = 0.0
-    count = 0.0
-    for d in range(SUB + 1):
-        first = numba.uint64(runs[s, d, 0])
-        for t in range(first, numba.uint64(runs[s, d, 1])):
-            dx = xi - vals[DX, t]
-            dy = yi - vals[DY, t]
-            r2 = dx * dx + dy * dy
-            q = math.sqrt(r2) * inv_h
-            tq = max(1.0 - 0.5 * q, 0.0)
-            wk = w_coef * (tq * tq * tq * tq * (2.0 * q + 1.0))
-            near = 1.0 if r2 < r2_mean else 0.0
-            total += vals[DM, t] * wk
-            psum += near * vals[DP, t]
-            count += near
-            sums[c, 0, t] += mi * wk
-            sums[c, 1, t] += near * pri
-            sums[c, 2, t] += near
-    sums[c, 0, s] += total
-    sums[c, 1, s] += psum
-    sums[c, 2, s] += count
-
-
-# reassoc only, as ``pairs.pair_rates``: SIMD sums of a run, in a fixed order for a build
-@numba.njit(cache=True, parallel=True, fastmath={"reassoc"})
-def density_and_mean_pressure(lists, n, h, rho, pavg):
-    """Summation density (3.9), the self term included, into rho[:n], and EDAC's mean
-    pressure p_avg,a of the particles within the kernel's support 2h, a itself included
-    (``EDAC_FORM``), into pavg[:n]: one symmetric pair pass for both (each pair within rc
-    once, in the runs of ``cells.cell_runs``), so the momentum pass need not carry the
-    mean's sums (it takes p_avg,a per particle, not per pair)."""
-    pos, m, p = lists.all.pos, lists.all.m, lists.all.p
-    order, slot, runs = lists.runs.order, lists.runs.slot, lists.runs.runs
-    nslot = order.shape[0]
-    vals = np.empty((4, nslot))
-    for s in numba.prange(nslot):
-        a = order[s]
-        if a >= 0:
-            vals[DX, s], vals[DY, s], vals[DM, s], vals[DP, s] = pos[a, 0], pos[a, 1], m[a], p[a]
-        else:                  # an empty slot: far away, no mass, no pressure
-            vals[DX, s], vals[DY, s], vals[DM, s], vals[DP, s] = 1e9, 1e9, 0.0, 0.0
-    sums = np.empty((CHUNKS, 3, nslot))
-    consts = (1.0 / h, SIGMA / (h * h), 4.0 * h * h)
-    for c in numba.prange(CHUNKS):
-        sums[c, :, :] = 0.0
-        for s in range(c * nslot // CHUNKS, (c + 1) * nslot // CHUNKS):
-            if order[s] >= 0:
-                _density_mean_row(s, c, runs, vals, sums, consts)
-    w0 = w(0.0, h)
-    for i in numba.prange(n):
-        s = slot[i]
-        rho[i] = chunk_total(sums, 0, s) + m[i] * w0
-        pavg[i] = (p[i] + chunk_total(sums, 1, s)) / (1.0 + chunk_total(sums, 2, s))
 
 
 @numba.njit(cache=True, inline="always")
@@ -213,7 +149,7 @@ def _rates_row(s, c, runs, vals, sums, consts, edac):
 def tvf_rates(lists, n, h, opts, uhat, acc, acc_b, dp, pavg):
     """Fill acc[:n] and acc_b[:n] with the two sums of the module docstring, u~ =
     uhat[:n], fluid and ghosts alike; for EDAC's form (opts.nu_edac > 0) with the pressure
-    less its neighbours' mean pavg[:n] (``density_and_mean_pressure``), and its rate dp/dt
+    less its neighbours' mean pavg[:n] (``pairs.summation_density``), and its rate dp/dt
     into dp[:n] (``EDAC_FORM``). On the
     symmetric pair loop of ``pairs.pair_rates``: each pair within rc once, its terms to
     both partners (a ghost's own sums dropped), the sums in an order that does not depend
@@ -293,7 +229,7 @@ def _rates(fluid, rates, lists, domain, phys, opts):
         for i in range(n):
             p[i] = c2 * (rho[i] - phys.rho0)
     else:
-        density_and_mean_pressure(lists, n, phys.h, rho, rates.pavg)
+        summation_density(lists, n, phys.h, rho, rates.pavg)
     refresh(pos, vel, rho, p, n, lists, domain)
     tvf_rates(lists, n, phys.h, opts, rates.uhat, rates.acc, rates.acc_b, rates.dp,
               rates.pavg)
