@@ -22,7 +22,10 @@ t = 5, when the exact field is 2 % of the initial one, depend on how: ``--pertur
 runs one realisation per amplitude X (in dx) in both codes, PySPH's lattice moved by its
 ``--perturb X`` (a seeded shift of up to X dx), ours by ``jitter: X`` with seed k (the
 k-th amplitude), so a pair of single runs is not read as a difference of the schemes.
-The ``perturb`` column is 0 for the unperturbed lattice.
+The ``perturb`` column is 0 for the unperturbed lattice. The pressure noise then oscillates
+acoustically (a period ~L/c = 0.1), so ``tg_l1_p_late`` and ``tg_l1_u_late`` are also given:
+the means over the last time unit, PySPH's outputs (every 100 steps) and our samples (every
+0.1) in [tf - 1, tf].
 """
 import argparse
 import glob
@@ -72,6 +75,7 @@ class WendlandTaylorGreen(TaylorGreen):
 kernel, args = sys.argv[1], sys.argv[2:]
 (WendlandTaylorGreen if kernel == "wendland" else TaylorGreen)().run(args)
 """
+LATE = 1.0      # the window of the *_late means: the last time unit
 EXPORT = """
 import sys, numpy as np
 from pysph.solver.utils import load
@@ -95,19 +99,27 @@ def run_pysph(py, scheme, kernel, nx, tf, threads, out, perturb=0.0):
     # outputs <name>_<iteration>.npz / .hdf5 (the name is the script's: "-c" here)
     files = [f for f in glob.glob(f"{out}/*_*.*") if Path(f).suffix in (".npz", ".hdf5")
              and Path(f).stem.rpartition("_")[2].isdigit()]
-    last = max(files, key=lambda f: int(Path(f).stem.rpartition("_")[2]))
-    npz = Path(out) / "final.npz"
-    subprocess.run([str(py), "-c", EXPORT, str(npz), last], check=True)
-    d = np.load(npz)
-    metrics = taylor_green_metrics(np.column_stack([d["x"], d["y"]]),
-                                   np.column_stack([d["u"], d["v"]]), d["p"], float(d["t"]),
-                                   0.01)
+    files.sort(key=lambda f: int(Path(f).stem.rpartition("_")[2]))
+    scored = []                  # (t, metrics) of the outputs from the last one back to tf - 1
+    for f in reversed(files):
+        npz = Path(out) / "scored.npz"
+        subprocess.run([str(py), "-c", EXPORT, str(npz), f], check=True)
+        d = np.load(npz)
+        scored.append((float(d["t"]), taylor_green_metrics(
+            np.column_stack([d["x"], d["y"]]), np.column_stack([d["u"], d["v"]]), d["p"],
+            float(d["t"]), 0.01)))
+        if scored[-1][0] < scored[0][0] - LATE + 1e-9 or run.returncode != 0:
+            break
+    t_last, metrics = scored[0]
+    late = [m for t, m in scored if t >= t_last - LATE - 1e-9]
+    metrics.update({f"{k}_late": float(np.mean([m[k] for m in late]))
+                    for k in ("tg_l1_u", "tg_l1_p")})
     # PySPH has no guard: a run that blows up stops on an error (its particles beyond
     # any cell grid), scored at its last output
     lines = run.stderr.strip().splitlines()
     status = "completed" if run.returncode == 0 else \
         f"failed: {lines[-1] if lines else run.returncode}"
-    return wall, float(d["t"]), metrics, status
+    return wall, t_last, metrics, status
 
 
 def run_ours(method, params, nx, tf, threads, perturb=0.0, seed=0):
@@ -120,6 +132,9 @@ def run_ours(method, params, nx, tf, threads, perturb=0.0, seed=0):
     wall = time.perf_counter() - t0
     metrics = {k: float(ds[k].values[-1]) for k in ("tg_u_max", "tg_u_max_exact", "tg_linf",
                                                     "tg_l1_u", "tg_l1_p")}
+    late = ds["t_sample"].values >= float(ds.attrs["t_reached"]) - LATE - 1e-9
+    metrics.update({f"{k}_late": float(ds[k].values[late].mean())
+                    for k in ("tg_l1_u", "tg_l1_p")})
     return wall, float(ds.attrs["t_reached"]), metrics, ds.attrs["status"]
 
 
