@@ -518,8 +518,8 @@ def xsph_velocity(lists, n, h, eps, out):
     toward zero). The particles move with u + out; their momentum is not changed. Each pair
     once, in the runs of ``pair_rates``: symmetric in a, b, so sum_a m_a out_a = 0 over a
     periodic box (the drift conserves the centre of mass's motion). Slot values copied from
-    ``lists.all`` first."""
-    pos, vk, rho, m = lists.all.pos, lists.all.vk, lists.all.rho, lists.all.m
+    ``lists.all`` first (the masses are the slots' own, set at the rebuild)."""
+    pos, vk, rho = lists.all.pos, lists.all.vk, lists.all.rho
     order, slot, runs = lists.runs.order, lists.runs.slot, lists.runs.runs
     vals, sums = lists.slots.vals, lists.slots.sums
     nslot = order.shape[0]
@@ -531,7 +531,6 @@ def xsph_velocity(lists, n, h, eps, out):
             vals[SKX, s] = vk[a, 0]
             vals[SKY, s] = vk[a, 1]
             vals[SRHO, s] = rho[a]
-            vals[SM, s] = m[a]
     nchunk = sums.shape[0]
     for c in numba.prange(nchunk):
         for k in range(1, 3):
