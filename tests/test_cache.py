@@ -56,3 +56,61 @@ def test_prune_keeps_current_recent_and_newest(tmp_path):
     assert left == ["a", "cur", "young"]
     numba_cache.prune(str(tmp_path / "numba-cur"), keep=0)
     assert sorted(p.name[6:] for p in tmp_path.iterdir()) == ["cur", "young"]
+
+
+def _compiled_functions():
+    """Every numba dispatcher defined in the package, by qualified name."""
+    import importlib
+    import pkgutil
+
+    from numba.core.registry import CPUDispatcher
+    found = {}
+    for info in pkgutil.walk_packages(sphstudy.__path__, "sphstudy."):
+        if info.name.endswith("__main__"):
+            continue
+        mod = importlib.import_module(info.name)
+        for name, obj in vars(mod).items():
+            if isinstance(obj, CPUDispatcher) and obj.py_func.__module__ == mod.__name__:
+                found[f"{info.name}.{name}"] = obj
+    return found
+
+
+def _callees(fn):
+    """The compiled functions fn's source names (its nested code objects included)."""
+    from numba.core.registry import CPUDispatcher
+    codes, out = [fn.py_func.__code__], set()
+    while codes:
+        code = codes.pop()
+        out |= {fn.py_func.__globals__.get(n) for n in code.co_names}
+        codes += [c for c in code.co_consts if hasattr(c, "co_names")]
+    return {c for c in out if isinstance(c, CPUDispatcher)}
+
+
+def test_every_cached_caller_of_a_parallel_function_takes_the_parallel_pipeline():
+    """numba issues #4807 / #8578: a cached function compiled by the serial pipeline against
+    a parallel callee loaded from the cache segfaults when its own cache is loaded (the
+    quick study's summary did). Every cached function that reaches a parallel one, directly
+    or through others, is compiled with ``numba_cache.CALLS_PARALLEL``, which converts no
+    loop."""
+    funcs = _compiled_functions()
+    assert len(funcs) > 40
+    parallel = {f for f in funcs.values() if f.targetoptions.get("parallel")}
+    assert {"sphstudy.core.pairs.pair_rates", "sphstudy.core.ghosts.update_ghosts"} <= \
+        {n for n, f in funcs.items() if f in parallel}
+    reach = {}
+
+    def reaches(fn, path=()):
+        if fn not in reach:
+            reach[fn] = any(c in parallel or (c not in path and reaches(c, path + (fn,)))
+                            for c in _callees(fn))
+        return reach[fn]
+
+    cached = {f for f in funcs.values() if type(f._cache).__name__ != "NullCache"}
+    assert "sphstudy.core.lists.rebuild" in {n for n, f in funcs.items() if f in cached}
+    serial = sorted(n for n, f in funcs.items()
+                    if f in cached and f not in parallel and reaches(f))
+    assert serial == []
+    marked = [n for n, f in funcs.items()
+              if f.targetoptions.get("parallel") == numba_cache.CALLS_PARALLEL]
+    assert "sphstudy.core.lists.rebuild" in marked
+    assert all(v is False for v in numba_cache.CALLS_PARALLEL.values())

@@ -18,6 +18,15 @@ import numba
 from .provenance import PACKAGE, source_digest
 
 
+# numba's parallel pipeline with every loop transformation off, for a cached function that
+# calls a parallel one: compiled by the serial pipeline against a parallel callee loaded
+# from the cache, such a caller's cached code segfaults when loaded (numba issues #4807 and
+# #8578, open; reproduced here with ``lists.rebuild``), compiled by this one it does not.
+# Nothing in the caller is parallelised, so its arithmetic and its order are unchanged.
+CALLS_PARALLEL = {k: False for k in ("comprehension", "prange", "numpy", "reduction",
+                                     "setitem", "stencil", "fusion", "inplace_binop")}
+
+
 def cache_dir():
     """The numba cache folder of this source: ``__pycache__/numba-<digest>`` in the package."""
     return str(PACKAGE / "__pycache__" / f"numba-{source_digest()}")

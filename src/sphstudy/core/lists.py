@@ -17,6 +17,7 @@ from collections import namedtuple
 import numba
 import numpy as np
 
+from ..numba_cache import CALLS_PARALLEL
 from .cells import CHUNKS, FULL, cell_order, cell_runs, neighbour_list
 from .ghosts import Ghosts, Particles, make_ghosts, update_ghosts, wrap
 from .pairs import SD, SM, SRHO, SX, SY
@@ -62,7 +63,7 @@ def _slots(runs, m):
     return Slots(vals, np.zeros((CHUNKS, 3, nslot)), np.empty(runs.candidates))
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, parallel=CALLS_PARALLEL)
 def refresh(pos, vel, rho, p, n, lists, domain):
     """Refresh the values of ``lists`` (fluid rows and ghost images) from the fluid state
     (pos, vel, rho, p), keeping its ghosts and pairs (domain: ``ghosts.Domain``)."""
@@ -81,7 +82,7 @@ def moved_too_far(pos, pos_ref, n, half_skin):
     return False
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, parallel=CALLS_PARALLEL)
 def maybe_rebuild(force_rebuild, fluid, more2, more1, lists, domain, h, skin, full):
     """(lists, rebuilt): a fresh ``rebuild`` when forced or due, with the fluid sorted by
     cell first (``fluid`` and the method's per-particle arrays more2 (n, 2) and more1 (n,)
@@ -116,7 +117,7 @@ def sort_by_cell(arrays2, arrays1, iarr, n, lo, hi, rc):
     iarr[:n] = tmp_i
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, parallel=CALLS_PARALLEL)
 def rebuild(pos, vel, rho, p, m, n, domain, rc, full):
     """The ``Lists`` of the fluid state (pos, vel, rho, p, m)[:n] (domain:
     ``ghosts.Domain``): the ghosts within rc of the box, their values, the pair loop's runs

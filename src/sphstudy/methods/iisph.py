@@ -46,6 +46,7 @@ from ..core.lists import maybe_rebuild, refresh
 from ..core.pairs import (F_LOAD, F_STORE, QM, QX, QY, add_forces, chunk_total,
                           concentration_gradient, mass_slots, pair_rates, shift_particles,
                           summation_density)
+from ..numba_cache import CALLS_PARALLEL
 from ..runner import guard, timers
 from ..runner.loop import Method
 from ..runner.timers import INTERACTIONS, NEIGHBOURS, OTHER, POISSON, lap
@@ -116,7 +117,7 @@ def diagonal(lists, n, dt, out):
         out[a] = -dt * dt / (rho[a] * rho[a]) * (gx * gx + gy * gy + m[a] * g2)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, parallel=CALLS_PARALLEL)
 def _density_rate(lists, n, domain, phys, fluid, vel, out, scratch):
     """sum_b m_b (v_a - v_b) . grad_a W_ab of a velocity-like field v (fluid rows: vel;
     ghosts: mirrored as a velocity, kinematically), into out."""
@@ -125,7 +126,7 @@ def _density_rate(lists, n, domain, phys, fluid, vel, out, scratch):
                viscous=False, pressure=False, diffusion=None, uniform_mass=phys.uniform_mass)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, parallel=CALLS_PARALLEL)
 def solve_pressure(lists, n, domain, phys, fluid, dt, opts, work):
     """Step 3 in place on fluid.p (from p^n / 2): returns (iterations, mean density error)."""
     p, rho = fluid.p, fluid.rho
@@ -162,7 +163,7 @@ def solve_pressure(lists, n, domain, phys, fluid, dt, opts, work):
     return it, err
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, parallel=CALLS_PARALLEL)
 def _advance(n_steps, dt, fluid, lists, domain, phys, opts, work, tally):
     """n_steps IISPH steps in place; returns (lists, status, steps taken)."""
     pos, vel, rho, p, m = fluid.pos, fluid.vel, fluid.rho, fluid.p, fluid.m

@@ -38,6 +38,7 @@ from ..core.cells import Rows, row_members
 from ..core.lists import maybe_rebuild, refresh
 from ..core.pairs import (F_COMPUTE, F_LOAD, F_STORE, add_forces,
                           concentration_gradient, pair_rates, shift_particles)
+from ..numba_cache import CALLS_PARALLEL
 from ..runner import guard, timers
 from ..runner.loop import Method
 from ..runner.timers import INTERACTIONS, NEIGHBOURS, OTHER, POISSON, lap
@@ -65,7 +66,7 @@ Work = namedtuple("Work", "acc_v")
 Work.__doc__ = """Scratch of the step loop: the predictor's acceleration."""
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, parallel=CALLS_PARALLEL)
 def _maybe_rebuild(force_rebuild, fluid, lists, cells, domain, h, skin):
     """The particle lists (``lists.maybe_rebuild``) and, with them, the fluid and ghosts
     by row of cells (``cells.row_members``: ``poisson.grid_sums`` takes the node sums from
@@ -81,7 +82,7 @@ def _maybe_rebuild(force_rebuild, fluid, lists, cells, domain, h, skin):
     return lists, cells
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, parallel=CALLS_PARALLEL)
 def grid_divergence(lists, n, cells, grid, domain, phys, rc):
     """The grid's divergence of the velocities vk in ``lists`` (the particles by row of
     cells rc in ``cells``), per cell (ngy, ngx), in U/L: the face balance of the Shepard
@@ -107,7 +108,7 @@ def grid_divergence(lists, n, cells, grid, domain, phys, rc):
     return face_divergence(ug, vg, grid.dgx, grid.dgy, domain.periodic[0], domain.periodic[1])
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, parallel=CALLS_PARALLEL)
 def poisson_source(lists, n, cells, grid, domain, phys, rc, dt, opts):
     """Step 2 for the velocities in ``lists`` (refreshed with u*; the particles by row of
     cells rc in ``cells``): the right-hand side of (4.7), rho0 div u* / dt, at the grid
@@ -148,7 +149,7 @@ def solve(grid, rhs, periodic):
                      grid.tol, grid.max_iter)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, parallel=CALLS_PARALLEL)
 def project(lists, n, cells, grid, domain, phys, rc, dt, opts):
     """Steps 2-3 (``poisson_source``, ``solve``): returns (iterations, residual)."""
     rhs = poisson_source(lists, n, cells, grid, domain, phys, rc, dt, opts)
@@ -183,7 +184,7 @@ def _particle_pressure(grid, domain, pos, n, p):
     p[:n] = out[:, 0]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, parallel=CALLS_PARALLEL)
 def _advance(n_steps, dt, fluid, lists, cells, domain, phys, grid, opts, work, tally):
     """n_steps projection steps in place (domain, phys, grid: ``ghosts.Domain``,
     ``pairs.Physics``, ``Grid``); the safety net's and the timers' record add to

@@ -42,6 +42,7 @@ from ..core.lists import maybe_rebuild, refresh
 from ..core.pairs import (F_COMPUTE, MORRIS, add_forces,
                           concentration_gradient, divergence_sums, pair_rates,
                           shift_particles)
+from ..numba_cache import CALLS_PARALLEL
 from ..runner import guard, timers
 from ..runner.loop import Method
 from ..runner.timers import INTERACTIONS, NEIGHBOURS, OTHER, POISSON
@@ -90,7 +91,7 @@ def poisson_matrix(lists, n, h, eta2, scale):
     return data[:k_out], cols[:k_out], indptr, diag
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, parallel=CALLS_PARALLEL)
 def _predict(fluid, lists, domain, phys, walls, dt, acc_v, ustar, shift, shift_on):
     """Steps 1-2: u* (into ustar, refreshed into the lists) and its SPH divergence at
     each particle (returned); with shifting, the concentration gradient of x^n (into
@@ -112,7 +113,7 @@ def _predict(fluid, lists, domain, phys, walls, dt, acc_v, ustar, shift, shift_o
                            everyone.pos, everyone.vk, everyone.m / everyone.rho, phys.h)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, parallel=CALLS_PARALLEL)
 def _correct(fluid, lists, domain, phys, walls, dt, ustar, corr, p_back, shift, shift_coef,
              tally):
     """Steps 4-5 with the solved pressure in fluid.p (gauged here); the safety net's

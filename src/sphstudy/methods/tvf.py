@@ -42,6 +42,7 @@ from ..core.kernel import grad_coef, grad_factor_of
 from ..core.lattice import lattice_laplacian
 from ..core.lists import maybe_rebuild, refresh
 from ..core.pairs import MORRIS, add_forces, chunk_total, summation_density
+from ..numba_cache import CALLS_PARALLEL
 from ..runner import guard, timers
 from ..runner.loop import Method
 from ..runner.timers import INTERACTIONS, NEIGHBOURS, OTHER, lap
@@ -214,7 +215,7 @@ def tvf_rates(lists, n, h, opts, uhat, acc, acc_b, dp, pavg):
         acc_b[i, 1] = -pb * gy * inv_m
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, parallel=CALLS_PARALLEL)
 def _rates(fluid, rates, lists, domain, phys, opts):
     """Density (3.9), pressure and both accelerations at the fluid's positions, u~ =
     rates.uhat (the lists hold those positions: ``maybe_rebuild`` was called). The
@@ -236,7 +237,7 @@ def _rates(fluid, rates, lists, domain, phys, opts):
     add_forces(rates.acc, pos, n, domain, phys, opts.walls)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, parallel=CALLS_PARALLEL)
 def _prime(fluid, rates, lists, domain, phys, opts):
     """Fresh lists and the rates at t = 0 (u~ = u)."""
     lists, _ = maybe_rebuild(True, fluid, (rates.acc, rates.acc_b, rates.uhat), (), lists,
@@ -246,7 +247,7 @@ def _prime(fluid, rates, lists, domain, phys, opts):
     return lists
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, parallel=CALLS_PARALLEL)
 def _advance(n_steps, dt, fluid, rates, lists, domain, phys, opts, tally):
     """Take n_steps TVF steps of dt in place (module docstring). Returns (lists, status,
     steps taken)."""
@@ -284,7 +285,7 @@ def _advance(n_steps, dt, fluid, rates, lists, domain, phys, opts, tally):
     return lists, guard.OK, n_steps
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, parallel=CALLS_PARALLEL)
 def _advance_pec(n_steps, dt, fluid, rates, lists, domain, phys, opts, tally):
     """Take n_steps steps of EDAC's form (``EDAC_FORM``) in place by the peer's
     predictor-corrector (PySPH's ``PECIntegrator`` with ``EDACTVFStep``): from y^n =

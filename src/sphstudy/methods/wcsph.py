@@ -51,6 +51,7 @@ from ..core.lists import maybe_rebuild, refresh
 from ..core.pairs import (F_COMPUTE, Diffusion, add_body_force, add_forces,
                           concentration_gradient, kernel_sums, pair_rates, shift_particles,
                           xsph_velocity)
+from ..numba_cache import CALLS_PARALLEL
 from ..runner import guard, timers
 from ..runner.loop import Method
 from ..runner.timers import INTERACTIONS, NEIGHBOURS, OTHER, lap
@@ -109,7 +110,7 @@ def _add_rate(rho, p, i, change, opts):
         rho[i] += change
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, parallel=CALLS_PARALLEL)
 def _summation(rho, n, lists, h):
     """Summation density (3.9) from the full list, the self term included."""
     s0, _ = kernel_sums(lists.all.pos, n, lists.full.start, lists.full.idx, lists.all.pos,
@@ -119,7 +120,7 @@ def _summation(rho, n, lists, h):
         rho[i] = s0[i] + lists.all.m[i] * w0
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, parallel=CALLS_PARALLEL)
 def _prime(fluid, rates, lists, domain, phys, opts, work):
     """KDK's rates at the initial state (a_p^0, a_v^0) and a fresh neighbour list."""
     n = fluid.pos.shape[0]
@@ -137,7 +138,7 @@ def _prime(fluid, rates, lists, domain, phys, opts, work):
     return lists
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, parallel=CALLS_PARALLEL)
 def _advance(n_steps, dt, fluid, rates, lists, domain, phys, opts, work, tally):
     """Take n_steps KDK steps of size dt in place (with shifting, the particles then move
     down the concentration gradient of x^n: ``pairs.shift_particles``); domain and phys:
@@ -229,7 +230,7 @@ def ab_weights(levels, dt, h1, h2):
     return c0, c1, c2
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, parallel=CALLS_PARALLEL)
 def _advance_ab3(n_steps, dt, fluid, history, lists, domain, phys, opts, work, tally):
     """``_advance`` with the one-pass AB3 scheme (module docstring) on ``History``."""
     pos, vel, rho, p, m = fluid.pos, fluid.vel, fluid.rho, fluid.p, fluid.m
