@@ -16,6 +16,7 @@ from sphstudy.core.lists import rebuild
 from sphstudy.core.pairs import summation_density
 from sphstudy.methods import iisph, tvf
 from sphstudy.runner.loop import Walls
+from sphstudy.flows.diagnostics import taylor_green_metrics
 from sphstudy.flows.scenes import CAVITY, SCENES, TAYLOR_GREEN, taylor_green_exact
 
 
@@ -43,6 +44,30 @@ def test_taylor_green_field_solves_navier_stokes():
     residual = u_t + np.einsum("nij,nj->ni", grad_u, vel) + grad_p - nu * lap
     assert np.max(np.abs(div)) < 1e-8
     assert np.max(np.abs(residual)) < 1e-4
+
+
+def test_taylor_green_pressure_error_splits_into_mode_and_rest():
+    """tg_p_mode and tg_l1_p_rest: a pressure 1.3 times the exact one plus a constant has
+    mode error 0.3 and no rest; noise orthogonal to the mode leaves the amplitude and is
+    all rest; the exact field scores zero on every error."""
+    n = 40
+    g = (np.arange(n) + 0.5) / n
+    pos = np.column_stack([a.ravel() for a in np.meshgrid(g, g)])
+    t, nu = 0.7, 0.01
+    vel, p = taylor_green_exact(pos, t, nu)
+    exact = taylor_green_metrics(pos, vel, p, t, nu)
+    assert max(abs(exact[k]) for k in ("tg_l1_u", "tg_l1_p", "tg_p_mode",
+                                         "tg_l1_p_rest")) < 1e-12
+    scaled = taylor_green_metrics(pos, vel, 1.3 * p + 4.0, t, nu)
+    assert scaled["tg_p_mode"] == pytest.approx(0.3, abs=1e-12)
+    assert scaled["tg_l1_p_rest"] < 1e-12
+    assert scaled["tg_l1_p"] == pytest.approx(0.3 * np.mean(np.abs(p - p.mean()))
+                                              / np.max(np.abs(p)), rel=1e-12)
+    noise = 1e-3 * np.sin(2 * np.pi * pos[:, 0])        # orthogonal to cos 4 pi x + cos 4 pi y
+    noisy = taylor_green_metrics(pos, vel, p + noise, t, nu)
+    assert abs(noisy["tg_p_mode"]) < 1e-12
+    assert noisy["tg_l1_p_rest"] == pytest.approx(np.mean(np.abs(noise)) / np.max(np.abs(p)),
+                                                  rel=1e-9)
 
 
 def _rest_scene(monkeypatch, walled):

@@ -334,7 +334,10 @@ def taylor_green_metrics(pos, vel, p, t, nu, rho0=1.0, U=1.0, L=1.0):
     their relative difference (``tg_linf``); the L1 error of the speed over the mean exact
     speed (``tg_l1_u``); the L1 error of the pressure, each field less its mean (PySPH's
     leaves the means in: a WCSPH pressure's level is arbitrary), over the largest exact
-    |p| (``tg_l1_p``)."""
+    |p| (``tg_l1_p``). That error is split into the two parts a scheme can get wrong: the
+    amplitude of the exact pressure mode, a = <p, p_e> / <p_e, p_e> (least squares, both
+    less their means), as ``tg_p_mode`` = a - 1; and what is left, mean |p - a p_e| over
+    max |p_e| (``tg_l1_p_rest``), the particle noise no amplitude error explains."""
     from .scenes import taylor_green_exact, taylor_green_rate
     vel_e, p_e = taylor_green_exact(pos, t, nu, rho0, U, L)
     speed = np.hypot(vel[:, 0], vel[:, 1])
@@ -342,10 +345,14 @@ def taylor_green_metrics(pos, vel, p, t, nu, rho0=1.0, U=1.0, L=1.0):
     decay = U * np.exp(taylor_green_rate(nu, L) * t)
     p = p - p.mean()
     p_e = p_e - p_e.mean()
+    amplitude = float(np.dot(p, p_e) / np.dot(p_e, p_e))
+    p_max = np.max(np.abs(p_e))
     return {"tg_u_max": float(speed.max()), "tg_u_max_exact": float(decay),
             "tg_linf": float(abs(speed.max() - decay) / decay),
             "tg_l1_u": float(np.mean(np.abs(speed - speed_e)) / np.mean(speed_e)),
-            "tg_l1_p": float(np.mean(np.abs(p - p_e)) / np.max(np.abs(p_e)))}
+            "tg_l1_p": float(np.mean(np.abs(p - p_e)) / p_max),
+            "tg_p_mode": amplitude - 1.0,
+            "tg_l1_p_rest": float(np.mean(np.abs(p - amplitude * p_e)) / p_max)}
 
 
 def taylor_green_summary(ds, sim):

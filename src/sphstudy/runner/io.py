@@ -32,6 +32,10 @@ VARIABLES = {
     "tg_l1_u": ("Taylor-Green: mean |speed - exact speed| over the mean exact speed", "1"),
     "tg_l1_p": ("Taylor-Green: mean |p - p_exact|, each less its mean, over max |p_exact|",
                 "1"),
+    "tg_p_mode": ("Taylor-Green: amplitude of the exact pressure mode in p (least squares, "
+                  "each less its mean) less one", "1"),
+    "tg_l1_p_rest": ("Taylor-Green: mean |p - amplitude p_exact|, each less its mean, over "
+                     "max |p_exact|: the pressure noise", "1"),
     "iisph_iterations": ("IISPH Jacobi iterations in the last step", "1"),
     "iisph_density_error": ("IISPH mean |rho / rho_rest - 1| after the last step's "
                             "iterations", "1"),
