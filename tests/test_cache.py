@@ -111,6 +111,10 @@ def test_every_cached_caller_of_a_parallel_function_takes_the_parallel_pipeline(
                     if f in cached and f not in parallel and reaches(f))
     assert serial == []
     marked = [n for n, f in funcs.items()
-              if f.targetoptions.get("parallel") == numba_cache.CALLS_PARALLEL]
+              if f.targetoptions.get("parallel") is numba_cache.CALLS_PARALLEL]
     assert "sphstudy.core.lists.rebuild" in marked
-    assert all(v is False for v in numba_cache.CALLS_PARALLEL.values())
+    options = numba_cache.CALLS_PARALLEL           # unchanged by the compiles of any test
+    assert options.enabled is True
+    assert not any(getattr(options, k) for k in (
+        "comprehension", "prange", "numpy", "reduction", "setitem", "stencil", "fusion",
+        "inplace_binop"))

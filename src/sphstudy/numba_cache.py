@@ -1,4 +1,5 @@
-"""The one import side effect of the package: numba's cache folder, keyed by the source.
+"""The package's numba settings: the cache folder, keyed by the source (its one import side
+effect beside a warning filter), and the pipeline of cached callers of parallel functions.
 
 numba checks only the timestamp of the file that defines a cached function, so a function
 compiled against an older version of a callee in another module would keep running the old
@@ -11,9 +12,12 @@ import numba before the command line can handle an interrupt).
 import os
 import shutil
 import time
+import warnings
 from pathlib import Path
 
 import numba
+from numba.core.cpu import ParallelOptions
+from numba.core.errors import NumbaPerformanceWarning
 
 from .provenance import PACKAGE, source_digest
 
@@ -22,9 +26,15 @@ from .provenance import PACKAGE, source_digest
 # calls a parallel one: compiled by the serial pipeline against a parallel callee loaded
 # from the cache, such a caller's cached code segfaults when loaded (numba issues #4807 and
 # #8578, open; reproduced here with ``lists.rebuild``), compiled by this one it does not.
-# Nothing in the caller is parallelised, so its arithmetic and its order are unchanged.
-CALLS_PARALLEL = {k: False for k in ("comprehension", "prange", "numpy", "reduction",
-                                     "setitem", "stencil", "fusion", "inplace_binop")}
+# Nothing in the caller is parallelised, so its arithmetic and its order are unchanged. An
+# options object, not a dict: numba pops a dict's keys at the first compile, and the empty
+# dict left would turn every transformation on for the next.
+CALLS_PARALLEL = ParallelOptions({k: False for k in (
+    "comprehension", "prange", "numpy", "reduction", "setitem", "stencil", "fusion",
+    "inplace_binop")})
+# ... of which numba warns, at each compile, that it found nothing to parallelise
+warnings.filterwarnings("ignore", r"\s*The keyword argument 'parallel=True' was specified "
+                        "but no transformation", NumbaPerformanceWarning)
 
 
 def cache_dir():
