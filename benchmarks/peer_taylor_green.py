@@ -14,8 +14,9 @@ Wendland C2 kernel, PySPH's ``WendlandQuintic``, at h = 2 dx; the example's dt, 
 diffusivity and viscous eta^2 follow h as ours do), which leaves the scheme the only
 difference. Both codes' final
 particles are scored by the same function (``diagnostics.taylor_green_metrics``: the peer's
-metrics, the pressure less its mean). A scheme sphstudy does not have yet gets a PySPH row
-only. Writes results/benchmarks/peer_taylor_green.csv.
+metrics, the pressure less its mean; and that pressure error split into the exact mode's
+amplitude error ``tg_p_mode`` and the noise ``tg_l1_p_rest``). A scheme sphstudy does not
+have yet gets a PySPH row only. Writes results/benchmarks/peer_taylor_green.csv.
 
 The square lattice is a symmetric start that round-off alone breaks, and the metrics at
 t = 5, when the exact field is 2 % of the initial one, depend on how: ``--perturb X ...``
@@ -46,15 +47,17 @@ from sphstudy.flows.diagnostics import taylor_green_metrics  # noqa: E402
 from sphstudy.runner.io import atomic  # noqa: E402
 
 # sphstudy's configurations for each of PySPH's schemes (method, parameters), h = 2 dx:
-# each scheme's default, and the terms PySPH's scheme adds to it (its WCSPH moves the
-# particles with XSPH, eps = 0.5, and its WCSPH and IISPH take Morris's viscous operator,
-# LaminarViscosity and ViscosityAcceleration, where ours take the paper's (3.13); its edac
-# here is the transport-velocity form, edac_tvf's; the lattice-scaled viscosity too, as its
-# decay rate depends on it: docs/schemes.md)
+# each scheme's default, and the terms PySPH's scheme adds to it. Its WCSPH moves the
+# particles with XSPH (eps = 0.5); its WCSPH and IISPH take Morris's viscous operator
+# (LaminarViscosity, ViscosityAcceleration) where ours take the paper's (3.13); its edac
+# here is the transport-velocity form, edac_tvf's, and the lattice-scaled viscosity too, as
+# its decay rate depends on it (docs/schemes.md). Our IISPH's pressure noise falls with its
+# Jacobi tolerance, so that scheme also runs at a tighter one.
 OURS = {"wcsph": [("wcsph", {}), ("wcsph", {"xsph": 0.5, "viscous": "morris"})],
         "edac": [("edac", {}), ("edac", {"edac_tvf": True}),
                  ("edac", {"edac_tvf": True, "viscous_normalise": True})],
-        "tvf": [("tvf", {})], "iisph": [("iisph", {}), ("iisph", {"viscous": "morris"})]}
+        "tvf": [("tvf", {})], "iisph": [("iisph", {}), ("iisph", {"viscous": "morris"}),
+                                        ("iisph", {"viscous": "morris", "iisph_tol": 3e-5})]}
 # PySPH's kernels: the example's, or sphstudy's (``--hdx 2`` with it)
 PEER_KERNELS = {"example": ("PySPH 1.0b2", []),
                 "wendland": ("PySPH 1.0b2 WendlandQuintic h=2dx", ["--hdx", "2"])}
@@ -131,7 +134,8 @@ def run_ours(method, params, nx, tf, threads, perturb=0.0, seed=0):
                       n_samples=50, **params, **lattice)
     wall = time.perf_counter() - t0
     metrics = {k: float(ds[k].values[-1]) for k in ("tg_u_max", "tg_u_max_exact", "tg_linf",
-                                                    "tg_l1_u", "tg_l1_p")}
+                                                    "tg_l1_u", "tg_l1_p", "tg_p_mode",
+                                                    "tg_l1_p_rest")}
     late = ds["t_sample"].values >= float(ds.attrs["t_reached"]) - LATE - 1e-9
     metrics.update({f"{k}_late": float(ds[k].values[late].mean())
                     for k in ("tg_l1_u", "tg_l1_p")})
