@@ -1,6 +1,8 @@
 """EDAC's Taylor-Green pressure error in both codes, over time and in its two parts: the
 amplitude error of the exact pressure mode (``tg_p_mode``) and the particle noise left
-(``tg_l1_p_rest``), from the same realisation of the perturbed lattice in each code.
+(``tg_l1_p_rest``), from the same realisation of the perturbed lattice in each code; and
+that noise by wavenumber (the rms Fourier amplitude in the box's longest modes, |k| < 4, and
+in the rest to |k| = 25).
 
     python benchmarks/peer_tg_pressure_parts.py [--perturb 3e-6] [--seed 3] [--times ...]
 
@@ -23,10 +25,18 @@ from peer_pysph import ROOT, ensure_pysph  # noqa: E402
 from peer_taylor_green import EXPORT, run_pysph  # noqa: E402
 
 import sphstudy  # noqa: E402
-from sphstudy.flows.diagnostics import taylor_green_metrics  # noqa: E402
+from sphstudy.flows.diagnostics import (taylor_green_metrics,  # noqa: E402
+                                        taylor_green_pressure_noise)
 from sphstudy.runner.io import atomic  # noqa: E402
 
 KEYS = ("tg_l1_u", "tg_l1_p", "tg_p_mode", "tg_l1_p_rest")
+
+
+def noise(pos, p, t):
+    """The noise's rms Fourier amplitude in the box's longest modes (|k| < 4) and in the
+    shorter ones (4 <= |k| <= 25): ``diagnostics.taylor_green_pressure_noise``."""
+    low, high = taylor_green_pressure_noise(pos, p, t, 0.01)
+    return {"noise_k_below_4": low, "noise_k_4_to_25": high}
 
 
 def main():
@@ -55,12 +65,16 @@ def main():
         d = np.load(npz)
         m = taylor_green_metrics(np.column_stack([d["x"], d["y"]]),
                                  np.column_stack([d["u"], d["v"]]), d["p"], float(d["t"]), 0.01)
+        pos = np.column_stack([d["x"], d["y"]])
         rows.append({"code": "PySPH 1.0b2 WendlandQuintic h=2dx", "t": float(d["t"]),
-                     **{k: m[k] for k in KEYS}})
+                     **{k: m[k] for k in KEYS},
+                     **noise(pos, d["p"], float(d["t"]))})
         ds = sphstudy.run("taylor_green", "edac", 2500, t_end=float(d["t"]), n_samples=1,
                           threads=1, edac_tvf=True, jitter=args.perturb, seed=args.seed)
+        pos = np.column_stack([ds["x"].values, ds["y"].values])
         rows.append({"code": "sphstudy edac edac_tvf=True", "t": float(ds.attrs["t_reached"]),
-                     **{k: float(ds[k].values[-1]) for k in KEYS}})
+                     **{k: float(ds[k].values[-1]) for k in KEYS},
+                     **noise(pos, ds["p"].values, float(ds.attrs["t_reached"]))})
         print(rows[-2], rows[-1], sep="\n", flush=True)
     df = pd.DataFrame(rows).assign(perturb=args.perturb)
     with atomic(ROOT / "results" / "benchmarks" / "peer_tg_pressure_parts.csv") as tmp:

@@ -16,7 +16,7 @@ from sphstudy.core.lists import rebuild
 from sphstudy.core.pairs import summation_density
 from sphstudy.methods import iisph, tvf
 from sphstudy.runner.loop import Walls
-from sphstudy.flows.diagnostics import taylor_green_metrics
+from sphstudy.flows.diagnostics import taylor_green_metrics, taylor_green_pressure_noise
 from sphstudy.flows.scenes import CAVITY, SCENES, TAYLOR_GREEN, taylor_green_exact
 
 
@@ -49,7 +49,8 @@ def test_taylor_green_field_solves_navier_stokes():
 def test_taylor_green_pressure_error_splits_into_mode_and_rest():
     """tg_p_mode and tg_l1_p_rest: a pressure 1.3 times the exact one plus a constant has
     mode error 0.3 and no rest; noise orthogonal to the mode leaves the amplitude and is
-    all rest; the exact field scores zero on every error."""
+    all rest, found by wavenumber where it is; the exact field scores zero on every
+    error."""
     n = 40
     g = (np.arange(n) + 0.5) / n
     pos = np.column_stack([a.ravel() for a in np.meshgrid(g, g)])
@@ -68,6 +69,14 @@ def test_taylor_green_pressure_error_splits_into_mode_and_rest():
     assert abs(noisy["tg_p_mode"]) < 1e-12
     assert noisy["tg_l1_p_rest"] == pytest.approx(np.mean(np.abs(noise)) / np.max(np.abs(p)),
                                                   rel=1e-9)
+    # the noise by wavenumber: a sine of wavenumber 1 (10) has rms coefficient
+    # amplitude / sqrt 2 in the box's longest modes (the shorter ones), none in the other
+    rms = 1e-3 / np.sqrt(2) / np.max(np.abs(p))
+    assert max(taylor_green_pressure_noise(pos, p, t, nu)) < 1e-12
+    low, high = taylor_green_pressure_noise(pos, p + noise, t, nu)
+    assert low == pytest.approx(rms, rel=1e-9) and high < 1e-12 * rms
+    low, high = taylor_green_pressure_noise(pos, p + 1e-3 * np.sin(20 * np.pi * pos[:, 1]), t, nu)
+    assert high == pytest.approx(rms, rel=1e-9) and low < 1e-12 * rms
 
 
 def _rest_scene(monkeypatch, walled):

@@ -343,9 +343,7 @@ def taylor_green_metrics(pos, vel, p, t, nu, rho0=1.0, U=1.0, L=1.0):
     speed = np.hypot(vel[:, 0], vel[:, 1])
     speed_e = np.hypot(vel_e[:, 0], vel_e[:, 1])
     decay = U * np.exp(taylor_green_rate(nu, L) * t)
-    p = p - p.mean()
-    p_e = p_e - p_e.mean()
-    amplitude = float(np.dot(p, p_e) / np.dot(p_e, p_e))
+    p, p_e, amplitude = _pressure_split(p, p_e)
     p_max = np.max(np.abs(p_e))
     return {"tg_u_max": float(speed.max()), "tg_u_max_exact": float(decay),
             "tg_linf": float(abs(speed.max() - decay) / decay),
@@ -353,6 +351,31 @@ def taylor_green_metrics(pos, vel, p, t, nu, rho0=1.0, U=1.0, L=1.0):
             "tg_l1_p": float(np.mean(np.abs(p - p_e)) / p_max),
             "tg_p_mode": amplitude - 1.0,
             "tg_l1_p_rest": float(np.mean(np.abs(p - amplitude * p_e)) / p_max)}
+
+
+def _pressure_split(p, p_e):
+    """Both pressures less their means, and the least-squares amplitude of p_e in p."""
+    p = p - p.mean()
+    p_e = p_e - p_e.mean()
+    return p, p_e, float(np.dot(p, p_e) / np.dot(p_e, p_e))
+
+
+def taylor_green_pressure_noise(pos, p, t, nu, rho0=1.0, U=1.0, L=1.0, k_split=4, k_max=25):
+    """The Taylor-Green pressure noise (``tg_l1_p_rest``'s field: p - a p_e, each less its
+    mean, over max |p_e|) by wavenumber: the rms of its Fourier coefficients
+    (1/n) sum_a noise_a exp(-2 pi i k . x_a / L) over the integer wavevectors k with
+    |k| < k_split (the box's longest modes) and with k_split <= |k| <= k_max, as a pair."""
+    from .scenes import taylor_green_exact
+    _, p_e = taylor_green_exact(pos, t, nu, rho0, U, L)
+    p, p_e, amplitude = _pressure_split(p, p_e)
+    noise = (p - amplitude * p_e) / np.max(np.abs(p_e))
+    k = np.arange(-k_max, k_max + 1)
+    phase_x = np.exp(-2j * np.pi * np.outer(k, pos[:, 0] / L))
+    phase_y = np.exp(-2j * np.pi * np.outer(k, pos[:, 1] / L))
+    coef = np.abs((phase_x * noise) @ phase_y.T) / len(noise)       # [kx, ky]
+    kr = np.hypot(*np.meshgrid(k, k, indexing="ij"))
+    low, high = kr < k_split, (kr >= k_split) & (kr <= k_max)
+    return float(np.sqrt(np.sum(coef[low] ** 2))), float(np.sqrt(np.sum(coef[high] ** 2)))
 
 
 def taylor_green_summary(ds, sim):
