@@ -6,6 +6,7 @@ import time
 from pathlib import Path
 
 import sphstudy
+from compiled import compiled_functions
 from sphstudy import numba_cache
 
 PKG = Path(sphstudy.__file__).parent
@@ -58,23 +59,6 @@ def test_prune_keeps_current_recent_and_newest(tmp_path):
     assert sorted(p.name[6:] for p in tmp_path.iterdir()) == ["cur", "young"]
 
 
-def _compiled_functions():
-    """Every numba dispatcher defined in the package, by qualified name."""
-    import importlib
-    import pkgutil
-
-    from numba.core.registry import CPUDispatcher
-    found = {}
-    for info in pkgutil.walk_packages(sphstudy.__path__, "sphstudy."):
-        if info.name.endswith("__main__"):
-            continue
-        mod = importlib.import_module(info.name)
-        for name, obj in vars(mod).items():
-            if isinstance(obj, CPUDispatcher) and obj.py_func.__module__ == mod.__name__:
-                found[f"{info.name}.{name}"] = obj
-    return found
-
-
 def _callees(fn):
     """The compiled functions fn's source names (its nested code objects included)."""
     from numba.core.registry import CPUDispatcher
@@ -92,7 +76,7 @@ def test_every_cached_caller_of_a_parallel_function_takes_the_parallel_pipeline(
     quick study's summary did). Every cached function that reaches a parallel one, directly
     or through others, is compiled with ``numba_cache.CALLS_PARALLEL``, which converts no
     loop."""
-    funcs = _compiled_functions()
+    funcs = compiled_functions()
     assert len(funcs) > 40
     parallel = {f for f in funcs.values() if f.targetoptions.get("parallel")}
     assert {"sphstudy.core.pairs.pair_rates", "sphstudy.core.ghosts.update_ghosts"} <= \

@@ -4,14 +4,13 @@ import ast
 import importlib
 import importlib.util
 import inspect
-import pkgutil
 import subprocess
 import sys
 from pathlib import Path
 
-import numba
 
 import sphstudy
+from compiled import compiled_functions
 
 PKG = Path(sphstudy.__file__).parent
 MAX_PARAMETERS = 12
@@ -20,21 +19,10 @@ PAIR_SUMS = {"pair_rates", "_partner", "_pair", "kernel_sums", "grid_sums",
              "concentration_gradient"}
 
 
-def _modules():
-    for info in pkgutil.walk_packages(sphstudy.__path__, "sphstudy."):
-        if not info.name.endswith("__main__"):
-            yield importlib.import_module(info.name)
-
-
 def _compiled():
     """{qualified name: parameter count} of every compiled function the package defines."""
-    found = {}
-    for mod in _modules():
-        for name, obj in vars(mod).items():
-            if (isinstance(obj, numba.core.dispatcher.Dispatcher)
-                    and obj.py_func.__module__ == mod.__name__):
-                found[f"{mod.__name__}.{name}"] = len(inspect.signature(obj.py_func).parameters)
-    return found
+    return {name: len(inspect.signature(obj.py_func).parameters)
+            for name, obj in compiled_functions().items()}
 
 
 def test_no_compiled_function_takes_more_than_twelve_parameters():
