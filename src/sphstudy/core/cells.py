@@ -10,6 +10,7 @@ which keeps in the list every pair with r < 2h at the positions checked (``lists
 import math
 from collections import namedtuple
 
+import llvmlite.binding
 import numba
 import numpy as np
 
@@ -247,7 +248,17 @@ def row_members(pos, npart, lo_x, lo_y, hi_x, hi_y, rc):
 
 
 XSUB = 4     # the pair loop's cells are this many times narrower than high
-LANES = 4    # the pair loop's runs are padded to a multiple of this: the SIMD width in doubles
+
+
+def _simd_doubles():
+    """The doubles per vector LLVM packs the pair loop into on this host: 8 where the CPU
+    has AVX-512 (zmm registers), else 4 (AVX2's ymm)."""
+    return 8 if llvmlite.binding.get_host_cpu_features().get("avx512f", False) else 4
+
+
+# the pair loop's runs are padded to a multiple of the vector width: its vectorised loop
+# then has no remainder (docs/architecture.md, "Pair loops")
+LANES = _simd_doubles()
 CHUNKS = 4   # fixed slot ranges of the pair loop, each summing into its own buffer
 
 Runs = namedtuple("Runs", "order slot runs candidates")
