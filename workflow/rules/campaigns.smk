@@ -1,7 +1,7 @@
 # Studies beyond the paper (config `campaigns:`): one run file per point of each campaign,
 # a table and a figure per campaign. Targets: stability, time_vs_error, variants,
 # convergence, poiseuille, gauge, hdx (e.g. `snakemake --cores 2 stability`).
-from sphstudy.study.campaigns import set_args
+from sphstudy.study.campaigns import run_priority, set_args
 
 TABLES = {"stability": "stability.csv", "time_vs_error": "benchmarks/time_vs_error.csv",
           "variants": "variants.csv", "convergence": "convergence.csv",
@@ -28,6 +28,7 @@ if CAMPAIGNS:
                 *CAMPAIGNS[wc.campaign][wc.name][:3]),
             sets=lambda wc: set_args(CAMPAIGNS[wc.campaign][wc.name][3]),
         threads: config["threads"]
+        priority: lambda wc: run_priority(*CAMPAIGNS[wc.campaign][wc.name][:4])
         resources:
             runtime=config["resources"]["runtime_min"],
             mem_mb=config["resources"]["mem_mb"],

@@ -1,19 +1,24 @@
 # The cavity's transient reference (src/sphstudy/fdcavity.py: vorticity / stream function on a
 # regular grid): the kinetic energy history and the approach to steady state that Ghia's
 # steady tables lack, to the cavity's t_end at the study's Re.
-from sphstudy.study.campaigns import study_params
+from sphstudy.study.campaigns import reference_priority, study_params
 from sphstudy.flows.scenes import CAVITY
 
 
 if reference_files(campaign_scenes()):   # else no run needs it (nor has scenes.cavity)
+    REFERENCE_CELLS = config.get("reference", {"cells": 256})["cells"]
+    REFERENCE_RE = study_params(config, "cavity", "isph").get("Re", CAVITY.Re)
+    REFERENCE_T_END = config["scenes"]["cavity"]["t_end"]
 
     rule reference:
         output:
             REFERENCE,
         params:
-            cells=config.get("reference", {"cells": 256})["cells"],
-            re=study_params(config, "cavity", "isph").get("Re", CAVITY.Re),
-            t_end=config["scenes"]["cavity"]["t_end"],
+            cells=REFERENCE_CELLS,
+            re=REFERENCE_RE,
+            t_end=REFERENCE_T_END,
+        # the longest jobs first (campaigns.run_priority)
+        priority: reference_priority(REFERENCE_CELLS, REFERENCE_RE, REFERENCE_T_END)
         log:
             f"{RESULTS}/logs/reference.log",
         benchmark:

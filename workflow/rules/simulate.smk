@@ -1,5 +1,10 @@
 # One simulation per (scene, method, N): results/runs/{scene}/{method}_N{n}.nc
-from sphstudy.study.campaigns import set_args, study_params
+from sphstudy.study.campaigns import run_priority, set_args, study_params
+
+
+def study_priority(wc):
+    """The longest runs first (``campaigns.run_priority``)."""
+    return run_priority(wc.scene, wc.method, wc.n, study_params(config, wc.scene, wc.method))
 
 
 rule simulate:
@@ -8,6 +13,7 @@ rule simulate:
     params:
         sets=lambda wc: set_args(study_params(config, wc.scene, wc.method)),
     threads: config["threads"]
+    priority: study_priority
     resources:
         runtime=config["resources"]["runtime_min"],
         mem_mb=config["resources"]["mem_mb"],

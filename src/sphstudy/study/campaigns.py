@@ -167,3 +167,28 @@ def _same(a, b):
 def set_args(params):
     """The ``--set KEY=VALUE`` arguments of a parameter dict (sorted: stable job params)."""
     return " ".join(f"--set {k}={v}" for k, v in sorted(params.items()))
+
+
+# Relative cost of a fluid particle-update by method (WCSPH's one-pass step: 1), rounded
+# from results/benchmarks/throughput.csv and the schemes' step budgets
+UPDATE_COST = {"wcsph": 1.0, "isph": 3.0, "isph_pps": 10.0, "iisph": 3.0}
+
+
+def run_priority(scene, method, n, params):
+    """A job's Snakemake priority: its estimated cost, in millions of WCSPH particle-updates
+    (planned steps x particles x ``UPDATE_COST``), so that of the jobs ready the longest
+    start first and no long one is left to run alone at the end. 0 for a run that cannot
+    be planned (its job then reports why)."""
+    from ..runner.simulate import plan
+    try:
+        p = plan(scene, method, int(n), **params)
+    except (ParameterError, ValueError):
+        return 0
+    return int(p["n_steps"] * p["n_particles"] * UPDATE_COST.get(method, 2.0) / 1e6)
+
+
+def reference_priority(cells, re, t_end):
+    """``run_priority`` of the finite-difference reference: a grid node-step costs about
+    one WCSPH particle-update (three Runge-Kutta stages of a stencil and a sine transform)."""
+    from ..flows.fdcavity import time_step
+    return int((cells + 1) ** 2 * t_end / time_step(1.0 / cells, 1.0 / re) / 1e6)
