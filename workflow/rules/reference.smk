@@ -1,7 +1,7 @@
 # The cavity's transient reference (src/sphstudy/fdcavity.py: vorticity / stream function on a
 # regular grid): the kinetic energy history and the approach to steady state that Ghia's
 # steady tables lack, to the cavity's t_end at the study's Re.
-from sphstudy.study.campaigns import reference_priority, study_params
+from sphstudy.study.campaigns import study_params
 from sphstudy.flows.scenes import CAVITY
 
 
@@ -17,8 +17,9 @@ if reference_files(campaign_scenes()):   # else no run needs it (nor has scenes.
             cells=REFERENCE_CELLS,
             re=REFERENCE_RE,
             t_end=REFERENCE_T_END,
-        # the longest jobs first (campaigns.run_priority)
-        priority: reference_priority(REFERENCE_CELLS, REFERENCE_RE, REFERENCE_T_END)
+        # before every run: it compiles nothing a run does, so it overlaps the first run's
+        # compiling (a second run started then would compile the same functions again)
+        priority: 10 ** 9
         log:
             f"{RESULTS}/logs/reference.log",
         benchmark:

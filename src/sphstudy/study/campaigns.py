@@ -186,9 +186,3 @@ def run_priority(scene, method, n, params):
         return 0
     return int(p["n_steps"] * p["n_particles"] * UPDATE_COST.get(method, 2.0) / 1e6)
 
-
-def reference_priority(cells, re, t_end):
-    """``run_priority`` of the finite-difference reference: a grid node-step costs about
-    one WCSPH particle-update (three Runge-Kutta stages of a stencil and a sine transform)."""
-    from ..flows.fdcavity import time_step
-    return int((cells + 1) ** 2 * t_end / time_step(1.0 / cells, 1.0 / re) / 1e6)
