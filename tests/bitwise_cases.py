@@ -8,11 +8,13 @@ are runs of the same form that ``test_bitwise.py`` drives through the command li
 with SIGKILL after their first checkpoint and resumed: long enough (about 2 s of stepping)
 for the kill to land mid-run. Their recorded values come from uninterrupted runs.
 
-The values are recorded with the code of the commit they guard (COMMIT), never with the code
-under test. From this folder::
+The values are recorded with the code of the commit they guard, never with the code under
+test, one recording per host CPU (``RECORDINGS``). From this folder, on znver3::
 
     PYTHONPATH=<a checkout of 1cba534>/src python -c \
         "from bitwise_cases import record; record('data/bitwise_1cba534.npz')"
+
+and on znver5 the same from a checkout of de6b852 into ``data/bitwise_de6b852_znver5.npz``.
 
 Keys of the file: ``<case>/<variable>`` for every data variable and coordinate of the
 returned Dataset, and ``<case>/attrs``: one structured array, a field of its own dtype per
@@ -24,9 +26,20 @@ import time
 
 import numpy as np
 
-COMMIT = "1cba534"
-DATA = os.path.join(os.path.dirname(os.path.abspath(__file__)), "data",
-                    f"bitwise_{COMMIT}.npz")
+# The recorded values by LLVM host CPU: (the commit whose code gave them, their file). How
+# many SIMD lanes the pair loop sums a run in is the compiler's choice for the CPU (znver3:
+# AVX2, 4 doubles; znver5: AVX-512, 8, and the runs padded to 8: ``cells.LANES``).
+RECORDINGS = {"znver3": ("1cba534", "bitwise_1cba534.npz"),
+              "znver5": ("de6b852", "bitwise_de6b852_znver5.npz")}
+
+
+def recording(cpu):
+    """(commit, path) of the values recorded on host CPU ``cpu``
+    (``llvmlite.binding.get_host_cpu_name()``), or (None, None) where none were."""
+    if cpu not in RECORDINGS:
+        return None, None
+    commit, name = RECORDINGS[cpu]
+    return commit, os.path.join(os.path.dirname(os.path.abspath(__file__)), "data", name)
 
 # An attribute whose name contains one of these is not compared: CPU and wall times,
 # library versions, the source digest (in sphstudy_source and source), the number of
@@ -157,7 +170,7 @@ def current_name(name):
     return name
 
 
-def load(path=DATA):
+def load(path):
     """{case: {variable or attrs/attribute: array}} of a recorded file."""
     out = {}
     with np.load(path, allow_pickle=False) as f:
@@ -173,7 +186,7 @@ def load(path=DATA):
     return out
 
 
-def record(path=DATA, cases=None):
+def record(path, cases=None):
     """Run every case (``CASES`` and ``RESUME_CASES``) and store all their values in one
     compressed .npz at ``path``; prints each case's wall time."""
     cases = CASES + RESUME_CASES if cases is None else cases

@@ -1,5 +1,6 @@
 """Bitwise regression: every result of the cases of ``bitwise_cases`` is the same, to the
-last bit, as the code of the recorded commit (``bitwise_cases.COMMIT``) gave. Guards
+last bit, as the code of the recorded commit (``bitwise_cases.RECORDINGS``, by host CPU)
+gave. Guards
 refactors that promise "every result stays bitwise the same": no tolerance anywhere.
 
 Each case of ``CASES`` (a short WCSPH / ISPH run of one option: integrators, density
@@ -19,6 +20,13 @@ host CPU znver3), from the folder tests/, with
 
     PYTHONPATH=<a checkout of 1cba534>/src python -c \
         "from bitwise_cases import record; record('data/bitwise_1cba534.npz')"
+
+and tests/data/bitwise_de6b852_znver5.npz from commit de6b852 with the same versions on host
+CPU znver5 (AMD Zen 5, AVX-512: the pair loop 8 doubles per vector and its runs padded to
+8), the same way. Against the znver3 values the znver5 ones part at round-off: the relative
+change of u at most 2.2e-10 (isph_cavity_best), 1e-10 and below in the others; the two
+long resume cases as round-off realisations do (final kinetic energy 9.3 % (WCSPH) and
+1.8 % (ISPH) apart).
 
 Against the values of 47a5886 before them (the pair loop's runs cut from cells four times
 narrower and its ghost-ghost pairs dropped, so each sum is taken in another order; ISPH's
@@ -62,17 +70,21 @@ import pytest
 import xarray as xr
 
 from processes import wait_for
-from bitwise_cases import CASES, DATA, RESUME_CASES, cli_args, load, run_case, values
+from bitwise_cases import (CASES, RECORDINGS, RESUME_CASES, cli_args, load, recording,
+                           run_case, values)
 
 # Bitwise equality is a claim about one toolchain: the compiler, its CPU target and the
 # array library that made the recorded values. Elsewhere the comparison says nothing about
 # the code.
-RECORDED_WITH = {"numba": "0.68.1", "numpy": "2.4.6", "cpu": "znver3"}
+RECORDED_WITH = {"numba": "0.68.1", "numpy": "2.4.6", "cpu": sorted(RECORDINGS)}
 _HERE = {"numba": numba.__version__, "numpy": np.__version__,
          "cpu": llvmlite.binding.get_host_cpu_name()}
+DATA = recording(_HERE["cpu"])[1]
 pytestmark = [pytest.mark.slow,
-              pytest.mark.skipif(_HERE != RECORDED_WITH, reason=f"values recorded with "
-                                 f"{RECORDED_WITH}, this is {_HERE}")]
+              pytest.mark.skipif(DATA is None or any(_HERE[k] != RECORDED_WITH[k]
+                                                     for k in ("numba", "numpy")),
+                                 reason=f"values recorded with {RECORDED_WITH}, this is "
+                                        f"{_HERE}")]
 
 
 @pytest.fixture(scope="module")
