@@ -16,7 +16,9 @@ difference. Both codes' final
 particles are scored by the same function (``diagnostics.taylor_green_metrics``: the peer's
 metrics, the pressure less its mean; and that pressure error split into the exact mode's
 amplitude error ``tg_p_mode`` and the noise ``tg_l1_p_rest``). A scheme sphstudy does not
-have yet gets a PySPH row only. Writes results/benchmarks/peer_taylor_green.csv.
+have yet gets a PySPH row only. ``p_mean`` is the final particles' mean pressure (rho0 U^2),
+which the metrics remove: PySPH's IISPH carries a uniform pressure there (docs/schemes.md).
+Writes results/benchmarks/peer_taylor_green.csv.
 
 The square lattice is a symmetric start that round-off alone breaks, and the metrics at
 t = 5, when the exact field is 2 % of the initial one, depend on how: ``--perturb X ...``
@@ -57,6 +59,7 @@ OURS = {"wcsph": [("wcsph", {}), ("wcsph", {"xsph": 0.5, "viscous": "morris"})],
         "edac": [("edac", {}), ("edac", {"edac_tvf": True}),
                  ("edac", {"edac_tvf": True, "viscous_normalise": True})],
         "tvf": [("tvf", {})], "iisph": [("iisph", {}), ("iisph", {"viscous": "morris"}),
+                                        ("iisph", {"viscous": "morris", "iisph_tol": 1e-4}),
                                         ("iisph", {"viscous": "morris", "iisph_tol": 3e-5})]}
 # PySPH's kernels: the example's, or sphstudy's (``--hdx 2`` with it)
 PEER_KERNELS = {"example": ("PySPH 1.0b2", []),
@@ -108,9 +111,9 @@ def run_pysph(py, scheme, kernel, nx, tf, threads, out, perturb=0.0):
         npz = Path(out) / "scored.npz"
         subprocess.run([str(py), "-c", EXPORT, str(npz), f], check=True)
         d = np.load(npz)
-        scored.append((float(d["t"]), taylor_green_metrics(
+        scored.append((float(d["t"]), {**taylor_green_metrics(
             np.column_stack([d["x"], d["y"]]), np.column_stack([d["u"], d["v"]]), d["p"],
-            float(d["t"]), 0.01)))
+            float(d["t"]), 0.01), "p_mean": float(np.mean(d["p"]))}))
         if scored[-1][0] < scored[0][0] - LATE + 1e-9 or run.returncode != 0:
             break
     t_last, metrics = scored[0]
@@ -136,6 +139,7 @@ def run_ours(method, params, nx, tf, threads, perturb=0.0, seed=0):
     metrics = {k: float(ds[k].values[-1]) for k in ("tg_u_max", "tg_u_max_exact", "tg_linf",
                                                     "tg_l1_u", "tg_l1_p", "tg_p_mode",
                                                     "tg_l1_p_rest")}
+    metrics["p_mean"] = float(ds["p"].values.mean())
     late = ds["t_sample"].values >= float(ds.attrs["t_reached"]) - LATE - 1e-9
     metrics.update({f"{k}_late": float(ds[k].values[late].mean())
                     for k in ("tg_l1_u", "tg_l1_p")})

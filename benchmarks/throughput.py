@@ -10,7 +10,9 @@ rest). Usage: python benchmarks/throughput.py [--repeats R] [threads ...] (defau
 Every case is measured R times, the whole sweep over again each time (so a burst of load
 from another tenant of the machine hits one repeat of many cases, not every repeat of one),
 and the fastest repeat is kept: load only ever adds time. ``updates_per_s_median`` and
-``spread`` (fastest over slowest) say how noisy the machine was. Writes
+``spread`` (fastest over slowest) say how noisy the machine was. ``pairs`` counts the
+lattice's pairs within the support 2h at rest (``support_pairs``) and ``ns_per_pair`` is the
+step's wall time over them. Writes
 results/benchmarks/throughput.csv; ratios within one run are what to compare.
 """
 import argparse
@@ -91,6 +93,20 @@ def cfl_dt(method, n):
     return Simulation(sc, method, side, prm).time_step()
 
 
+def support_pairs(n):
+    """The cavity lattice's pairs at rest within the kernel's support 2h that have a fluid
+    member (fluid-fluid and fluid-ghost), each counted once: the pairs whose terms a pass
+    adds (its runs also hold candidates beyond 2h, which add exact zeros)."""
+    from scipy.spatial import cKDTree
+    sc, side, prm = resolve("cavity", "wcsph", n, {})
+    sim = Simulation(sc, "wcsph", side, prm)
+    pairs = cKDTree(sim.lists.all.pos).query_pairs(2.0 * sim.h * (1.0 - 1e-12),
+                                                   output_type="ndarray")
+    return int((pairs < sim.n).any(axis=1).sum())
+
+
+PAIRS = {n: support_pairs(n) for n in SIZES}
+
 # WCSPH with the default integrator (auto: AB3, one pair pass per step, at both dt modes
 # here) and with KDK (two passes), ISPH
 CASES = [("wcsph", {}), ("wcsph", {"integrator": "kdk"}), ("isph", {})]
@@ -105,7 +121,9 @@ def from_rest(method, opts, mode, n, threads):
            "N": n, "threads": threads, "steps": a["n_steps"],
            "loop_wall_s": a["loop_wall_time_s"],
            "ms_per_step": 1e3 * a["loop_wall_time_s"] / a["n_steps"],
-           "updates_per_s": n * a["n_steps"] / a["loop_wall_time_s"]}
+           "updates_per_s": n * a["n_steps"] / a["loop_wall_time_s"],
+           # the step per pair within 2h: for the one-pass AB3 step, the pair loop's cost
+           "pairs": PAIRS[n], "ns_per_pair": 1e9 * a["loop_wall_time_s"] / a["n_steps"] / PAIRS[n]}
     row.update({k: a.get(k, 0.0) for k in ("cpu_neighbours_s", "cpu_interactions_s",
                                             "cpu_poisson_s", "cpu_other_s")})
     return row
