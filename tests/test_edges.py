@@ -161,6 +161,20 @@ def test_params_all_gives_each_method_its_own_keys():
     assert "params.isph" in semantic_error(cfg) and "delta does nothing" in semantic_error(cfg)
 
 
+def test_job_priorities_put_the_longest_runs_first():
+    """Snakemake's priorities (campaigns.run_priority) rank the default study's runs by
+    their cost: the paper-dt WCSPH cavity by N, above the ISPH cavity (~100x fewer steps)
+    and the Couette runs; a run that cannot be planned gets 0 (its job then says why)."""
+    from sphstudy.study.campaigns import run_priority, study_params
+    cfg = yaml.safe_load(yaml.safe_dump(BASE))
+    prio = {(s, m, n): run_priority(s, m, n, study_params(cfg, s, m))
+            for s in ("cavity", "couette") for m in ("wcsph", "isph") for n in (400, 3600)}
+    assert (prio["cavity", "wcsph", 3600] > prio["cavity", "wcsph", 400]
+            > prio["cavity", "isph", 3600] > prio["cavity", "isph", 400])
+    assert prio["cavity", "wcsph", 3600] > 10 * prio["couette", "wcsph", 3600]
+    assert run_priority("cavity", "wcsph", 400, {"dt": 1e-300}) == 0
+
+
 def test_config_counts_written_as_integers_and_yaml_errors_with_their_line(tmp_path):
     """sweep n = 400.0 passed the schema, then asked for wcsph_N400.0.nc, which no rule
     makes (a 29-line MissingInputException); malformed YAML had no line number."""

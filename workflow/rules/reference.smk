@@ -6,17 +6,14 @@ from sphstudy.flows.scenes import CAVITY
 
 
 if reference_files(campaign_scenes()):   # else no run needs it (nor has scenes.cavity)
-    REFERENCE_CELLS = config.get("reference", {"cells": 256})["cells"]
-    REFERENCE_RE = study_params(config, "cavity", "isph").get("Re", CAVITY.Re)
-    REFERENCE_T_END = config["scenes"]["cavity"]["t_end"]
 
     rule reference:
         output:
             REFERENCE,
         params:
-            cells=REFERENCE_CELLS,
-            re=REFERENCE_RE,
-            t_end=REFERENCE_T_END,
+            cells=config.get("reference", {"cells": 256})["cells"],
+            re=study_params(config, "cavity", "isph").get("Re", CAVITY.Re),
+            t_end=config["scenes"]["cavity"]["t_end"],
         # before every run: it compiles nothing a run does, so it overlaps the first run's
         # compiling (a second run started then would compile the same functions again)
         priority: 10 ** 9
