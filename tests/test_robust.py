@@ -18,11 +18,11 @@ from processes import wait_for
 
 pytestmark = pytest.mark.slow   # runs killed and resumed in subprocesses
 
-# t = 30: ~2 s of stepping after the first checkpoint. The signal tests wait for the first
+# t = 100: ~2 s of stepping after the first checkpoint. The signal tests wait for the first
 # checkpoint file (the step loop has started, the signal handlers are in place) instead of
 # sleeping, and take "mid-run" from the checkpoint's own clock (t < t_end), not from timing.
 RUN = [sys.executable, "-m", "sphstudy", "run", "--scene", "cavity", "--n", "400",
-       "--t-end", "30", "--set", "dt_mode=cfl", "--threads", "1", "--quiet"]
+       "--t-end", "100", "--set", "dt_mode=cfl", "--threads", "1", "--quiet"]
 T_END = float(RUN[RUN.index("--t-end") + 1])
 
 
@@ -84,7 +84,9 @@ def test_ctrl_c_in_the_compiled_loop_without_checkpoint_is_one_line(tmp_path):
     callback: a 20-line traceback ending in SystemError, exit 1. Sent once the run has used
     6 s of CPU (imports and loading the compiled loops take ~2): in the step loop."""
     out = tmp_path / "run.nc"
-    proc = _start(out, "--t-end", "200")
+    # t = 2000: ~40 s of stepping at 0.05 ms a step, never done before the signal (t = 200
+    # had been: the run finished in the 6 s)
+    proc = _start(out, "--t-end", "2000")
     t0 = time.time()
     while _cpu_seconds(proc.pid) < 6.0:
         assert proc.poll() is None, proc.communicate()
