@@ -5,8 +5,9 @@ Each entry of ``CASES`` is a dict: its ``name`` and the keyword arguments of
 ``sphstudy.run(scene=..., method=..., n=..., **params)``. Each is a short run (at most a few
 seconds of stepping on one thread) that exercises one option of the solver. ``RESUME_CASES``
 are runs of the same form that ``test_bitwise.py`` drives through the command line, killed
-with SIGKILL after their first checkpoint and resumed: long enough (about 2 s of stepping)
-for the kill to land mid-run. Their recorded values come from uninterrupted runs.
+with SIGKILL after their first checkpoint and resumed: long enough (about 2 s of stepping
+on an AVX2 core, 0.9 s on an AVX-512 one; a checkpoint every 0.3 s) for the kill to land
+mid-run. Their recorded values come from uninterrupted runs.
 
 The values are recorded with the code of the commit they guard, never with the code under
 test, one recording per host CPU (``RECORDINGS``). From this folder, on znver3::
