@@ -63,9 +63,9 @@ def main():
         npz = out / "scored.npz"
         subprocess.run([str(py), "-c", EXPORT, str(npz), files[step]], check=True)
         d = np.load(npz)
-        m = taylor_green_metrics(np.column_stack([d["x"], d["y"]]),
-                                 np.column_stack([d["u"], d["v"]]), d["p"], float(d["t"]), 0.01)
         pos = np.column_stack([d["x"], d["y"]])
+        m = taylor_green_metrics(pos, np.column_stack([d["u"], d["v"]]), d["p"], float(d["t"]),
+                                 0.01)
         rows.append({"code": "PySPH 1.0b2 WendlandQuintic h=2dx", "t": float(d["t"]),
                      **{k: m[k] for k in KEYS},
                      **noise(pos, d["p"], float(d["t"]))})

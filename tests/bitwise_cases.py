@@ -27,20 +27,18 @@ import time
 
 import numpy as np
 
-# The recorded values by LLVM host CPU: (the commit whose code gave them, their file). How
-# many SIMD lanes the pair loop sums a run in is the compiler's choice for the CPU (znver3:
-# AVX2, 4 doubles; znver5: AVX-512, 8, and the runs padded to 8: ``cells.LANES``).
-RECORDINGS = {"znver3": ("1cba534", "bitwise_1cba534.npz"),
-              "znver5": ("de6b852", "bitwise_de6b852_znver5.npz")}
+# The recorded values by LLVM host CPU, each file named by the commit whose code gave them.
+# How many SIMD lanes the pair loop sums a run in is the compiler's choice for the CPU
+# (znver3: AVX2, 4 doubles; znver5: AVX-512, 8, and the runs padded to 8: ``cells.LANES``).
+RECORDINGS = {"znver3": "bitwise_1cba534.npz", "znver5": "bitwise_de6b852_znver5.npz"}
 
 
-def recording(cpu):
-    """(commit, path) of the values recorded on host CPU ``cpu``
-    (``llvmlite.binding.get_host_cpu_name()``), or (None, None) where none were."""
+def data_path(cpu):
+    """The file of the values recorded on host CPU ``cpu``
+    (``llvmlite.binding.get_host_cpu_name()``), or None where none were."""
     if cpu not in RECORDINGS:
-        return None, None
-    commit, name = RECORDINGS[cpu]
-    return commit, os.path.join(os.path.dirname(os.path.abspath(__file__)), "data", name)
+        return None
+    return os.path.join(os.path.dirname(os.path.abspath(__file__)), "data", RECORDINGS[cpu])
 
 # An attribute whose name contains one of these is not compared: CPU and wall times,
 # library versions, the source digest (in sphstudy_source and source), the number of

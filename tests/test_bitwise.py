@@ -1,6 +1,6 @@
 """Bitwise regression: every result of the cases of ``bitwise_cases`` is the same, to the
-last bit, as the code of the recorded commit (``bitwise_cases.RECORDINGS``, by host CPU)
-gave. Guards
+last bit, as the code of the recorded commit gave (``bitwise_cases.RECORDINGS``, a file
+per host CPU named by its commit). Guards
 refactors that promise "every result stays bitwise the same": no tolerance anywhere.
 
 Each case of ``CASES`` (a short WCSPH / ISPH run of one option: integrators, density
@@ -70,7 +70,7 @@ import pytest
 import xarray as xr
 
 from processes import wait_for
-from bitwise_cases import (CASES, RECORDINGS, RESUME_CASES, cli_args, load, recording,
+from bitwise_cases import (CASES, RECORDINGS, RESUME_CASES, cli_args, data_path, load,
                            run_case, values)
 
 # Bitwise equality is a claim about one toolchain: the compiler, its CPU target and the
@@ -79,7 +79,7 @@ from bitwise_cases import (CASES, RECORDINGS, RESUME_CASES, cli_args, load, reco
 RECORDED_WITH = {"numba": "0.68.1", "numpy": "2.4.6", "cpu": sorted(RECORDINGS)}
 _HERE = {"numba": numba.__version__, "numpy": np.__version__,
          "cpu": llvmlite.binding.get_host_cpu_name()}
-DATA = recording(_HERE["cpu"])[1]
+DATA = data_path(_HERE["cpu"])
 pytestmark = [pytest.mark.slow,
               pytest.mark.skipif(DATA is None or any(_HERE[k] != RECORDED_WITH[k]
                                                      for k in ("numba", "numpy")),
