@@ -8,7 +8,6 @@ import subprocess
 import sys
 from pathlib import Path
 
-
 import sphstudy
 from compiled import compiled_functions
 
