@@ -61,39 +61,52 @@ def make_ghosts(pos, n, lo, hi, periodic, wall_on, reach):
     shift[g] (whole periods) and then mirrored: mirror[g, 0] in {0, LEFT+1, RIGHT+1} and
     mirror[g, 1] in {0, BOTTOM+1, TOP+1} (0 = no mirror on that axis).
     """
+    src, shift = _periodic_copies(pos, n, lo, hi, periodic, reach)
+    return _wall_images(pos, n, lo, hi, wall_on, reach, src, shift)
+
+
+# Two functions, each array assigned once: an array variable reassigned in a loop (a grown
+# buffer) made numba count its references at every access, 0.8 ms a call at n = 2500.
+@numba.njit(cache=True)
+def _periodic_copies(pos, n, lo, hi, periodic, reach):
+    """(src, shift): pos[:n] itself (entries 0..n-1, shift 0), then every image within
+    reach of the box along each periodic axis, x first."""
     length = hi - lo
-    # 1. periodic copies: every image within reach of the box, along each periodic axis.
-    cap = 16 * n + 16
+    kmax = np.zeros(2, np.int64)
+    cap = n
+    for ax in range(2):
+        if periodic[ax]:
+            kmax[ax] = int(reach / length[ax]) + 1
+            cap *= 2 * kmax[ax] + 1
     src = np.empty(cap, np.int64)
     shift = np.zeros((cap, 2))
-    ng = 0
     for i in range(n):
-        src[ng] = i
-        ng += 1  # the particle itself (shift 0) is entry i of the base list
+        src[i] = i
+    ng = n
     for ax in range(2):
-        if not periodic[ax]:
-            continue
         nbase = ng
-        kmax = int(reach / length[ax]) + 1
         for g in range(nbase):
             c = pos[src[g], ax] + shift[g, ax]
-            for k in range(-kmax, kmax + 1):
+            for k in range(-kmax[ax], kmax[ax] + 1):
                 if k == 0:
                     continue
                 ck = c + k * length[ax]
                 if ck > lo[ax] - reach and ck < hi[ax] + reach:
-                    if ng == cap:
-                        cap *= 2
-                        src = _grow_i(src, cap)
-                        shift = _grow_f(shift, cap)
                     src[ng] = src[g]
                     shift[ng, 0] = shift[g, 0]
                     shift[ng, 1] = shift[g, 1]
                     shift[ng, ax] += k * length[ax]
                     ng += 1
-    # 2. wall and corner images of the particles and their periodic copies: across every
-    # wall within reach (both walls of an axis where the reach exceeds half the box) and,
-    # for each x-wall and y-wall pair within reach, the corner image.
+    return src[:ng], shift[:ng]
+
+
+@numba.njit(cache=True)
+def _wall_images(pos, n, lo, hi, wall_on, reach, src, shift):
+    """``make_ghosts``' list from the periodic copies (src, shift): the copies themselves
+    (entries n and on) and the wall and corner images of the particles and their copies,
+    across every wall within reach (both walls of an axis where the reach exceeds half the
+    box) and, for each x-wall and y-wall pair within reach, the corner image."""
+    ng = src.shape[0]
     nout = 0
     osrc = np.empty(9 * ng, np.int64)
     oshift = np.empty((9 * ng, 2))
@@ -123,20 +136,6 @@ def make_ghosts(pos, n, lo, hi, periodic, wall_on, reach):
                 omir[nout, 1] = my
                 nout += 1
     return osrc[:nout].copy(), oshift[:nout].copy(), omir[:nout].copy()
-
-
-@numba.njit(cache=True)
-def _grow_i(a, cap):
-    b = np.empty(cap, a.dtype)
-    b[: a.shape[0]] = a
-    return b
-
-
-@numba.njit(cache=True)
-def _grow_f(a, cap):
-    b = np.zeros((cap, a.shape[1]))
-    b[: a.shape[0]] = a
-    return b
 
 
 @numba.njit(cache=True, parallel=True)
