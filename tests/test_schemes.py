@@ -101,20 +101,22 @@ def test_edac_leaves_a_uniform_state_at_rest_unchanged(monkeypatch, walled):
     assert np.array_equal(np.column_stack([ds["x"].values, ds["y"].values]), lattice)
 
 
-@pytest.mark.parametrize("shifting", [0.0, 2.0])
+@pytest.mark.parametrize("params", [{}, {"shifting": 2.0}, {"background_pressure": 0.5}])
 @pytest.mark.parametrize("walled", [False, True])
-def test_iisph_leaves_a_uniform_state_at_rest(monkeypatch, walled, shifting):
+def test_iisph_leaves_a_uniform_state_at_rest(monkeypatch, walled, params):
     """At rest on the lattice (ghost images completing it at walls) the summation density
     is rho_rest everywhere: no pressure, no motion beyond round-off; with shifting, the
-    concentration gradient of the complete lattice is zero too."""
+    concentration gradient of the complete lattice is zero too; a background pressure
+    moves no particle of the lattice either, and the pressure recorded is the solved one
+    less it."""
     _rest_scene(monkeypatch, walled)
-    ds = sphstudy.run("rest", "iisph", 400, t_end=0.5, t_out="0.5", n_samples=2,
-                      shifting=shifting)
+    ds = sphstudy.run("rest", "iisph", 400, t_end=0.5, t_out="0.5", n_samples=2, **params)
     lattice, _ = SCENES["rest"].lattice(20)
     assert ds.attrs["n_steps"] > 10
     assert np.max(np.hypot(ds["u"].values, ds["v"].values)) < 1e-10
     xy = np.column_stack([ds["x"].values, ds["y"].values])
     assert np.max(np.abs(xy - lattice)) < 1e-12
+    assert np.max(np.abs(ds["p"].values)) < 1e-9
 
 
 def test_iisph_reaches_its_density_tolerance():
@@ -150,13 +152,15 @@ def test_tvf_leaves_a_uniform_state_at_rest(monkeypatch, walled, method, params)
 
 @pytest.mark.parametrize("method,params", [
     ("edac", {"integrator": "kdk"}), ("edac", {"integrator": "ab3"}), ("tvf", {}),
-    ("iisph", {}), ("iisph", {"shifting": 2}), ("wcsph", {"xsph": 0.5})])
+    ("iisph", {}), ("iisph", {"shifting": 2}), ("iisph", {"background_pressure": 0.2}),
+    ("wcsph", {"xsph": 0.5})])
 def test_conserves_momentum_in_a_periodic_box(method, params):
     """Each pair's pressure, viscous and continuity terms are equal and opposite
     (TVF's background pressure moves positions only); periodic images are copies: the
     total momentum of a disordered Taylor-Green state (lattice jittered by 0.2 dx) stays
-    where it was to round-off, EDAC with both integrators, TVF, IISPH and WCSPH with XSPH
-    (shifting and XSPH move positions only)."""
+    where it was to round-off, EDAC with both integrators, TVF, IISPH (with a background
+    pressure too: a uniform p in the symmetric gradient) and WCSPH with XSPH (shifting and
+    XSPH move positions only)."""
     ds = sphstudy.run("taylor_green", method, 400, t_end=0.2, t_out="0,0.2", n_samples=2,
                       jitter=0.2, seed=3, dt_mode="cfl", snapshots=True, **params)
     u, v = ds["u_out"].values, ds["v_out"].values        # (t = 0, 0.2) x particle

@@ -13,7 +13,11 @@ One step, all at the positions x^n (every sum over the fluid and its ghosts (5.1
    velocity is): p^(l+1) = p^l + omega (rho_rest - rho_adv - A(p^l)) / a_aa, with the
    diagonal a_aa = -dt^2/rho_a^2 (|sum_b m_b grad W_ab|^2 + m_a sum_b m_b |grad W_ab|^2)
    (eq. 12), omega = ``iisph_omega``, from p^0 = p^n / 2 (the paper's
-   warm start), at least 2 iterations and until the mean |rho^l / rho_rest - 1| is below
+   warm start; plus p_b = ``background_pressure`` rho0 U^2 where set, not in Ihmsen et al.:
+   a uniform pressure under the solved one, whose symmetric gradient (3.12) pushes a
+   disordered particle towards its neighbours' gaps, TVF's regulariser; the peer PySPH's
+   IISPH builds one, docs/schemes.md; the pressure recorded is the solved one less p_b),
+   at least 2 iterations and until the mean |rho^l / rho_rest - 1| is below
    ``iisph_tol`` (0.1 %, the paper's eta) or ``iisph_max_iter`` is reached (the residual
    less its mean: no pressure changes the mean density of a closed box); each
    iteration is two passes of the pair loop (the pressure acceleration, then its
@@ -53,10 +57,12 @@ from ..runner.timers import INTERACTIONS, NEIGHBOURS, OTHER, POISSON, lap
 
 GUARD_EVERY = 16
 
-Options = namedtuple("Options", "skin ke_max omega tol max_iter rho_rest walls shift_coef")
+Options = namedtuple("Options",
+                     "skin ke_max omega tol max_iter rho_rest walls shift_coef p_back")
 Options.__doc__ = """IISPH's settings: the Verlet skin, the guard's energy bound, the Jacobi
 relaxation, the mean density error to reach, the iteration cap, the rest density, the
-wall treatment (``loop.Walls``) and the shifting coefficient (shifting U; 0: off)."""
+wall treatment (``loop.Walls``), the shifting coefficient (shifting U; 0: off) and the
+background pressure p_b (0: off)."""
 
 Work = namedtuple("Work", "u_adv acc rho_adv diag ap dens record shift")
 Work.__doc__ = """The step's arrays: the advected velocity, an acceleration, the advected
@@ -128,11 +134,12 @@ def _density_rate(lists, n, domain, phys, fluid, vel, out, scratch):
 
 @numba.njit(cache=True, parallel=CALLS_PARALLEL)
 def solve_pressure(lists, n, domain, phys, fluid, dt, opts, work):
-    """Step 3 in place on fluid.p (from p^n / 2): returns (iterations, mean density error)."""
+    """Step 3 in place on fluid.p (from p^n / 2 + p_b): returns (iterations, mean density
+    error)."""
     p, rho = fluid.p, fluid.rho
     ap, dens, rho_adv, diag = work.ap, work.dens, work.rho_adv, work.diag
     for a in range(n):
-        p[a] *= 0.5
+        p[a] = 0.5 * p[a] + opts.p_back
     dt2 = dt * dt
     err = 0.0
     it = 0
@@ -203,6 +210,7 @@ def _advance(n_steps, dt, fluid, lists, domain, phys, opts, work, tally):
                    viscous=False, pressure=True, diffusion=None, uniform_mass=phys.uniform_mass)
         t0 = lap(on, tacc, POISSON, t0)
         for a in range(n):
+            p[a] -= opts.p_back
             for d in range(2):
                 vel[a, d] = u_adv[a, d] + dt * work.ap[a, d]
                 pos[a, d] += dt * vel[a, d]
@@ -251,7 +259,8 @@ class IISPH(Method):
         prm = sim.prm
         return Options(sim.skin, sim.ke_max, prm["iisph_omega"], prm["iisph_tol"],
                        int(prm["iisph_max_iter"]), sim.method_state.rho_rest, sim.walls,
-                       prm["shifting"] * sim.scene.U)
+                       prm["shifting"] * sim.scene.U,
+                       prm["background_pressure"] * sim.rho0 * sim.scene.U ** 2)
 
     def prime(self, sim):
         sim.lists, _ = maybe_rebuild(True, sim.fluid, (), (), sim.lists, sim.domain, sim.h,

@@ -69,8 +69,8 @@ PARAMETERS = {
                                "ghosts; grid, face balance of Shepard node velocities"),
     "isph_gradient": ("sph", "ISPH correction (4.5): sph, (3.12) of p; grid, the grid's face "
                              "gradients"),
-    "background_pressure": (0.0, "ISPH with the sph gradient: p_b / (rho0 U^2) added above "
-                                 "min p"),
+    "background_pressure": (0.0, "p_b / (rho0 U^2): ISPH with the sph gradient and "
+                                 "isph_pps add it above min p; IISPH solves for p + p_b"),
     "grid_factor": (0.5, "Poisson grid nodes per side / particles per side (0.5: N/4 nodes)"),
     "wall_reflect": (True, "the wall safety net: mirror back a particle that stepped through a "
                            "wall (off: the run stops there, 'particle outside the domain')"),
@@ -114,7 +114,8 @@ ONLY = {"wcsph": ("c_factor", "gamma", "density", "integrator", "delta", "rho_de
         "edac": ("c_factor", "integrator", "edac_alpha", "shifting", "edac_tvf",
                  "tvf_background"),
         "tvf": ("c_factor", "tvf_background", "rho_dev_max"),
-        "iisph": ("iisph_omega", "iisph_tol", "iisph_max_iter", "shifting"),
+        "iisph": ("iisph_omega", "iisph_tol", "iisph_max_iter", "shifting",
+                  "background_pressure"),
         "isph_pps": ("poisson_tol", "poisson_max_iter", "pps_laplacian", "background_pressure",
                      "shifting"),
         "isph": ("poisson_solver", "poisson_tol", "poisson_max_iter", "sor_omega",
