@@ -54,13 +54,19 @@ from sphstudy.runner.io import atomic  # noqa: E402
 # (LaminarViscosity, ViscosityAcceleration) where ours take the paper's (3.13); its edac
 # here is the transport-velocity form, edac_tvf's, and the lattice-scaled viscosity too, as
 # its decay rate depends on it (docs/schemes.md). Our IISPH's pressure noise falls with its
-# Jacobi tolerance, so that scheme also runs at a tighter one.
+# Jacobi tolerance, so that scheme also runs at tighter ones, at PySPH's step (0.25 dx / U,
+# cfl 0.125 at h = 2 dx; ours is twice that) and with the uniform pressure PySPH's carries.
+_MORRIS = {"viscous": "morris"}
 OURS = {"wcsph": [("wcsph", {}), ("wcsph", {"xsph": 0.5, "viscous": "morris"})],
         "edac": [("edac", {}), ("edac", {"edac_tvf": True}),
                  ("edac", {"edac_tvf": True, "viscous_normalise": True})],
-        "tvf": [("tvf", {})], "iisph": [("iisph", {}), ("iisph", {"viscous": "morris"}),
-                                        ("iisph", {"viscous": "morris", "iisph_tol": 1e-4}),
-                                        ("iisph", {"viscous": "morris", "iisph_tol": 3e-5})]}
+        "tvf": [("tvf", {})],
+        "iisph": [("iisph", {}), ("iisph", _MORRIS),
+                  ("iisph", {**_MORRIS, "iisph_tol": 1e-4}),
+                  ("iisph", {**_MORRIS, "iisph_tol": 3e-5}),
+                  ("iisph", {**_MORRIS, "dt_mode": "cfl", "cfl": 0.125}),
+                  ("iisph", {**_MORRIS, "dt_mode": "cfl", "cfl": 0.125, "iisph_tol": 1e-4}),
+                  ("iisph", {**_MORRIS, "background_pressure": 0.05})]}
 # PySPH's kernels: the example's, or sphstudy's (``--hdx 2`` with it)
 PEER_KERNELS = {"example": ("PySPH 1.0b2", []),
                 "wendland": ("PySPH 1.0b2 WendlandQuintic h=2dx", ["--hdx", "2"])}
