@@ -97,6 +97,23 @@ def xsph(lists, n, h, eps):
     return out
 
 
+def velocity_gradient(lists, n, h):
+    """grad u of the fluid particles, sum_b (m_b / rho_b) (u_b - u_a) (x) grad_a W_ab, as
+    (du_x/dx, du_x/dy, du_y/dx, du_y/dy), gather over the full list, a ghost with its
+    no-slip velocity."""
+    pos, vk, vv, rho, p, m = lists.all
+    start, idx = lists.full.start, lists.full.idx
+    i = np.repeat(np.arange(n), np.diff(start[:n + 1]))
+    j = idx[:start[n]]
+    r = pos[i] - pos[j]
+    gw = grad_factor(np.linalg.norm(r, axis=1), h)[:, None] * r
+    du = (m[j] / rho[j])[:, None] * (vv[j] - vv[i])
+    out = np.zeros((n, 4))
+    np.add.at(out, i, np.column_stack([du[:, 0] * gw[:, 0], du[:, 0] * gw[:, 1],
+                                       du[:, 1] * gw[:, 0], du[:, 1] * gw[:, 1]]))
+    return out
+
+
 def tvf_rates(lists, n, h, nu, eta2, pb, uhat, edac, c=0.0, nu_e=0.0):
     """(summation density, acceleration, background-pressure acceleration, EDAC's dp/dt)
     of the transport-velocity formulation (``methods.tvf`` docstring: Adami, Hu & Adams

@@ -30,6 +30,10 @@ BAD = [
     (["--n", "400", "--set", "h_factor=8"], "take n >= 441"),
     # delta-SPH diffusion was silently left out
     (["--set", "delta=0.1", "--set", "density=summation"], "delta > 0 needs density=continuity"),
+    (["--method", "isph", "--set", "shift_correct=true"],
+     "shift_correct = true does nothing without shifting"),
+    (["--method", "wcsph", "--set", "shifting=2", "--set", "shift_correct=true"],
+     "shift_correct"),
 ]
 
 

@@ -15,7 +15,7 @@ PKG = Path(sphstudy.__file__).parent
 MAX_PARAMETERS = 12
 # the pair-sum routines, whose term selections must be named at every call
 PAIR_SUMS = {"pair_rates", "_partner", "_pair", "kernel_sums", "grid_sums",
-             "concentration_gradient"}
+             "concentration_gradient", "velocity_gradient"}
 
 
 def _compiled():

@@ -4,11 +4,13 @@ import pytest
 
 import sphstudy
 from sphstudy.core.ghosts import Domain
-from sphstudy.core.pairs import F_COMPUTE, concentration_gradient, xsph_velocity
+from sphstudy.core.pairs import (F_COMPUTE, concentration_gradient, shift_particles,
+                                 velocity_gradient, xsph_velocity)
 from sphstudy.flows.scenes import CAVITY
 from sphstudy.core.lists import rebuild
 
 from reference_sums import fast_rates, xsph
+from reference_sums import velocity_gradient as velocity_gradient_sum
 
 LO, HI = np.zeros(2), np.ones(2)
 
@@ -168,3 +170,44 @@ def test_dt_factor_is_refused_where_the_step_is_fixed():
             resolve("cavity", "isph", 400, {"dt_factor": 0.5, **params})
     resolve("cavity", "isph", 400, {"dt_factor": 0.5, "dt_mode": "cfl"})
     resolve("taylor_green", "isph", 400, {"dt_factor": 0.5})   # no paper dt: the CFL step
+
+
+@pytest.mark.parametrize("periodic", [False, True])
+def test_velocity_gradient_equals_its_formula_and_is_exact_for_a_linear_field(periodic):
+    """The velocity-gradient pass (symmetric, each pair once) equals the plain gather of
+    its formula on a jittered lattice with random velocities and densities, between the
+    cavity's ghost walls (lid moving; the ghosts' no-slip velocities) and in a periodic
+    box; on the lattice, away from the walls, a linear field's gradient is its matrix to
+    the lattice's kernel moment (sum_b V_b r_ab (x) grad W_ab = -I to 2e-3 at h = 2 dx),
+    and shifting by dr moves the velocity by dr . grad u."""
+    pos0, dx = CAVITY.lattice(20)
+    h = 2 * dx
+    n = len(pos0)
+    rng = np.random.default_rng(11)
+    pos = pos0 + rng.uniform(-0.2, 0.2, pos0.shape) * dx
+    vel = rng.normal(size=(n, 2))
+    rho = 1 + 0.01 * rng.normal(size=n)
+    nb = _unit_volume(cavity_lists(pos, rho, h, vel=vel, periodic=periodic), n * dx * dx)
+    out = np.zeros((n, 4))
+    velocity_gradient(nb, n, h, out, f_mode=F_COMPUTE)
+    ref = velocity_gradient_sum(nb, n, h)
+    assert np.max(np.abs(out - ref)) < 1e-12 * np.max(np.abs(ref))
+    assert np.max(np.abs(ref)) * dx > 0.1               # O(u / dx) for a random field
+    if periodic:
+        return
+    a = np.array([[0.3, -1.1], [0.7, -0.3]])            # u = a x, divergence-free
+    nb = _unit_volume(cavity_lists(pos0, np.ones(n), h, vel=pos0 @ a.T), n * dx * dx)
+    velocity_gradient(nb, n, h, out, f_mode=F_COMPUTE)
+    inner = np.all((pos0 > 2.5 * h) & (pos0 < 1 - 2.5 * h), axis=1)
+    assert inner.sum() > 50
+    assert np.max(np.abs(out[inner] - a.ravel())) < 2e-3 * np.abs(a).max()
+    shift = rng.normal(size=(n, 2))
+    moved, u = pos0.copy(), pos0 @ a.T
+    shift_particles(moved, n, 1e-3 * dx, shift, u, out)
+    dr = moved - pos0
+    assert np.allclose(dr, -1e-3 * dx * shift, rtol=0, atol=1e-15)
+    sx, sy = (-1e-3 * dx * shift).T
+    expect = pos0 @ a.T + np.column_stack([sx * out[:, 0] + sy * out[:, 1],
+                                           sx * out[:, 2] + sy * out[:, 3]])
+    assert np.max(np.abs(u - expect)) < 1e-15
+    assert np.max(np.abs(u[inner] - moved[inner] @ a.T)) < 4e-3 * np.abs(a).max() * np.abs(dr).max()

@@ -477,6 +477,83 @@ def concentration_gradient(lists, n, h, out, f_mode):
 
 
 @numba.njit(cache=True, inline="always")
+def _velocity_gradient_row(at, runs, vals, fk, sums, consts, f_mode):
+    """The pairs of slot s in ``velocity_gradient``, at = (s, c), consts = (1/h,
+    grad_coef(h)): with du = u_t - u_s (no-slip velocities), s gains V_t du (x) F_st r_st
+    and t gains V_s du (x) F_st r_st (grad_t W_ts = -F_st r_st, u_s - u_t = -du), in chunk
+    c's sums (rows 0-3: du_x/dx, du_x/dy, du_y/dx, du_y/dy); F computed or read from fk."""
+    s, c = at
+    inv_h, coef = consts
+    xi = vals[SX, s]
+    yi = vals[SY, s]
+    uxi = vals[SVX, s]
+    uyi = vals[SVY, s]
+    vi = vals[SV, s]
+    g0 = 0.0
+    g1 = 0.0
+    g2 = 0.0
+    g3 = 0.0
+    for d in range(SUB + 1):
+        first = numba.uint64(runs[s, d, 0])
+        base = numba.uint64(runs[s, d, 2]) - first
+        for t in range(first, numba.uint64(runs[s, d, 1])):
+            dx = xi - vals[SX, t]
+            dy = yi - vals[SY, t]
+            if f_mode == F_LOAD:
+                f = fk[base + t]
+            else:
+                f = grad_factor_of(math.sqrt(dx * dx + dy * dy), inv_h, coef)
+            dux = vals[SVX, t] - uxi
+            duy = vals[SVY, t] - uyi
+            ft = vals[SV, t] * f
+            fs = vi * f
+            g0 += ft * dux * dx
+            g1 += ft * dux * dy
+            g2 += ft * duy * dx
+            g3 += ft * duy * dy
+            sums[c, 0, t] += fs * dux * dx
+            sums[c, 1, t] += fs * dux * dy
+            sums[c, 2, t] += fs * duy * dx
+            sums[c, 3, t] += fs * duy * dy
+    sums[c, 0, s] += g0
+    sums[c, 1, s] += g1
+    sums[c, 2, s] += g2
+    sums[c, 3, s] += g3
+
+
+@numba.njit(cache=True, parallel=True, fastmath={"reassoc"})
+def velocity_gradient(lists, n, h, out, f_mode):
+    """grad u_a = sum_b (m_b/rho_b) (u_b - u_a) (x) grad_a W_ab over fluid and ghosts (the
+    ghosts' no-slip velocities (5.1), so a wall's shear is seen), into out[:n] as
+    (du_x/dx, du_x/dy, du_y/dx, du_y/dy): the velocity's re-interpolation after a shift
+    (``shift_particles``). On the symmetric pair loop as ``concentration_gradient``,
+    whose f_mode it takes; reads ``lists.all`` as the last refresh left it."""
+    numba.literally(f_mode)
+    pos, vv, m, rho = lists.all.pos, lists.all.vv, lists.all.m, lists.all.rho
+    order, slot, runs = lists.runs.order, lists.runs.slot, lists.runs.runs
+    vals, fk = lists.slots.vals, lists.slots.f
+    nslot = order.shape[0]
+    for s in numba.prange(nslot):
+        a = order[s]
+        if a >= 0:
+            vals[SX, s] = pos[a, 0]
+            vals[SY, s] = pos[a, 1]
+            vals[SVX, s] = vv[a, 0]
+            vals[SVY, s] = vv[a, 1]
+            vals[SV, s] = m[a] / rho[a]
+    sums = np.zeros((CHUNKS, 4, nslot))
+    for c in numba.prange(CHUNKS):
+        for s in range(c * nslot // CHUNKS, (c + 1) * nslot // CHUNKS):
+            if order[s] >= 0:
+                _velocity_gradient_row((s, c), runs, vals, fk, sums, (1.0 / h, grad_coef(h)),
+                                       f_mode)
+    for i in numba.prange(n):
+        s = slot[i]
+        for k in range(4):
+            out[i, k] = chunk_total(sums, k, s)
+
+
+@numba.njit(cache=True, inline="always")
 def _xsph_row(at, runs, vals, sums, consts):
     """The pairs of slot s in ``xsph_velocity``, at = (s, c), consts = (1/h, SIGMA/h^2):
     s gains m_t W_st (k_t - k_s) / (rho_s + rho_t) and t the same with m_s and the sign
@@ -588,12 +665,23 @@ def add_forces(acc, pos, n, domain, phys, walls):
                        walls.reach)
 
 
+# the grad_u of a shift that carries the velocity unchanged (``shift_particles``)
+NO_GRADIENT = np.zeros((0, 4))
+
+
 @numba.njit(cache=True)
-def shift_particles(pos, n, d, grad_c):
+def shift_particles(pos, n, d, grad_c, vel, grad_u):
     """Particle shifting (Xu, Stansby & Laurence 2009; Skillen et al. 2013): move each
-    particle down the concentration gradient, x -= d grad C, d = shifting h U dt (so the
-    shift per unit time does not depend on dt). The velocity and density are not
-    re-interpolated to the new position (an O(dr) correction skipped)."""
+    particle down the concentration gradient, dr = -d grad C, d = shifting h U dt (so the
+    shift per unit time does not depend on dt). With grad_u (n, 4) of ``velocity_gradient``
+    the velocity is re-interpolated to the new position, u += dr . grad u (Xu et al. 2009,
+    Lind et al. 2012, to first order); with an empty grad_u it is carried unchanged."""
+    correct = grad_u.shape[0] > 0
     for a in range(n):
-        pos[a, 0] -= d * grad_c[a, 0]
-        pos[a, 1] -= d * grad_c[a, 1]
+        sx = -d * grad_c[a, 0]
+        sy = -d * grad_c[a, 1]
+        pos[a, 0] += sx
+        pos[a, 1] += sy
+        if correct:
+            vel[a, 0] += sx * grad_u[a, 0] + sy * grad_u[a, 1]
+            vel[a, 1] += sx * grad_u[a, 2] + sy * grad_u[a, 3]

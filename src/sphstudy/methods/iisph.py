@@ -48,8 +48,8 @@ import numpy as np
 from ..core.cells import CHUNKS, SUB
 from ..core.lists import maybe_rebuild, refresh
 from ..core.pairs import (F_LOAD, F_STORE, QM, QX, QY, add_forces, chunk_total,
-                          concentration_gradient, mass_slots, pair_rates, shift_particles,
-                          summation_density)
+                          NO_GRADIENT, concentration_gradient, mass_slots, pair_rates,
+                          shift_particles, summation_density)
 from ..numba_cache import CALLS_PARALLEL
 from ..runner import guard, timers
 from ..runner.loop import Method
@@ -215,7 +215,7 @@ def _advance(n_steps, dt, fluid, lists, domain, phys, opts, work, tally):
                 vel[a, d] = u_adv[a, d] + dt * work.ap[a, d]
                 pos[a, d] += dt * vel[a, d]
         if opts.shift_coef > 0.0:
-            shift_particles(pos, n, opts.shift_coef * h * dt, work.shift)
+            shift_particles(pos, n, opts.shift_coef * h * dt, work.shift, vel, NO_GRADIENT)
         if opts.walls.reflect:
             guard.reflect(pos, vel, fluid.pid, n, domain.lo, domain.hi, domain.wall_on,
                           tally.reflections, tally.reflected)

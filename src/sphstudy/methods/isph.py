@@ -37,7 +37,8 @@ import numpy as np
 from ..core.cells import Rows, row_members
 from ..core.lists import maybe_rebuild, refresh
 from ..core.pairs import (F_COMPUTE, F_LOAD, F_STORE, add_forces,
-                          concentration_gradient, pair_rates, shift_particles)
+                          concentration_gradient, pair_rates, shift_particles,
+                          velocity_gradient)
 from ..numba_cache import CALLS_PARALLEL
 from ..runner import guard, timers
 from ..runner.loop import Method
@@ -55,12 +56,12 @@ in place, the spectral eigenbases (``poisson.spectral_setup``) and SOR's omega, 
 and iteration cap."""
 
 Options = namedtuple("Options", "skin ke_max density_relax sph_divergence shift_coef "
-                                "sph_gradient p_back walls")
+                                "sph_gradient p_back walls shift_correct")
 Options.__doc__ = """The projection loop's settings: the Verlet skin, the guard's energy bound,
 the density source's relaxation per step (0: off), the source of (4.7) (SPH divergence, else
 the grid's), the shifting coefficient (shifting U), the correction (SPH gradient (3.12),
-else the grid's), the background pressure p_b rho0 U^2 and the wall treatment
-(``loop.Walls``)."""
+else the grid's), the background pressure p_b rho0 U^2, the wall treatment
+(``loop.Walls``) and whether a shift re-interpolates the velocity (``shift_correct``)."""
 
 Work = namedtuple("Work", "acc_v")
 Work.__doc__ = """Scratch of the step loop: the predictor's acceleration."""
@@ -198,6 +199,7 @@ def _advance(n_steps, dt, fluid, lists, cells, domain, phys, grid, opts, work, t
     rc = 2.0 * h + opts.skin
     ustar = np.empty((n, 2))
     shift = np.zeros((n, 2))
+    grad_u = np.zeros((n if opts.shift_correct else 0, 4))
     corr = np.zeros((n, 2))
     drho = np.empty(0)
     iters, res, caps = 0, 0.0, 0
@@ -221,6 +223,8 @@ def _advance(n_steps, dt, fluid, lists, cells, domain, phys, grid, opts, work, t
                        uniform_mass=phys.uniform_mass)
         if opts.shift_coef > 0.0:
             concentration_gradient(lists, n, h, shift, f_mode=F_LOAD)
+            if opts.shift_correct:
+                velocity_gradient(lists, n, h, grad_u, f_mode=F_LOAD)
         add_forces(acc_v, pos, n, domain, phys, opts.walls)
         for a in range(n):
             ustar[a, 0] = vel[a, 0] + dt * acc_v[a, 0]
@@ -256,7 +260,7 @@ def _advance(n_steps, dt, fluid, lists, cells, domain, phys, grid, opts, work, t
             pos[a, 0] += dt * vel[a, 0]
             pos[a, 1] += dt * vel[a, 1]
         if opts.shift_coef > 0.0:
-            shift_particles(pos, n, opts.shift_coef * h * dt, shift)
+            shift_particles(pos, n, opts.shift_coef * h * dt, shift, vel, grad_u)
         if opts.walls.reflect:
             guard.reflect(pos, vel, fluid.pid, n, domain.lo, domain.hi, domain.wall_on,
                           tally.reflections, tally.reflected)
@@ -323,7 +327,8 @@ class ISPH(Method):
         return Options(sim.skin, sim.ke_max, prm["density_correction"],
                        prm["isph_divergence"] == "sph", prm["shifting"] * U,
                        prm["isph_gradient"] == "sph",
-                       prm["background_pressure"] * sim.rho0 * U ** 2, sim.walls)
+                       prm["background_pressure"] * sim.rho0 * U ** 2, sim.walls,
+                       prm["shift_correct"])
 
     def advance(self, sim, n_steps, dt):
         st = sim.method_state

@@ -39,7 +39,7 @@ from scipy.sparse.linalg import LinearOperator, cg
 from ..core.kernel import grad_factor
 from ..core.lattice import lattice_laplacian
 from ..core.lists import maybe_rebuild, refresh
-from ..core.pairs import (F_COMPUTE, MORRIS, add_forces,
+from ..core.pairs import (F_COMPUTE, MORRIS, NO_GRADIENT, add_forces,
                           concentration_gradient, divergence_sums, pair_rates,
                           shift_particles)
 from ..numba_cache import CALLS_PARALLEL
@@ -129,7 +129,7 @@ def _correct(fluid, lists, domain, phys, walls, dt, ustar, corr, p_back, shift, 
             vel[a, d] = ustar[a, d] + dt * corr[a, d]
             pos[a, d] += dt * vel[a, d]
     if shift_coef > 0.0:
-        shift_particles(pos, n, shift_coef * phys.h * dt, shift)
+        shift_particles(pos, n, shift_coef * phys.h * dt, shift, vel, NO_GRADIENT)
     if walls.reflect:
         guard.reflect(pos, vel, fluid.pid, n, domain.lo, domain.hi, domain.wall_on,
                       tally.reflections, tally.reflected)

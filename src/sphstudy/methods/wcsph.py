@@ -49,8 +49,8 @@ from ..core.kernel import w
 from ..core.lattice import acoustic_dt_limit, viscous_rate_max
 from ..core.lists import maybe_rebuild, refresh
 from ..core.pairs import (F_COMPUTE, Diffusion, add_body_force, add_forces,
-                          concentration_gradient, kernel_sums, pair_rates, shift_particles,
-                          xsph_velocity)
+                          NO_GRADIENT, concentration_gradient, kernel_sums, pair_rates,
+                          shift_particles, xsph_velocity)
 from ..numba_cache import CALLS_PARALLEL
 from ..runner import guard, timers
 from ..runner.loop import Method
@@ -183,7 +183,7 @@ def _advance(n_steps, dt, fluid, rates, lists, domain, phys, opts, work, tally):
             for d in range(2):
                 pos[i, d] += dt * (uh[i, d] + work.xsph[i, d])
         if opts.shift_coef > 0.0:
-            shift_particles(pos, n, opts.shift_coef * h * dt, work.shift)
+            shift_particles(pos, n, opts.shift_coef * h * dt, work.shift, vel, NO_GRADIENT)
         if opts.walls.reflect:
             guard.reflect(pos, vel, fluid.pid, n, domain.lo, domain.hi, domain.wall_on,
                           tally.reflections, tally.reflected)
@@ -273,7 +273,7 @@ def _advance_ab3(n_steps, dt, fluid, history, lists, domain, phys, opts, work, t
             hist[i, PREV2_DRHO] = hist[i, PREV_DRHO]
             hist[i, PREV_DRHO] = drho[i]
         if opts.shift_coef > 0.0:
-            shift_particles(pos, n, opts.shift_coef * h * dt, work.shift)
+            shift_particles(pos, n, opts.shift_coef * h * dt, work.shift, vel, NO_GRADIENT)
         levels[0] = min(levels[0] + 1.0, 2.0)
         levels[2] = levels[1]
         levels[1] = dt

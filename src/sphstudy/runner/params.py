@@ -69,6 +69,8 @@ PARAMETERS = {
                                "ghosts; grid, face balance of Shepard node velocities"),
     "isph_gradient": ("sph", "ISPH correction (4.5): sph, (3.12) of p; grid, the grid's face "
                              "gradients"),
+    "shift_correct": (False, "ISPH shifting: re-interpolate the velocity to the shifted "
+                             "position, u += dr . grad u (Lind et al. 2012)"),
     "background_pressure": (0.0, "p_b / (rho0 U^2): ISPH with the sph gradient and "
                                  "isph_pps add it above min p; IISPH solves for p + p_b"),
     "grid_factor": (0.5, "Poisson grid nodes per side / particles per side (0.5: N/4 nodes)"),
@@ -99,7 +101,7 @@ PARAMETERS = {
     "variant": ("paper", "name of the option set (a label in the output, no physics)"),
 }
 DEFAULTS = {key: default for key, (default, _) in PARAMETERS.items()}
-BOOLEAN = {"viscous_normalise", "snapshots", "wall_reflect", "edac_tvf"}
+BOOLEAN = {"viscous_normalise", "snapshots", "wall_reflect", "edac_tvf", "shift_correct"}
 CHOICES = {"viscous": tuple(VISCOUS), "density": ("continuity", "summation"),
            "corner": tuple(CORNERS), "dt_mode": ("paper", "cfl"),
            "poisson_solver": ("spectral", "sor"), "isph_divergence": ("grid", "sph"),
@@ -120,7 +122,7 @@ ONLY = {"wcsph": ("c_factor", "gamma", "density", "integrator", "delta", "rho_de
                      "shifting"),
         "isph": ("poisson_solver", "poisson_tol", "poisson_max_iter", "sor_omega",
                  "density_correction", "isph_divergence", "isph_gradient",
-                 "background_pressure", "grid_factor", "shifting")}
+                 "background_pressure", "grid_factor", "shifting", "shift_correct")}
 # key -> the methods that read it (a key of no entry: every method)
 METHOD_OF = {key: tuple(m for m, keys in ONLY.items() if key in keys)
              for keys in ONLY.values() for key in keys}
@@ -321,6 +323,9 @@ def resolve(scene, method, n, params):
         if fixed:
             raise ParameterError(f"dt_factor = {prm['dt_factor']:g} does nothing: {fixed} "
                                  "(dt_factor scales the CFL step of dt_mode=cfl)")
+    if prm["shift_correct"] and not prm["shifting"]:
+        raise ParameterError("shift_correct = true does nothing without shifting > 0 (no "
+                             "particle is shifted)")
     if prm["seed"] and not prm["jitter"]:
         raise ParameterError(f"seed = {prm['seed']} does nothing without jitter > 0 (the "
                              "lattice is not perturbed)")
