@@ -27,8 +27,9 @@ runs one realisation per amplitude X (in dx) in both codes, PySPH's lattice move
 k-th amplitude), so a pair of single runs is not read as a difference of the schemes.
 The ``perturb`` column is 0 for the unperturbed lattice. The pressure noise then oscillates
 acoustically (a period ~L/c = 0.1), so ``tg_l1_p_late`` and ``tg_l1_u_late`` are also given:
-the means over the last time unit, PySPH's outputs (every 100 steps) and our samples (every
-0.1) in [tf - 1, tf].
+the means over the last time unit, at PySPH's outputs (every 100 steps) in [tf - 1, tf] in
+both codes (ours from snapshots at those instants; with ``--skip-peer``, samples every
+0.01).
 """
 import argparse
 import glob
@@ -123,9 +124,10 @@ def run_pysph(py, scheme, kernel, nx, tf, threads, out, perturb=0.0):
         if scored[-1][0] < scored[0][0] - LATE + 1e-9 or run.returncode != 0:
             break
     t_last, metrics = scored[0]
-    late = [m for t, m in scored if t >= t_last - LATE - 1e-9]
-    metrics.update({f"{k}_late": float(np.mean([m[k] for m in late]))
+    late = [(t, m) for t, m in scored if t >= t_last - LATE - 1e-9]
+    metrics.update({f"{k}_late": float(np.mean([m[k] for _, m in late]))
                     for k in ("tg_l1_u", "tg_l1_p")})
+    metrics["late_times"] = sorted(t for t, _ in late)
     # PySPH has no guard: a run that blows up stops on an error (its particles beyond
     # any cell grid), scored at its last output
     lines = run.stderr.strip().splitlines()
@@ -134,21 +136,38 @@ def run_pysph(py, scheme, kernel, nx, tf, threads, out, perturb=0.0):
     return wall, t_last, metrics, status
 
 
-def run_ours(method, params, nx, tf, threads, perturb=0.0, seed=0):
+def run_ours(method, params, nx, tf, threads, perturb=0.0, seed=0, late_times=None):
+    """Our run of the vortex: (wall s, t reached, metrics, status). The *_late means are
+    over the snapshots at ``late_times`` (PySPH's outputs in the last time unit, so both
+    codes are scored at the same instants), else over samples every 0.01. Either way not
+    every 0.1: the pressure noise's longest acoustic mode (wavelength L, c = 10 U) rings
+    with period L / c = 0.1, and samples that far apart all catch it at one phase."""
     import sphstudy
     sphstudy.run("taylor_green", method, 16 ** 2, t_end=0.01, n_samples=1, **params)  # compile
     lattice = {"jitter": perturb, "seed": seed} if perturb else {}
+    late_times = [min(t, tf) for t in late_times or ()]
+    sampling = ({"t_out": ",".join(f"{t:.12g}" for t in late_times), "snapshots": True,
+                 "n_samples": 50} if late_times else {"n_samples": round(100 * tf)})
     t0 = time.perf_counter()
     ds = sphstudy.run("taylor_green", method, nx * nx, t_end=tf, threads=threads,
-                      n_samples=50, **params, **lattice)
+                      **sampling, **params, **lattice)
     wall = time.perf_counter() - t0
     metrics = {k: float(ds[k].values[-1]) for k in ("tg_u_max", "tg_u_max_exact", "tg_linf",
                                                     "tg_l1_u", "tg_l1_p", "tg_p_mode",
                                                     "tg_l1_p_rest")}
     metrics["p_mean"] = float(ds["p"].values.mean())
-    late = ds["t_sample"].values >= float(ds.attrs["t_reached"]) - LATE - 1e-9
-    metrics.update({f"{k}_late": float(ds[k].values[late].mean())
-                    for k in ("tg_l1_u", "tg_l1_p")})
+    if late_times:
+        late = [taylor_green_metrics(
+            np.column_stack([ds["x_out"].values[i], ds["y_out"].values[i]]),
+            np.column_stack([ds["u_out"].values[i], ds["v_out"].values[i]]),
+            ds["p_out"].values[i], float(t), float(ds.attrs["nu"]))
+            for i, t in enumerate(ds["t_out"].values)]
+        metrics.update({f"{k}_late": float(np.mean([m[k] for m in late]))
+                        for k in ("tg_l1_u", "tg_l1_p")})
+    else:
+        late = ds["t_sample"].values >= float(ds.attrs["t_reached"]) - LATE - 1e-9
+        metrics.update({f"{k}_late": float(ds[k].values[late].mean())
+                        for k in ("tg_l1_u", "tg_l1_p")})
     return wall, float(ds.attrs["t_reached"]), metrics, ds.attrs["status"]
 
 
@@ -184,17 +203,19 @@ def main():
     py = None if args.skip_peer else ensure_pysph()
     for scheme in args.schemes:
         for seed, x in enumerate(args.perturb, start=1):
+            late_times = None            # the last PySPH run's, for ours (``run_ours``)
             for kernel in args.peer_kernels if py is not None else []:
                 suffix = "" if kernel == "example" else f"_{kernel}"
                 out = ROOT / "results" / "benchmarks" / f"peer_tg_{scheme}{suffix}_output"
                 wall, t, m, status = run_pysph(py, scheme, kernel, args.nx, args.tf,
                                                args.threads, out, x)
+                late_times = m.pop("late_times") if status == "completed" else None
                 rows.append({"scheme": scheme, "code": PEER_KERNELS[kernel][0], "perturb": x,
                              "wall_s": wall, "t_reached": t, "status": status, **m})
                 print(rows[-1], flush=True)
             for method, params in OURS.get(scheme, []):
                 wall, t, m, status = run_ours(method, params, args.nx, args.tf, args.threads,
-                                              x, seed)
+                                              x, seed, late_times)
                 name = " ".join([f"sphstudy {method}"] +
                                 [f"{k}={v}" for k, v in params.items()])
                 rows.append({"scheme": scheme, "code": name, "perturb": x, "wall_s": wall,
