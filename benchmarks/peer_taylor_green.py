@@ -143,7 +143,9 @@ def run_ours(method, params, nx, tf, threads, perturb=0.0, seed=0, late_times=No
     every 0.1: the pressure noise's longest acoustic mode (wavelength L, c = 10 U) rings
     with period L / c = 0.1, and samples that far apart all catch it at one phase."""
     import sphstudy
-    sphstudy.run("taylor_green", method, 16 ** 2, t_end=0.01, n_samples=1, **params)  # compile
+    # compiled (or loaded from the cache) before the clock starts, snapshots included
+    sphstudy.run("taylor_green", method, 16 ** 2, t_end=0.01, t_out="0.005,0.01",
+                 snapshots=True, n_samples=1, **params)
     lattice = {"jitter": perturb, "seed": seed} if perturb else {}
     late_times = [min(t, tf) for t in late_times or ()]
     sampling = ({"t_out": ",".join(f"{t:.12g}" for t in late_times), "snapshots": True,

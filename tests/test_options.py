@@ -89,19 +89,24 @@ def test_concentration_gradient_vanishes_on_lattice_and_points_to_crowding():
     assert np.argmax(np.linalg.norm(g, axis=1)) == 210  # the displaced particle is the largest
 
 
+def _random_state(seed):
+    """(positions, velocities, densities, dx): the 20 x 20 lattice jittered by up to 0.2 dx,
+    random velocities and densities within 1 % of 1."""
+    pos, dx = CAVITY.lattice(20)
+    rng = np.random.default_rng(seed)
+    pos = pos + rng.uniform(-0.2, 0.2, pos.shape) * dx
+    return pos, rng.normal(size=(len(pos), 2)), 1 + 0.01 * rng.normal(size=len(pos)), dx
+
+
 @pytest.mark.parametrize("periodic", [False, True])
 def test_xsph_equals_its_formula_and_conserves_momentum(periodic):
     """The XSPH pass (symmetric, each pair once) equals the plain gather of its formula on a
     jittered lattice with random velocities and densities, between the cavity's ghost walls
     (lid moving) and in a periodic box; in the box sum_a m_a du_a = 0 (equal and opposite
     pair terms, equal masses), and a uniform velocity gets no correction."""
-    pos, dx = CAVITY.lattice(20)
+    pos, vel, rho, dx = _random_state(7)
     h = 2 * dx
     n = len(pos)
-    rng = np.random.default_rng(7)
-    pos = pos + rng.uniform(-0.2, 0.2, pos.shape) * dx
-    vel = rng.normal(size=(n, 2))
-    rho = 1 + 0.01 * rng.normal(size=n)
     nb = cavity_lists(pos, rho, h, vel=vel, periodic=periodic)
     out = np.zeros((n, 2))
     xsph_velocity(nb, n, h, 0.5, out)
@@ -180,13 +185,11 @@ def test_velocity_gradient_equals_its_formula_and_is_exact_for_a_linear_field(pe
     box; on the lattice, away from the walls, a linear field's gradient is its matrix to
     the lattice's kernel moment (sum_b V_b r_ab (x) grad W_ab = -I to 2e-3 at h = 2 dx),
     and shifting by dr moves the velocity by dr . grad u."""
-    pos0, dx = CAVITY.lattice(20)
+    pos, vel, rho, dx = _random_state(11)
+    pos0, _ = CAVITY.lattice(20)
     h = 2 * dx
     n = len(pos0)
-    rng = np.random.default_rng(11)
-    pos = pos0 + rng.uniform(-0.2, 0.2, pos0.shape) * dx
-    vel = rng.normal(size=(n, 2))
-    rho = 1 + 0.01 * rng.normal(size=n)
+    rng = np.random.default_rng(12)
     nb = _unit_volume(cavity_lists(pos, rho, h, vel=vel, periodic=periodic), n * dx * dx)
     out = np.zeros((n, 4))
     velocity_gradient(nb, n, h, out, f_mode=F_COMPUTE)
