@@ -66,7 +66,7 @@ def make_ghosts(pos, n, lo, hi, periodic, wall_on, reach):
 
 
 # Two functions, each array assigned once: an array variable reassigned in a loop (a grown
-# buffer) made numba count its references at every access, 0.8 ms a call at n = 2500.
+# buffer) makes numba count its references at every access (CHANGELOG has the cost).
 @numba.njit(cache=True)
 def _periodic_copies(pos, n, lo, hi, periodic, reach):
     """(src, shift): pos[:n] itself (entries 0..n-1, shift 0), then every image within
