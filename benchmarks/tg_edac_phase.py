@@ -4,8 +4,8 @@ error read at one instant depends on the phase it catches. One realisation of th
 lattice in each code (PySPH's EDAC with sphstudy's kernel and h, as ``peer_taylor_green``;
 ours ``edac_tvf``), scored at every PySPH output (every 100 steps, 1/11) after ``--from``:
 the pressure error ``tg_l1_p`` and the noise's rms Fourier amplitude in the shells
-|k| = 1, 2, 3 (``k1``, ``k2``, ``k3``; the noise as ``diagnostics.taylor_green_pressure_noise``
-takes it), ours from snapshots at the same instants.
+|k| = 1, 2, 3 (``k1``, ``k2``, ``k3``; ``diagnostics.taylor_green_noise_spectrum``), ours
+from snapshots at the same instants.
 
     python benchmarks/tg_edac_phase.py [--perturb 3e-6] [--seed 3] [--from 4]
 
@@ -25,23 +25,18 @@ from peer_pysph import ROOT, ensure_pysph  # noqa: E402
 from peer_taylor_green import EXPORT, run_pysph  # noqa: E402
 
 import sphstudy  # noqa: E402
-from sphstudy.flows.diagnostics import _pressure_split, taylor_green_metrics  # noqa: E402
-from sphstudy.flows.scenes import taylor_green_exact  # noqa: E402
+from sphstudy.flows.diagnostics import (taylor_green_metrics,  # noqa: E402
+                                        taylor_green_noise_spectrum)
 from sphstudy.runner.io import atomic  # noqa: E402
 
 NU = 0.01   # Re = 100, U = L = 1
 
 
 def shells(pos, p, t, kmax=3):
-    """{k1, k2, k3}: the rms Fourier amplitude of the pressure noise (p - a p_e, each less
-    its mean, over max |p_e|) over the integer wavevectors with |k| within 1/2 of 1, 2, 3."""
-    _, p_e = taylor_green_exact(pos, t, NU)
-    p, p_e, amplitude = _pressure_split(p, p_e)
-    noise = (p - amplitude * p_e) / np.max(np.abs(p_e))
-    k = np.arange(-kmax - 1, kmax + 2)
-    coef = np.abs((np.exp(-2j * np.pi * np.outer(k, pos[:, 0])) * noise)
-                  @ np.exp(-2j * np.pi * np.outer(k, pos[:, 1])).T) / len(noise)
-    kr = np.hypot(*np.meshgrid(k, k, indexing="ij"))
+    """{k1, k2, k3}: the rms Fourier amplitude of the pressure noise
+    (``diagnostics.taylor_green_noise_spectrum``) over the integer wavevectors with |k|
+    within 1/2 of 1, 2, 3."""
+    kr, coef = taylor_green_noise_spectrum(pos, p, t, NU, k_max=kmax + 1)
     return {f"k{s}": float(np.sqrt(np.sum(coef[np.abs(kr - s) < 0.5] ** 2)))
             for s in range(1, kmax + 1)}
 

@@ -360,11 +360,11 @@ def _pressure_split(p, p_e):
     return p, p_e, float(np.dot(p, p_e) / np.dot(p_e, p_e))
 
 
-def taylor_green_pressure_noise(pos, p, t, nu, rho0=1.0, U=1.0, L=1.0, k_split=4, k_max=25):
+def taylor_green_noise_spectrum(pos, p, t, nu, rho0=1.0, U=1.0, L=1.0, k_max=25):
     """The Taylor-Green pressure noise (``tg_l1_p_rest``'s field: p - a p_e, each less its
-    mean, over max |p_e|) by wavenumber: the rms of its Fourier coefficients
-    (1/n) sum_a noise_a exp(-2 pi i k . x_a / L) over the integer wavevectors k with
-    |k| < k_split (the box's longest modes) and with k_split <= |k| <= k_max, as a pair."""
+    mean, over max |p_e|) as Fourier coefficients: (|k|, |c_k|) over the integer
+    wavevectors with components up to k_max, c_k = (1/n) sum_a noise_a exp(-2 pi i k . x_a
+    / L), both arrays [kx, ky]."""
     from .scenes import taylor_green_exact
     _, p_e = taylor_green_exact(pos, t, nu, rho0, U, L)
     p, p_e, amplitude = _pressure_split(p, p_e)
@@ -372,8 +372,15 @@ def taylor_green_pressure_noise(pos, p, t, nu, rho0=1.0, U=1.0, L=1.0, k_split=4
     k = np.arange(-k_max, k_max + 1)
     phase_x = np.exp(-2j * np.pi * np.outer(k, pos[:, 0] / L))
     phase_y = np.exp(-2j * np.pi * np.outer(k, pos[:, 1] / L))
-    coef = np.abs((phase_x * noise) @ phase_y.T) / len(noise)       # [kx, ky]
-    kr = np.hypot(*np.meshgrid(k, k, indexing="ij"))
+    coef = np.abs((phase_x * noise) @ phase_y.T) / len(noise)
+    return np.hypot(*np.meshgrid(k, k, indexing="ij")), coef
+
+
+def taylor_green_pressure_noise(pos, p, t, nu, rho0=1.0, U=1.0, L=1.0, k_split=4, k_max=25):
+    """The Taylor-Green pressure noise by wavenumber (``taylor_green_noise_spectrum``): the
+    rms of its Fourier coefficients over the wavevectors with |k| < k_split (the box's
+    longest modes) and with k_split <= |k| <= k_max, as a pair."""
+    kr, coef = taylor_green_noise_spectrum(pos, p, t, nu, rho0, U, L, k_max)
     low, high = kr < k_split, (kr >= k_split) & (kr <= k_max)
     return float(np.sqrt(np.sum(coef[low] ** 2))), float(np.sqrt(np.sum(coef[high] ** 2)))
 

@@ -185,4 +185,3 @@ def run_priority(scene, method, n, params):
     except (ParameterError, ValueError):
         return 0
     return int(p["n_steps"] * p["n_particles"] * UPDATE_COST.get(method, 2.0) / 1e6)
-
