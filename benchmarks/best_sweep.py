@@ -20,7 +20,9 @@ from pathlib import Path
 import pandas as pd
 import yaml
 
+import sphstudy
 from sphstudy.runner.io import atomic
+from sphstudy.study.tables import summary_row
 
 ROOT = Path(__file__).resolve().parents[1]
 BASE = yaml.safe_load((ROOT / "config.yaml").read_text())["variants"]["isph_best"]
@@ -51,8 +53,6 @@ COLUMNS = ("status", "t_reached", "cpu_time_s", "botella_u_rms", "botella_v_rms"
 def one(job):
     """Run (change, seed) into folder, unless its file is there: its row."""
     change, seed, folder = job
-    import sphstudy
-    from sphstudy.study.tables import summary_row
     path = Path(folder) / f"{change.replace(' ', '_')}_s{seed}.nc"
     if not path.exists():
         ds = sphstudy.run("cavity", "isph", 3600, Re=1000, threads=1, jitter=1e-6,
