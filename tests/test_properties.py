@@ -16,7 +16,7 @@ from sphstudy.runner import cli
 from sphstudy.core.ghosts import Domain
 from sphstudy.study.config import error as config_error
 from sphstudy.core.kernel import w
-from sphstudy.core.cells import LANES
+from sphstudy.core.cells import LANES, SUB
 from sphstudy.core.lists import rebuild
 
 from reference_sums import fast_rates, rates
@@ -174,3 +174,32 @@ def test_runs_hold_every_pair_within_rc_once(n, seed, walls, rc):
     assert set(seen.values()) == {1}
     assert np.array_equal(np.sort(runs.order[runs.order >= 0]), np.arange(len(everyone)))
     assert np.array_equal(runs.order[runs.slot], np.arange(len(everyone)))
+
+
+@FAST
+@given(st.integers(20, 200), st.integers(0, 2**31 - 1), st.booleans(), st.floats(0.12, 0.3))
+def test_shells_hold_every_partner_within_rc_once(n, seed, walls, rc):
+    """The full shells of the gather loop (``cells.cell_runs`` with ``shell``) hold, for
+    each fluid particle, every particle closer than rc (fluid or ghost, itself included)
+    exactly once, each run a multiple of LANES long; the other slots they take in are
+    farther than rc or empty. Without ``shell`` there are none."""
+    rng = np.random.default_rng(seed)
+    pos = rng.random((n, 2))
+    domain = Domain(np.zeros(2), np.ones(2), np.array([not walls, not walls]),
+                    np.array([walls] * 4), np.zeros((4, 2)), 0)
+    args = (pos, np.zeros((n, 2)), np.ones(n), np.zeros(n), np.full(n, 1.0 / n), n, domain, rc,
+            False)
+    assert rebuild(*args).runs.shell.shape[0] == 0
+    lists = rebuild(*args, True)
+    everyone, runs = lists.all.pos, lists.runs
+    assert runs.shell.shape == (n, 2 * SUB + 1, 2)
+    d2 = np.sum((everyone[:n, None] - everyone[None]) ** 2, axis=2)
+    for i in range(n):
+        found = []
+        for first, last in runs.shell[i]:
+            assert (last - first) % LANES == 0 and first <= last
+            for t in range(first, last):
+                b = runs.order[t]
+                if b >= 0 and d2[i, b] < rc * rc:
+                    found.append(b)
+        assert sorted(found) == np.nonzero(d2[i] < rc * rc)[0].tolist(), i

@@ -300,9 +300,9 @@ def test_pps_projection_solves_its_equation_and_removes_the_divergence():
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.integers(30, 150), st.integers(0, 2**31 - 1), st.booleans(), st.booleans())
 def test_scheme_loops_equal_plain_formulas(n, seed, walls, edac):
-    """The schemes' pair loops (summation density, TVF's two accelerations, IISPH's
-    diagonal; each pair once, both partners updated, a ghost's own sums dropped) give the
-    sums of the plain formulas (numpy gather over full lists), between ghost walls (a
+    """The schemes' pair loops (summation density and IISPH's diagonal: each pair once,
+    both partners updated, a ghost's own sums dropped; TVF's two accelerations, gathered
+    over each particle's full shell) give the sums of the plain formulas (numpy gather over full lists), between ghost walls (a
     moving lid) and in a periodic box, per-particle masses, TVF with and without EDAC's
     form (the mean-pressure subtraction and the pressure rate)."""
     rng = np.random.default_rng(seed)
@@ -315,7 +315,7 @@ def test_scheme_loops_equal_plain_formulas(n, seed, walls, edac):
     h, nu, pb = 0.1, 0.1, 2.0
     domain = Domain(np.zeros(2), np.ones(2), np.array([not walls, not walls]),
                     np.array([walls] * 4), np.array([[0, 0], [0, 0], [0, 0], [1.0, 0]]), 0)
-    lists = rebuild(pos, vel, rho, p, m, n, domain, 2.1 * h, True)
+    lists = rebuild(pos, vel, rho, p, m, n, domain, 2.1 * h, True, True)
     c, nu_e = 10.0, 0.3 if edac else 0.0
     opts = tvf.Options(c, 0.1 * h, pb, nu, 0.01 * h * h, 0.1, 1e9, Walls(False, 0.0, 0.0),
                        nu_e)

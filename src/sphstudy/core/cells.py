@@ -261,16 +261,20 @@ def _simd_doubles():
 LANES = _simd_doubles()
 CHUNKS = 4   # fixed slot ranges of the pair loop, each summing into its own buffer
 
-Runs = namedtuple("Runs", "order slot runs candidates")
+Runs = namedtuple("Runs", "order slot runs candidates shell")
 Runs.__doc__ = """The particles in cell order for the pair loop (``cell_runs``): slot s holds
 particle order[s] (-1: an empty slot), particle a sits in slot[a]; the half-shell partners
 of slot s are the slots runs[s, d, 0] <= t < runs[s, d, 1], d = 0 .. SUB (its own row of
 cells from s + 1 on, then the SUB rows above), and a pass that keeps one value per
-candidate keeps that of t at runs[s, d, 2] + t - runs[s, d, 0] (``candidates`` in all)."""
+candidate keeps that of t at runs[s, d, 2] + t - runs[s, d, 0] (``candidates`` in all).
+If asked for, the full shell of each kept particle a for a gather loop: the slots
+shell[a, d, 0] <= t < shell[a, d, 1], d = 0 .. 2 SUB (the rows of cells from SUB below
+its own to SUB above), every partner within rc, itself included (else shape (0, 2 SUB + 1,
+2))."""
 
 
 @numba.njit(cache=True)
-def cell_runs(pos, npart, nkept, lo_x, lo_y, hi_x, hi_y, rc):
+def cell_runs(pos, npart, nkept, lo_x, lo_y, hi_x, hi_y, rc, shell=False):
     """``Runs`` of pos[:npart] for a pair loop over contiguous runs of partners, whose sums
     are kept for the particles below nkept only (the fluid; a ghost's are dropped).
 
@@ -286,7 +290,14 @@ def cell_runs(pos, npart, nkept, lo_x, lo_y, hi_x, hi_y, rc):
     rc or two ghosts. Each run is lengthened to a multiple of LANES: the slots it takes on
     lie past the run's last cell, or are the row's empty slots, so they are farther than
     rc (or empty, or two ghosts) and add exact zeros to kept sums, and the vectorised loop
-    has no scalar remainder."""
+    has no scalar remainder.
+
+    With ``shell``, also the full shells of the kept particles (``Runs``), cut and padded
+    the same way, for a loop that gathers each particle's sum over all its partners and
+    stores nothing per pair: a symmetric loop's stores to its partners' sums, one row per
+    quantity, make LLVM check at every run that no two rows overlap (rows an unknown
+    distance apart in one array), which costs more than the pairs of a short run when the
+    rows are many (``methods.tvf``)."""
     inv_y, _, ncy = _cells(lo_x, lo_y, hi_x, hi_y, rc)
     inv_x = XSUB * inv_y
     ncx = max(1, int((hi_x - lo_x) * inv_x) + 1)
@@ -338,4 +349,41 @@ def cell_runs(pos, npart, nkept, lo_x, lo_y, hi_x, hi_y, rc):
         for d in range(SUB + 1):
             runs[s, d, 2] = total
             total += runs[s, d, 1] - runs[s, d, 0]
-    return Runs(order, slot, runs, total)
+    full = np.zeros((nkept if shell else 0, 2 * SUB + 1, 2), np.int64)
+    if shell:
+        _shells(pos, nkept, cstart, (lo_x, lo_y, inv_x, inv_y, ncx, ncy), pad, rc, full)
+    return Runs(order, slot, runs, total, full)
+
+
+@numba.njit(cache=True)
+def _shells(pos, nkept, cstart, grid, pad, rc, full):
+    """The full shells of ``cell_runs`` into full: for kept particle i, in each row of
+    cells from SUB below its own to SUB above that comes within rc of it, the slots of the
+    cells within sqrt(rc^2 - dy_min^2) of x, padded to a multiple of LANES (the slots
+    taken on lie farther along the row, or are its empty slots)."""
+    lo_x, lo_y, inv_x, inv_y, ncx, ncy = grid
+    a = 1.0 / inv_y
+    rc2 = rc * rc
+    for i in range(nkept):
+        x = pos[i, 0]
+        y = pos[i, 1]
+        cy = _axis_cell(y, lo_y, inv_y, ncy)
+        for d in range(2 * SUB + 1):
+            r = cy + d - SUB
+            if r < 0 or r >= ncy:
+                continue
+            if d > SUB:
+                dy = max(lo_y + r * a - y, 0.0)
+            elif d < SUB:
+                dy = max(y - (lo_y + (r + 1) * a), 0.0)
+            else:
+                dy = 0.0
+            if dy >= rc:
+                continue
+            ext = math.sqrt(rc2 - dy * dy)
+            c0 = _axis_cell(x - ext, lo_x, inv_x, ncx) + ncx * r
+            c1 = _axis_cell(x + ext, lo_x, inv_x, ncx) + ncx * r
+            first = cstart[c0] + r * pad
+            last = cstart[c1 + 1] + r * pad
+            full[i, d, 0] = first
+            full[i, d, 1] = first + (last - first + pad) // LANES * LANES

@@ -83,10 +83,11 @@ def moved_too_far(pos, pos_ref, n, half_skin):
 
 
 @numba.njit(cache=True, parallel=CALLS_PARALLEL)
-def maybe_rebuild(force_rebuild, fluid, more2, more1, lists, domain, h, skin, full):
+def maybe_rebuild(force_rebuild, fluid, more2, more1, lists, domain, h, skin, full,
+                  shell=False):
     """(lists, rebuilt): a fresh ``rebuild`` when forced or due, with the fluid sorted by
     cell first (``fluid`` and the method's per-particle arrays more2 (n, 2) and more1 (n,)
-    permuted alike); else ``lists`` as it was."""
+    permuted alike); else ``lists`` as it was. ``full``, ``shell``: as for ``rebuild``."""
     pos = fluid.pos
     n = pos.shape[0]
     rc = 2.0 * h + skin
@@ -97,7 +98,7 @@ def maybe_rebuild(force_rebuild, fluid, more2, more1, lists, domain, h, skin, fu
     wrap(pos, n, domain.lo, domain.hi, domain.periodic)
     sort_by_cell((pos, fluid.vel) + more2, (fluid.rho, fluid.p, fluid.m) + more1, fluid.pid,
                  n, domain.lo, domain.hi, rc)  # pos_ref: reset below
-    lists = rebuild(pos, fluid.vel, fluid.rho, fluid.p, fluid.m, n, domain, rc, full)
+    lists = rebuild(pos, fluid.vel, fluid.rho, fluid.p, fluid.m, n, domain, rc, full, shell)
     fluid.pos_ref[:n] = pos[:n]
     return lists, True
 
@@ -118,10 +119,11 @@ def sort_by_cell(arrays2, arrays1, iarr, n, lo, hi, rc):
 
 
 @numba.njit(cache=True, parallel=CALLS_PARALLEL)
-def rebuild(pos, vel, rho, p, m, n, domain, rc, full):
+def rebuild(pos, vel, rho, p, m, n, domain, rc, full, shell=False):
     """The ``Lists`` of the fluid state (pos, vel, rho, p, m)[:n] (domain:
     ``ghosts.Domain``): the ghosts within rc of the box, their values, the pair loop's runs
-    of radius rc and the full neighbour list, only if ``full``."""
+    of radius rc (with the fluid's full shells for a gather loop if ``shell``:
+    ``cells.Runs``) and the full neighbour list, only if ``full``."""
     lo, hi = domain.lo, domain.hi
     src, shift, mirror = make_ghosts(pos, n, lo, hi, domain.periodic, domain.wall_on, rc)
     ghosts = Ghosts(src, shift, mirror)
@@ -139,5 +141,5 @@ def rebuild(pos, vel, rho, p, m, n, domain, rc, full):
         start, idx, mid = neighbour_list(pos_all, n, pos_all, ntot, *box, rc, FULL)
     else:
         start, idx, mid = np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0, np.int64)
-    runs = cell_runs(pos_all, ntot, n, *box, rc)
+    runs = cell_runs(pos_all, ntot, n, *box, rc, shell)
     return Lists(ghosts, everyone, runs, _slots(runs, m_all), Pairs(start, idx, mid))

@@ -37,11 +37,10 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from ..core.cells import CHUNKS, SUB
 from ..core.kernel import grad_coef, grad_factor_of
 from ..core.lattice import lattice_laplacian
 from ..core.lists import maybe_rebuild, refresh
-from ..core.pairs import MORRIS, add_forces, chunk_total, summation_density
+from ..core.pairs import MORRIS, add_forces, summation_density
 from ..numba_cache import CALLS_PARALLEL
 from ..runner import guard, timers
 from ..runner.loop import Method
@@ -70,44 +69,41 @@ section 3.3): the pressure is evolved instead of taken from rho,
 eta_e,ab = 2 nu_e rho_a rho_b / (rho_a + rho_b), u_ab with the kinematic ghost velocity (as
 in (3.8)); the momentum equation takes the pressure less the plain mean of each particle's
 neighbours' within the kernel's support 2h, itself included (p_avg,a: Basa, Quinlan &
-Lastiwka 2009; PySPH's ``ComputeAveragePressure``). All on the symmetric pair loop, with
-TVF's sums. The step is the peer's predictor-corrector (``_advance_pec``), not TVF's
+Lastiwka 2009; PySPH's ``ComputeAveragePressure``). Its sums are taken in TVF's gather
+loop (``tvf_rates``). The step is the peer's predictor-corrector (``_advance_pec``), not TVF's
 kick-drift-kick: a half step with the rates of the last midpoint, the rates there, then the
 whole step from the start with them (docs/schemes.md has what each step gives)."""
 
-# rows of the slot record of TVF's pair loops (``cells.Runs`` order, as ``pairs.pair_rates``):
+# rows of the slot record of TVF's pair loop (``cells.Runs`` order, as ``pairs.pair_rates``):
 # position, no-slip velocity, density, pressure, V^2 = (m / rho)^2, the artificial stress
 # A_xx, A_xy, A_yx, A_yy of (4); for EDAC's form also the kinematic velocity and V
 TX, TY, TVX, TVY, TRHO, TP, TV2, TA = range(8)
 TKX, TKY, TVOL = 11, 12, 13
 NROW = 14
-# rows of the sums: a m (x, y), the background sum (x, y); EDAC's form: sum_b V_b u_ab .
-# grad W_ab and the diffusion sum times m_a
-NSUM_TVF, NSUM_EDAC = 4, 6
 
 
 @numba.njit(cache=True, inline="always")
-def _rates_row(s, c, runs, vals, sums, consts, edac):
-    """The pairs of slot s for ``tvf_rates``: each pair's force T_st (module docstring,
-    the sum's terms before 1/m_a) and (V_s^2 + V_t^2) grad_s W_st, to s and, negated, to t
-    (both are odd in the pair). With ``edac`` (a constant of each copy of the loop) also
-    the pressure rate's terms (``EDAC_FORM``): V_t u_st . grad_s W_st to s and
-    V_s u_st . grad_s W_st to t (the continuity sum, times c^2 rho at the end), the
-    diffusion term D_st to s and -D_st to t (each divided by its own mass at the end)."""
+def _gather_row(s, shell, vals, consts, edac):
+    """The sums of slot s for ``tvf_rates`` over its full shell (``cells.Runs.shell``, its
+    row): sum_t T_st (module docstring, the sum's terms before 1/m_s) and sum_t (V_s^2 +
+    V_t^2) grad_s W_st; with ``edac`` (a constant of each copy of the loop) also the
+    pressure rate's sums (``EDAC_FORM``), sum_t V_t u_st . grad_s W_st (times c^2 rho at the
+    end) and the diffusion sum (divided by m_s at the end). s itself is among its partners:
+    every term has a factor r_st or u_st, so it adds exact zeros."""
     two_nu, eta2, inv_h, coef, two_nu_e = consts
     xi, yi, vxi, vyi = vals[TX, s], vals[TY, s], vals[TVX, s], vals[TVY, s]
     rhoi, pri, v2i = vals[TRHO, s], vals[TP, s], vals[TV2, s]
     a0, a1, a2, a3 = vals[TA, s], vals[TA + 1, s], vals[TA + 2, s], vals[TA + 3, s]
-    kxi, kyi, voli = vals[TKX, s], vals[TKY, s], vals[TVOL, s]
+    kxi, kyi = vals[TKX, s], vals[TKY, s]
     ax = 0.0
     ay = 0.0
     gx = 0.0
     gy = 0.0
     cont = 0.0
     dif = 0.0
-    for d in range(SUB + 1):
-        first = numba.uint64(runs[s, d, 0])
-        for t in range(first, numba.uint64(runs[s, d, 1])):
+    for d in range(shell.shape[0]):
+        first = numba.uint64(shell[d, 0])
+        for t in range(first, numba.uint64(shell[d, 1])):
             dx = xi - vals[TX, t]
             dy = yi - vals[TY, t]
             r2 = dx * dx + dy * dy
@@ -120,30 +116,15 @@ def _rates_row(s, c, runs, vals, sums, consts, edac):
             visc = two_nu * rhoi * rhoj * inv_sum * r2 / (r2 + eta2)
             sx = 0.5 * ((a0 + vals[TA, t]) * dx + (a1 + vals[TA + 1, t]) * dy)
             sy = 0.5 * ((a2 + vals[TA + 2, t]) * dx + (a3 + vals[TA + 3, t]) * dy)
-            fx = w2f * (sx - pab * dx + visc * (vxi - vals[TVX, t]))
-            fy = w2f * (sy - pab * dy + visc * (vyi - vals[TVY, t]))
-            ax += fx
-            ay += fy
+            ax += w2f * (sx - pab * dx + visc * (vxi - vals[TVX, t]))
+            ay += w2f * (sy - pab * dy + visc * (vyi - vals[TVY, t]))
             gx += w2f * dx
             gy += w2f * dy
-            sums[c, 0, t] -= fx
-            sums[c, 1, t] -= fy
-            sums[c, 2, t] -= w2f * dx
-            sums[c, 3, t] -= w2f * dy
             if edac:
                 k = f * ((kxi - vals[TKX, t]) * dx + (kyi - vals[TKY, t]) * dy)
-                dst = two_nu_e * rhoi * rhoj * inv_sum * r2 / (r2 + eta2) * w2f * (pri - prj)
                 cont += vals[TVOL, t] * k
-                dif += dst
-                sums[c, 4, t] += voli * k
-                sums[c, 5, t] -= dst
-    sums[c, 0, s] += ax
-    sums[c, 1, s] += ay
-    sums[c, 2, s] += gx
-    sums[c, 3, s] += gy
-    if edac:
-        sums[c, 4, s] += cont
-        sums[c, 5, s] += dif
+                dif += two_nu_e * rhoi * rhoj * inv_sum * r2 / (r2 + eta2) * w2f * (pri - prj)
+    return ax, ay, gx, gy, cont, dif
 
 
 @numba.njit(cache=True, parallel=True, fastmath={"reassoc"})
@@ -151,16 +132,19 @@ def tvf_rates(lists, n, h, opts, uhat, acc, acc_b, dp, pavg):
     """Fill acc[:n] and acc_b[:n] with the two sums of the module docstring, u~ =
     uhat[:n], fluid and ghosts alike; for EDAC's form (opts.nu_edac > 0) with the pressure
     less its neighbours' mean pavg[:n] (``pairs.summation_density``), and its rate dp/dt
-    into dp[:n] (``EDAC_FORM``). On the
-    symmetric pair loop of ``pairs.pair_rates``: each pair within rc once, its terms to
-    both partners (a ghost's own sums dropped), the sums in an order that does not depend
-    on the thread count. With p_avg,a the mean, the momentum sum is that of p less
-    p_avg,a (V_a^2 + V_b^2) grad_a W_ab summed, which is -a_b,a m_a / p_b: one more term
-    per particle, not per pair."""
+    into dp[:n] (``EDAC_FORM``). Each particle gathers its sums over its full shell
+    (``lists.rebuild`` with ``shell``; ``cells.cell_runs`` says why not the symmetric
+    loop), which reads contiguous runs and stores nothing per pair; LLVM vectorises it as
+    ``pairs.pair_rates``. Each sum is one particle's, so its order does not depend on the
+    thread count. With p_avg,a the mean, the momentum sum is that of p less p_avg,a
+    (V_a^2 + V_b^2) grad_a W_ab summed, which is -a_b,a m_a / p_b: one more term per
+    particle, not per pair."""
     pos, vk, vv, rho, p, m = (lists.all.pos, lists.all.vk, lists.all.vv, lists.all.rho,
                               lists.all.p, lists.all.m)
     src, mirror = lists.ghosts.src, lists.ghosts.mirror
-    order, slot, runs = lists.runs.order, lists.runs.slot, lists.runs.runs
+    order, slot, shell = lists.runs.order, lists.runs.slot, lists.runs.shell
+    if shell.shape[0] < n:
+        raise ValueError("tvf_rates: the lists have no full shells (rebuild with shell)")
     edac = opts.nu_edac > 0.0
     ntot = pos.shape[0]
     stress = np.zeros((ntot, 4))
@@ -189,28 +173,21 @@ def tvf_rates(lists, n, h, opts, uhat, acc, acc_b, dp, pavg):
             for r in range(NROW):
                 vals[r, s] = 0.0
             vals[TX, s], vals[TY, s], vals[TRHO, s] = 1e9, 1e9, 1.0
-    sums = np.empty((CHUNKS, NSUM_EDAC if edac else NSUM_TVF, nslot))
     consts = (2.0 * opts.nu, opts.eta2, 1.0 / h, grad_coef(h), 2.0 * opts.nu_edac)
-    for c in numba.prange(CHUNKS):
-        sums[c, :, :] = 0.0
-        for s in range(c * nslot // CHUNKS, (c + 1) * nslot // CHUNKS):
-            if order[s] >= 0:
-                if edac:       # the form as a constant of each copy of the row loop
-                    _rates_row(s, c, runs, vals, sums, consts, True)
-                else:
-                    _rates_row(s, c, runs, vals, sums, consts, False)
     pb = opts.pb
     c2 = opts.c * opts.c
     for i in numba.prange(n):
-        s = slot[i]
+        if edac:               # the form as a constant of each copy of the row loop
+            fx, fy, gx, gy, cont, dif = _gather_row(slot[i], shell[i], vals, consts, True)
+        else:
+            fx, fy, gx, gy, cont, dif = _gather_row(slot[i], shell[i], vals, consts, False)
         inv_m = 1.0 / m[i]
-        gx, gy = chunk_total(sums, 2, s), chunk_total(sums, 3, s)
         mean = 0.0
         if edac:
             mean = pavg[i]
-            dp[i] = c2 * rho[i] * chunk_total(sums, 4, s) + chunk_total(sums, 5, s) * inv_m
-        acc[i, 0] = (chunk_total(sums, 0, s) + mean * gx) * inv_m
-        acc[i, 1] = (chunk_total(sums, 1, s) + mean * gy) * inv_m
+            dp[i] = c2 * rho[i] * cont + dif * inv_m
+        acc[i, 0] = (fx + mean * gx) * inv_m
+        acc[i, 1] = (fy + mean * gy) * inv_m
         acc_b[i, 0] = -pb * gx * inv_m
         acc_b[i, 1] = -pb * gy * inv_m
 
@@ -241,7 +218,7 @@ def _rates(fluid, rates, lists, domain, phys, opts):
 def _prime(fluid, rates, lists, domain, phys, opts):
     """Fresh lists and the rates at t = 0 (u~ = u)."""
     lists, _ = maybe_rebuild(True, fluid, (rates.acc, rates.acc_b, rates.uhat), (), lists,
-                             domain, phys.h, opts.skin, False)
+                             domain, phys.h, opts.skin, False, True)
     rates.uhat[:] = fluid.vel
     _rates(fluid, rates, lists, domain, phys, opts)
     return lists
@@ -269,7 +246,7 @@ def _advance(n_steps, dt, fluid, rates, lists, domain, phys, opts, tally):
                           tally.reflections, tally.reflected)
         t0 = lap(on, tacc, OTHER, t0)
         lists, _ = maybe_rebuild(False, fluid, (acc, acc_b, uhat), (), lists, domain, phys.h,
-                                 opts.skin, False)
+                                 opts.skin, False, True)
         t0 = lap(on, tacc, NEIGHBOURS, t0)
         _rates(fluid, rates, lists, domain, phys, opts)
         t0 = lap(on, tacc, INTERACTIONS, t0)
@@ -314,7 +291,7 @@ def _advance_pec(n_steps, dt, fluid, rates, lists, domain, phys, opts, tally):
             p[i] = p0[i] + half * dp[i]
         t0 = lap(on, tacc, OTHER, t0)
         lists, _ = maybe_rebuild(False, fluid, (acc, acc_b, uhat, drift, u0), (dp, p0), lists,
-                                 domain, phys.h, opts.skin, False)
+                                 domain, phys.h, opts.skin, False, True)
         t0 = lap(on, tacc, NEIGHBOURS, t0)
         _rates(fluid, rates, lists, domain, phys, opts)     # at the midpoint
         t0 = lap(on, tacc, INTERACTIONS, t0)
@@ -359,7 +336,7 @@ class TVF(Method):
         return sim.prm["c_factor"] * sim.scene.U
 
     def full_list(self, prm):
-        """Every sum, EDAC's form's too, is on the symmetric pair loop."""
+        """Every sum, EDAC's form's too, is on the cell runs (``tvf_rates``)."""
         return False
 
     def setup(self, sim):
