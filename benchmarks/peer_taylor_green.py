@@ -56,7 +56,8 @@ from sphstudy.runner.io import atomic  # noqa: E402
 # here is the transport-velocity form, edac_tvf's, and the lattice-scaled viscosity too, as
 # its decay rate depends on it (docs/schemes.md). Our IISPH's pressure noise falls with its
 # Jacobi tolerance, so that scheme also runs at tighter ones, at PySPH's step (0.25 dx / U,
-# cfl 0.125 at h = 2 dx; ours is twice that) and with the uniform pressure PySPH's carries.
+# cfl 0.125 at h = 2 dx; ours is twice that), with the uniform pressure PySPH's carries, and
+# solved by conjugate gradients instead of Jacobi.
 _MORRIS = {"viscous": "morris"}
 OURS = {"wcsph": [("wcsph", {}), ("wcsph", {"xsph": 0.5, "viscous": "morris"})],
         "edac": [("edac", {}), ("edac", {"edac_tvf": True}),
@@ -67,7 +68,9 @@ OURS = {"wcsph": [("wcsph", {}), ("wcsph", {"xsph": 0.5, "viscous": "morris"})],
                   ("iisph", {**_MORRIS, "iisph_tol": 3e-5}),
                   ("iisph", {**_MORRIS, "dt_mode": "cfl", "cfl": 0.125}),
                   ("iisph", {**_MORRIS, "dt_mode": "cfl", "cfl": 0.125, "iisph_tol": 1e-4}),
-                  ("iisph", {**_MORRIS, "background_pressure": 0.05})]}
+                  ("iisph", {**_MORRIS, "background_pressure": 0.05}),
+                  ("iisph", {**_MORRIS, "iisph_solver": "cg", "iisph_tol": 1e-4}),
+                  ("iisph", {**_MORRIS, "iisph_solver": "cg", "iisph_tol": 3e-5})]}
 # PySPH's kernels: the example's, or sphstudy's (``--hdx 2`` with it)
 PEER_KERNELS = {"example": ("PySPH 1.0b2", []),
                 "wendland": ("PySPH 1.0b2 WendlandQuintic h=2dx", ["--hdx", "2"])}

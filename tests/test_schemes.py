@@ -101,7 +101,8 @@ def test_edac_leaves_a_uniform_state_at_rest_unchanged(monkeypatch, walled):
     assert np.array_equal(np.column_stack([ds["x"].values, ds["y"].values]), lattice)
 
 
-@pytest.mark.parametrize("params", [{}, {"shifting": 2.0}, {"background_pressure": 0.5}])
+@pytest.mark.parametrize("params", [{}, {"shifting": 2.0}, {"background_pressure": 0.5},
+                                    {"iisph_solver": "cg"}])
 @pytest.mark.parametrize("walled", [False, True])
 def test_iisph_leaves_a_uniform_state_at_rest(monkeypatch, walled, params):
     """At rest on the lattice (ghost images completing it at walls) the summation density
@@ -119,17 +120,22 @@ def test_iisph_leaves_a_uniform_state_at_rest(monkeypatch, walled, params):
     assert np.max(np.abs(ds["p"].values)) < 1e-9
 
 
-def test_iisph_reaches_its_density_tolerance():
+@pytest.mark.parametrize("solver", ["jacobi", "cg"])
+def test_iisph_reaches_its_density_tolerance(solver):
     """After each step's iterations the mean |rho / rho_rest - 1| (less its mean, which
     no pressure moves in a closed box) is below iisph_tol, a tenth of the paper's 0.1 %,
-    with no step at the cap, in the cavity at Re = 100 from rest through its start-up."""
+    with no step at the cap, in the cavity at Re = 100 from rest through its start-up, by
+    relaxed Jacobi and by conjugate gradients (the error of the solved pressure, not the
+    recurrence's), the latter in fewer iterations."""
     tol = 1e-4
     ds = sphstudy.run("cavity", "iisph", 900, Re=100, t_end=1.0, n_samples=20,
-                      iisph_tol=tol, iisph_max_iter=1000)
+                      iisph_tol=tol, iisph_max_iter=1000, iisph_solver=solver)
     assert ds.attrs["iisph_cap_hits"] == 0
     err, its = ds["iisph_density_error"].values[1:], ds["iisph_iterations"].values[1:]
     assert np.all(err < tol) and np.all(its >= 2), (err.max(), its)
     assert ds.attrs["iisph_iterations_mean"] > 2        # it did iterate
+    # measured: Jacobi 80, CG 38 iterations a step on average
+    assert (ds.attrs["iisph_iterations_mean"] < 60) == (solver == "cg")
 
 
 @pytest.mark.parametrize("walled", [False, True])

@@ -58,17 +58,35 @@ from ..runner.timers import INTERACTIONS, NEIGHBOURS, OTHER, POISSON, lap
 GUARD_EVERY = 16
 
 Options = namedtuple("Options",
-                     "skin ke_max omega tol max_iter rho_rest walls shift_coef p_back")
+                     "skin ke_max omega tol max_iter rho_rest walls shift_coef p_back cg")
 Options.__doc__ = """IISPH's settings: the Verlet skin, the guard's energy bound, the Jacobi
 relaxation, the mean density error to reach, the iteration cap, the rest density, the
-wall treatment (``loop.Walls``), the shifting coefficient (shifting U; 0: off) and the
-background pressure p_b (0: off)."""
+wall treatment (``loop.Walls``), the shifting coefficient (shifting U; 0: off), the
+background pressure p_b (0: off) and whether conjugate gradients solve instead of Jacobi
+(``CG``)."""
 
-Work = namedtuple("Work", "u_adv acc rho_adv diag ap dens record shift")
+Work = namedtuple("Work", "u_adv acc rho_adv diag ap dens record shift krylov")
 Work.__doc__ = """The step's arrays: the advected velocity, an acceleration, the advected
 density, the diagonal a_aa, the pressure acceleration, its density rate, record =
-(last iterations, last density error, iterations summed, steps, cap hits), and the
-concentration gradient of shifting."""
+(last iterations, last density error, iterations summed, steps, cap hits), the
+concentration gradient of shifting, and the conjugate gradients' vectors (4, n: z, r, y,
+d of ``CG``; (4, 0) with Jacobi)."""
+
+CG = """With ``iisph_solver: cg`` (not in Ihmsen et al.) the same system is solved by
+preconditioned conjugate gradients. With z = p / rho^2 the pressure acceleration (3.12) is
+a^p = -G z, (G z)_a = sum_b m_b (z_a + z_b) grad_a W_ab, and the continuity sum of a
+velocity field v is (D v)_a = sum_b m_b (v_a - v_b) . grad_a W_ab = -(G^T v)_a (summed over
+the pairs, grad W odd), so A(p) = -dt^2 G^T G z: symmetric and positive semidefinite in z
+where every image is a periodic copy (a wall image's mirrored pressure gradient is not
+G^T's: near walls the symmetry is approximate). PCG on dt^2 G^T G z = -(rho_rest -
+rho_adv), the right side less its mean, preconditioned by the diagonal -a_aa rho_a^2, from
+z^0 = p^0 / rho^2; each iteration is one product (the two pair passes of a Jacobi
+iteration), and it stops by Jacobi's measure, the residual less its mean, which one more
+product gives for the solved p at the end (the recorded error). The search directions keep
+their uniform part (projecting it out, of the residual or of the directions, left the
+Taylor-Green pressure error about twice as large: docs/schemes.md). A tolerance the
+solver cannot reach is not safe: on the Taylor-Green lattice at 1e-5 it ran into the
+iteration cap from the first steps and diverged (t = 0.16; the guard stops such a run)."""
 
 
 @numba.njit(cache=True, inline="always")
@@ -133,6 +151,93 @@ def _density_rate(lists, n, domain, phys, fluid, vel, out, scratch):
 
 
 @numba.njit(cache=True, parallel=CALLS_PARALLEL)
+def _product(lists, n, domain, phys, fluid, work, dt2):
+    """dt^2 (D a^p)_a of the pressure in fluid.p into work.dens: A(p) of step 3."""
+    refresh(fluid.pos, fluid.vel, fluid.rho, fluid.p, n, lists, domain)
+    pair_rates(lists, n, phys, np.empty(0), work.ap, f_mode=F_LOAD, continuity=False,
+               viscous=False, pressure=True, diffusion=None, uniform_mass=phys.uniform_mass)
+    _density_rate(lists, n, domain, phys, fluid, work.ap, work.dens, work.acc)
+    for a in range(n):
+        work.dens[a] *= dt2
+
+
+@numba.njit(cache=True)
+def _precondition(r, diag, rho, y, n):
+    """y = r / diag(K) (``CG``'s preconditioner), returning r . y. The diagonal of K =
+    dt^2 G^T G is -a_aa rho_a^2; a particle clear of every other has none (and no
+    neighbour to move: it gets no share)."""
+    ry = 0.0
+    for a in range(n):
+        y[a] = r[a] / (-diag[a] * rho[a] * rho[a]) if diag[a] < 0.0 else 0.0
+        ry += r[a] * y[a]
+    return ry
+
+
+@numba.njit(cache=True, parallel=CALLS_PARALLEL)
+def _solve_cg(lists, n, domain, phys, fluid, dt, opts, work):
+    """Step 3 by preconditioned conjugate gradients (``CG``) from the pressure in fluid.p:
+    returns (iterations, mean density error)."""
+    p, rho = fluid.p, fluid.rho
+    z, r, y, d = work.krylov[0], work.krylov[1], work.krylov[2], work.krylov[3]
+    dt2 = dt * dt
+    _product(lists, n, domain, phys, fluid, work, dt2)
+    mean = 0.0
+    for a in range(n):
+        z[a] = p[a] / (rho[a] * rho[a])
+        r[a] = opts.rho_rest - work.rho_adv[a] - work.dens[a]   # the density residual
+        mean += r[a]
+    mean /= n
+    err = 0.0
+    for a in range(n):
+        r[a] = mean - r[a]              # K z = -b: the residual of z, the mean removed
+        err += abs(r[a])
+    err /= n * opts.rho_rest
+    ry = _precondition(r, work.diag, rho, y, n)
+    for a in range(n):
+        d[a] = y[a]
+    it = 0
+    while it < opts.max_iter and not (it >= 2 and err < opts.tol):
+        for a in range(n):
+            p[a] = rho[a] * rho[a] * d[a]
+        _product(lists, n, domain, phys, fluid, work, dt2)     # K d = -A(rho^2 d)
+        dq = 0.0
+        for a in range(n):
+            dq -= d[a] * work.dens[a]
+        if dq <= 0.0:                   # no descent left (round-off, or no longer SPD)
+            break
+        alpha = ry / dq
+        mean = 0.0
+        for a in range(n):
+            z[a] += alpha * d[a]
+            r[a] += alpha * work.dens[a]
+            mean += r[a]
+        mean /= n
+        err = 0.0
+        for a in range(n):     # Jacobi's measure: the residual less its mean
+            err += abs(r[a] - mean)
+        err /= n * opts.rho_rest
+        ry_new = _precondition(r, work.diag, rho, y, n)
+        beta = ry_new / ry if ry > 0.0 else 0.0
+        ry = ry_new
+        for a in range(n):
+            d[a] = y[a] + beta * d[a]
+        it += 1
+    for a in range(n):
+        p[a] = rho[a] * rho[a] * z[a]
+    # the error recorded is that of the solved p, not the recurrence's (which drifts)
+    _product(lists, n, domain, phys, fluid, work, dt2)
+    mean = 0.0
+    for a in range(n):
+        r[a] = opts.rho_rest - work.rho_adv[a] - work.dens[a]
+        mean += r[a]
+    mean /= n
+    err = 0.0
+    for a in range(n):
+        err += abs(r[a] - mean)
+    return it, err / (n * opts.rho_rest)
+
+
+@numba.njit(cache=True, parallel=CALLS_PARALLEL)
 def solve_pressure(lists, n, domain, phys, fluid, dt, opts, work):
     """Step 3 in place on fluid.p (from p^n / 2 + p_b): returns (iterations, mean density
     error)."""
@@ -140,6 +245,8 @@ def solve_pressure(lists, n, domain, phys, fluid, dt, opts, work):
     ap, dens, rho_adv, diag = work.ap, work.dens, work.rho_adv, work.diag
     for a in range(n):
         p[a] = 0.5 * p[a] + opts.p_back
+    if opts.cg:
+        return _solve_cg(lists, n, domain, phys, fluid, dt, opts, work)
     dt2 = dt * dt
     err = 0.0
     it = 0
@@ -251,8 +358,10 @@ class IISPH(Method):
         n = sim.n
         rho = sim.fluid.rho.copy()
         summation_density(sim.lists, n, sim.h, rho)
+        cg = sim.prm["iisph_solver"] == "cg"
         work = Work(np.zeros((n, 2)), np.zeros((n, 2)), np.zeros(n), np.zeros(n),
-                    np.zeros((n, 2)), np.zeros(n), np.zeros(5), np.zeros((n, 2)))
+                    np.zeros((n, 2)), np.zeros(n), np.zeros(5), np.zeros((n, 2)),
+                    np.zeros((4, n if cg else 0)))
         return State(rho_rest=float(rho.mean()), work=work)
 
     def options(self, sim):
@@ -260,7 +369,8 @@ class IISPH(Method):
         return Options(sim.skin, sim.ke_max, prm["iisph_omega"], prm["iisph_tol"],
                        int(prm["iisph_max_iter"]), sim.method_state.rho_rest, sim.walls,
                        prm["shifting"] * sim.scene.U,
-                       prm["background_pressure"] * sim.rho0 * sim.scene.U ** 2)
+                       prm["background_pressure"] * sim.rho0 * sim.scene.U ** 2,
+                       prm["iisph_solver"] == "cg")
 
     def prime(self, sim):
         sim.lists, _ = maybe_rebuild(True, sim.fluid, (), (), sim.lists, sim.domain, sim.h,

@@ -54,6 +54,8 @@ PARAMETERS = {
                           "diverges at h = 2 dx)"),
     "iisph_tol": (1e-3, "IISPH: iterate until the mean |rho / rho_rest - 1| is below this"),
     "iisph_max_iter": (100, "IISPH iteration cap per step (hits: iisph_cap_hits)"),
+    "iisph_solver": ("jacobi", "IISPH pressure solver: jacobi, Ihmsen et al.'s relaxed "
+                               "Jacobi; cg, conjugate gradients on the same system"),
     "pps_laplacian": ("paper", "isph_pps Laplacian: paper, the form of (3.13) (Cummins & "
                                "Rudman 1999); consistent, scaled to be exact for quadratics "
                                "on the lattice"),
@@ -106,7 +108,7 @@ CHOICES = {"viscous": tuple(VISCOUS), "density": ("continuity", "summation"),
            "corner": tuple(CORNERS), "dt_mode": ("paper", "cfl"),
            "poisson_solver": ("spectral", "sor"), "isph_divergence": ("grid", "sph"),
            "isph_gradient": ("grid", "sph"), "integrator": ("auto", "kdk", "ab3"),
-           "pps_laplacian": ("paper", "consistent")}
+           "pps_laplacian": ("paper", "consistent"), "iisph_solver": ("jacobi", "cg")}
 INTEGER = {"n_samples", "poisson_max_iter", "threads", "seed", "iisph_max_iter"}
 # The parameters that do something for one method only. Given to the other method with a
 # value other than its default, one is refused (``resolve``): it would do nothing there, yet
@@ -116,7 +118,7 @@ ONLY = {"wcsph": ("c_factor", "gamma", "density", "integrator", "delta", "rho_de
         "edac": ("c_factor", "integrator", "edac_alpha", "shifting", "edac_tvf",
                  "tvf_background"),
         "tvf": ("c_factor", "tvf_background", "rho_dev_max"),
-        "iisph": ("iisph_omega", "iisph_tol", "iisph_max_iter", "shifting",
+        "iisph": ("iisph_omega", "iisph_tol", "iisph_max_iter", "iisph_solver", "shifting",
                   "background_pressure"),
         "isph_pps": ("poisson_tol", "poisson_max_iter", "pps_laplacian", "background_pressure",
                      "shifting"),
