@@ -308,9 +308,10 @@ def test_pps_projection_solves_its_equation_and_removes_the_divergence():
 def test_scheme_loops_equal_plain_formulas(n, seed, walls, edac):
     """The schemes' pair loops (summation density and IISPH's diagonal: each pair once,
     both partners updated, a ghost's own sums dropped; TVF's two accelerations, gathered
-    over each particle's full shell) give the sums of the plain formulas (numpy gather over full lists), between ghost walls (a
-    moving lid) and in a periodic box, per-particle masses, TVF with and without EDAC's
-    form (the mean-pressure subtraction and the pressure rate)."""
+    over each particle's full shell) give the sums of the plain formulas (numpy gather over
+    full lists), between ghost walls (a moving lid) and in a periodic box, per-particle
+    masses, TVF with and without EDAC's form (the mean-pressure subtraction and the
+    pressure rate)."""
     rng = np.random.default_rng(seed)
     pos = 0.02 + 0.96 * rng.random((n, 2))
     vel = rng.normal(size=(n, 2))
