@@ -98,8 +98,8 @@ def particle_ghia_errors(d, re):
     sim.load_state(np.column_stack([d["x"], d["y"]]), np.column_stack([d["u"], d["v"]]),
                    d["rho"], d["m"])
     coords, fields = sc.profile(sim)
-    ds = xr.Dataset({k: (("t_out",) + dims, v[None]) for k, (dims, v) in fields.items()},
-                    coords=coords)
+    ds = xr.Dataset({k: (("t_out",) + dims, np.asarray(v)[None])     # a profile or a value
+                     for k, (dims, v) in fields.items()}, coords=coords)
     e = diagnostics.ghia_errors(ds, re)
     return e["ghia_u_rms"], e["ghia_v_rms"]
 
