@@ -301,7 +301,6 @@ def cell_runs(pos, npart, nkept, lo_x, lo_y, hi_x, hi_y, rc, shell=False):
     inv_y, _, ncy = _cells(lo_x, lo_y, hi_x, hi_y, rc)
     inv_x = XSUB * inv_y
     ncx = max(1, int((hi_x - lo_x) * inv_x) + 1)
-    a = 1.0 / inv_y
     part, cstart = bin_cells(pos, npart, lo_x, lo_y, inv_x, inv_y, ncx, ncy)
     pad = LANES - 1
     nslot = npart + ncy * pad
@@ -316,7 +315,7 @@ def cell_runs(pos, npart, nkept, lo_x, lo_y, hi_x, hi_y, rc, shell=False):
     for t in range(nslot):
         kept_before[t + 1] = kept_before[t] + (0 <= order[t] < nkept)
     runs = np.zeros((nslot, SUB + 1, 3), np.int64)
-    rc2 = rc * rc
+    grid = (lo_x, lo_y, inv_x, inv_y, ncx, ncy)
     for k in range(npart):
         i = part[k]
         s = slot[i]
@@ -327,14 +326,11 @@ def cell_runs(pos, npart, nkept, lo_x, lo_y, hi_x, hi_y, rc, shell=False):
             r = cy + d
             if r >= ncy:
                 break
-            dy = max(lo_y + r * a - y, 0.0) if d > 0 else 0.0
-            if dy >= rc:
+            reached, row_first, row_last = _row_slots(x, y, r, cy, cstart, grid, pad, rc)
+            if not reached:
                 break
-            ext = math.sqrt(rc2 - dy * dy)
-            c0 = _axis_cell(x - ext, lo_x, inv_x, ncx) + ncx * r
-            c1 = _axis_cell(x + ext, lo_x, inv_x, ncx) + ncx * r
-            first = s + 1 if d == 0 else cstart[c0] + r * pad
-            last = max(cstart[c1 + 1] + r * pad, first)
+            first = s + 1 if d == 0 else row_first
+            last = max(row_last, first)
             if i >= nkept:       # a ghost: trimmed to its run's kept slots, if any
                 if kept_before[last] == kept_before[first]:
                     first = last
@@ -343,7 +339,7 @@ def cell_runs(pos, npart, nkept, lo_x, lo_y, hi_x, hi_y, rc, shell=False):
                 while last > first and not 0 <= order[last - 1] < nkept:
                     last -= 1
             runs[s, d, 0] = first
-            runs[s, d, 1] = first + (last - first + pad) // LANES * LANES
+            runs[s, d, 1] = _padded(first, last)
     total = 0
     for s in range(nslot):
         for d in range(SUB + 1):
@@ -351,39 +347,52 @@ def cell_runs(pos, npart, nkept, lo_x, lo_y, hi_x, hi_y, rc, shell=False):
             total += runs[s, d, 1] - runs[s, d, 0]
     full = np.zeros((nkept if shell else 0, 2 * SUB + 1, 2), np.int64)
     if shell:
-        _shells(pos, nkept, cstart, (lo_x, lo_y, inv_x, inv_y, ncx, ncy), pad, rc, full)
+        _shells(pos, nkept, cstart, grid, pad, rc, full)
     return Runs(order, slot, runs, total, full)
+
+
+@numba.njit(cache=True, inline="always")
+def _row_slots(x, y, r, cy, cstart, grid, pad, rc):
+    """(reached, first, last): whether row of cells r (the particle's own: cy) comes within
+    rc of (x, y), and the slots first <= t < last of its cells within sqrt(rc^2 - dy_min^2)
+    of x (dy_min the row's distance from y), in the slot layout of ``cell_runs``."""
+    lo_x, lo_y, inv_x, inv_y, ncx, ncy = grid
+    a = 1.0 / inv_y
+    if r > cy:
+        dy = max(lo_y + r * a - y, 0.0)
+    elif r < cy:
+        dy = max(y - (lo_y + (r + 1) * a), 0.0)
+    else:
+        dy = 0.0
+    if dy >= rc:
+        return False, 0, 0
+    ext = math.sqrt(rc * rc - dy * dy)
+    c0 = _axis_cell(x - ext, lo_x, inv_x, ncx) + ncx * r
+    c1 = _axis_cell(x + ext, lo_x, inv_x, ncx) + ncx * r
+    return True, cstart[c0] + r * pad, cstart[c1 + 1] + r * pad
+
+
+@numba.njit(cache=True, inline="always")
+def _padded(first, last):
+    """The end of a run from first lengthened from last to a multiple of LANES."""
+    return first + (last - first + LANES - 1) // LANES * LANES
 
 
 @numba.njit(cache=True)
 def _shells(pos, nkept, cstart, grid, pad, rc, full):
     """The full shells of ``cell_runs`` into full: for kept particle i, in each row of
-    cells from SUB below its own to SUB above that comes within rc of it, the slots of the
-    cells within sqrt(rc^2 - dy_min^2) of x, padded to a multiple of LANES (the slots
-    taken on lie farther along the row, or are its empty slots)."""
-    lo_x, lo_y, inv_x, inv_y, ncx, ncy = grid
-    a = 1.0 / inv_y
-    rc2 = rc * rc
+    cells from SUB below its own to SUB above that comes within rc of it, the slots of
+    ``_row_slots``, padded to a multiple of LANES (the slots taken on lie farther along
+    the row, or are its empty slots)."""
+    lo_y, inv_y, ncy = grid[1], grid[3], grid[5]
     for i in range(nkept):
         x = pos[i, 0]
         y = pos[i, 1]
         cy = _axis_cell(y, lo_y, inv_y, ncy)
         for d in range(2 * SUB + 1):
             r = cy + d - SUB
-            if r < 0 or r >= ncy:
-                continue
-            if d > SUB:
-                dy = max(lo_y + r * a - y, 0.0)
-            elif d < SUB:
-                dy = max(y - (lo_y + (r + 1) * a), 0.0)
-            else:
-                dy = 0.0
-            if dy >= rc:
-                continue
-            ext = math.sqrt(rc2 - dy * dy)
-            c0 = _axis_cell(x - ext, lo_x, inv_x, ncx) + ncx * r
-            c1 = _axis_cell(x + ext, lo_x, inv_x, ncx) + ncx * r
-            first = cstart[c0] + r * pad
-            last = cstart[c1 + 1] + r * pad
-            full[i, d, 0] = first
-            full[i, d, 1] = first + (last - first + pad) // LANES * LANES
+            if 0 <= r < ncy:
+                reached, first, last = _row_slots(x, y, r, cy, cstart, grid, pad, rc)
+                if reached:
+                    full[i, d, 0] = first
+                    full[i, d, 1] = _padded(first, last)

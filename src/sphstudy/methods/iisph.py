@@ -67,7 +67,8 @@ background pressure p_b (0: off) and whether conjugate gradients solve instead o
 
 Work = namedtuple("Work", "u_adv acc rho_adv diag ap dens record shift krylov")
 Work.__doc__ = """The step's arrays: the advected velocity, an acceleration, the advected
-density, the diagonal a_aa, the pressure acceleration, its density rate, record =
+density, the diagonal a_aa, the pressure acceleration, A(p) (dt^2 times its density rate:
+``_product``; the residual then goes into acc[:, 0]), record =
 (last iterations, last density error, iterations summed, steps, cap hits), the
 concentration gradient of shifting, and the conjugate gradients' vectors (4, n: z, r, y,
 d of ``CG``; (4, 0) with Jacobi)."""
@@ -162,6 +163,30 @@ def _product(lists, n, domain, phys, fluid, work, dt2):
 
 
 @numba.njit(cache=True)
+def _residual(rho_rest, rho_adv, dens, r, n):
+    """r = rho_rest - rho_adv - A(p), step 3's density residual (dens: ``_product``'s A(p))."""
+    for a in range(n):
+        r[a] = rho_rest - rho_adv[a] - dens[a]
+
+
+@numba.njit(cache=True)
+def _spread(r, n, rho_rest):
+    """(mean, error) of a density residual r[:n]: its mean and the mean |r - mean| /
+    rho_rest the iterations stop by. The residual less its mean: a uniform pressure moves
+    no particle of a lattice (A's null vector, walls and periodic edges alike), so the mean
+    density error is beyond any pressure, and Jacobi would feed it into an ever larger
+    uniform p."""
+    mean = 0.0
+    for a in range(n):
+        mean += r[a]
+    mean /= n
+    err = 0.0
+    for a in range(n):
+        err += abs(r[a] - mean)
+    return mean, err / (n * rho_rest)
+
+
+@numba.njit(cache=True)
 def _precondition(r, diag, rho, y, n):
     """y = r / diag(K) (``CG``'s preconditioner), returning r . y. The diagonal of K =
     dt^2 G^T G is -a_aa rho_a^2; a particle clear of every other has none (and no
@@ -181,17 +206,11 @@ def _solve_cg(lists, n, domain, phys, fluid, dt, opts, work):
     z, r, y, d = work.krylov[0], work.krylov[1], work.krylov[2], work.krylov[3]
     dt2 = dt * dt
     _product(lists, n, domain, phys, fluid, work, dt2)
-    mean = 0.0
+    _residual(opts.rho_rest, work.rho_adv, work.dens, r, n)
+    mean, err = _spread(r, n, opts.rho_rest)
     for a in range(n):
         z[a] = p[a] / (rho[a] * rho[a])
-        r[a] = opts.rho_rest - work.rho_adv[a] - work.dens[a]   # the density residual
-        mean += r[a]
-    mean /= n
-    err = 0.0
-    for a in range(n):
         r[a] = mean - r[a]              # K z = -b: the residual of z, the mean removed
-        err += abs(r[a])
-    err /= n * opts.rho_rest
     ry = _precondition(r, work.diag, rho, y, n)
     for a in range(n):
         d[a] = y[a]
@@ -206,16 +225,10 @@ def _solve_cg(lists, n, domain, phys, fluid, dt, opts, work):
         if dq <= 0.0:                   # no descent left (round-off, or no longer SPD)
             break
         alpha = ry / dq
-        mean = 0.0
         for a in range(n):
             z[a] += alpha * d[a]
             r[a] += alpha * work.dens[a]
-            mean += r[a]
-        mean /= n
-        err = 0.0
-        for a in range(n):     # Jacobi's measure: the residual less its mean
-            err += abs(r[a] - mean)
-        err /= n * opts.rho_rest
+        _, err = _spread(r, n, opts.rho_rest)      # Jacobi's measure
         ry_new = _precondition(r, work.diag, rho, y, n)
         beta = ry_new / ry if ry > 0.0 else 0.0
         ry = ry_new
@@ -226,51 +239,30 @@ def _solve_cg(lists, n, domain, phys, fluid, dt, opts, work):
         p[a] = rho[a] * rho[a] * z[a]
     # the error recorded is that of the solved p, not the recurrence's (which drifts)
     _product(lists, n, domain, phys, fluid, work, dt2)
-    mean = 0.0
-    for a in range(n):
-        r[a] = opts.rho_rest - work.rho_adv[a] - work.dens[a]
-        mean += r[a]
-    mean /= n
-    err = 0.0
-    for a in range(n):
-        err += abs(r[a] - mean)
-    return it, err / (n * opts.rho_rest)
+    _residual(opts.rho_rest, work.rho_adv, work.dens, r, n)
+    return it, _spread(r, n, opts.rho_rest)[1]
 
 
 @numba.njit(cache=True, parallel=CALLS_PARALLEL)
 def solve_pressure(lists, n, domain, phys, fluid, dt, opts, work):
     """Step 3 in place on fluid.p (from p^n / 2 + p_b): returns (iterations, mean density
     error)."""
-    p, rho = fluid.p, fluid.rho
-    ap, dens, rho_adv, diag = work.ap, work.dens, work.rho_adv, work.diag
+    p, diag = fluid.p, work.diag
     for a in range(n):
         p[a] = 0.5 * p[a] + opts.p_back
     if opts.cg:
         return _solve_cg(lists, n, domain, phys, fluid, dt, opts, work)
     dt2 = dt * dt
+    res = work.acc[:, 0]
     err = 0.0
     it = 0
     while it < opts.max_iter:
-        refresh(fluid.pos, fluid.vel, rho, p, n, lists, domain)
-        pair_rates(lists, n, phys, np.empty(0), ap, f_mode=F_LOAD, continuity=False,
-                   viscous=False, pressure=True, diffusion=None,
-                   uniform_mass=phys.uniform_mass)
-        _density_rate(lists, n, domain, phys, fluid, ap, dens, work.acc)
-        # the residual less its mean: a uniform pressure moves no particle of a lattice
-        # (A's null vector, walls and periodic edges alike), so the mean density error is
-        # beyond any pressure, and Jacobi would feed it into an ever larger uniform p
-        mean = 0.0
+        _product(lists, n, domain, phys, fluid, work, dt2)
+        _residual(opts.rho_rest, work.rho_adv, work.dens, res, n)
+        mean, err = _spread(res, n, opts.rho_rest)
         for a in range(n):
-            work.acc[a, 0] = opts.rho_rest - rho_adv[a] - dt2 * dens[a]
-            mean += work.acc[a, 0]
-        mean /= n
-        err = 0.0
-        for a in range(n):
-            r = work.acc[a, 0] - mean
-            err += abs(r)
             if diag[a] < 0.0:          # zero for a particle thrown clear of every other
-                p[a] += opts.omega * r / diag[a]     # (a diverging run: the guard stops it)
-        err /= n * opts.rho_rest
+                p[a] += opts.omega * (res[a] - mean) / diag[a]   # (diverging: the guard stops it)
         it += 1
         if it >= 2 and err < opts.tol:
             break
