@@ -22,11 +22,14 @@ Writes results/benchmarks/peer_taylor_green.csv.
 
 The square lattice is a symmetric start that round-off alone breaks, and the metrics at
 t = 5, when the exact field is 2 % of the initial one, depend on how: ``--perturb X ...``
-runs one realisation per amplitude X (in dx) in both codes, PySPH's lattice moved by its
-``--perturb X`` (a seeded shift of up to X dx), ours by ``jitter: X`` with seed k (the
-k-th amplitude), so a pair of single runs is not read as a difference of the schemes.
-The ``perturb`` column is 0 for the unperturbed lattice. The pressure noise then oscillates
-acoustically (a period ~L/c = 0.1), so ``tg_l1_p_late`` and ``tg_l1_u_late`` are also given:
+runs one realisation per amplitude X (in dx), the k-th with seed k, so a pair of single
+runs is not read as a difference of the schemes: ours with ``jitter: X, seed: k``, and
+PySPH from the same particles (written as a PySPH output file and read by the example's
+``--init``). Not by the example's ``--perturb X``: it seeds numpy with 1 whatever X is, so
+its realisations would be one pattern scaled, and the pressure noise at t = 5 depends on
+the pattern (docs/schemes.md). The ``perturb`` column is 0 for the unperturbed lattice.
+The pressure noise oscillates acoustically (a period ~L/c = 0.1), so ``tg_l1_p_late`` and
+``tg_l1_u_late`` are also given:
 the means over the last time unit, at PySPH's outputs (every 100 steps) in [tf - 1, tf] in
 both codes (ours from snapshots at those instants; with ``--skip-peer``, samples every
 0.01).
@@ -47,6 +50,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from peer_pysph import ROOT, ensure_pysph  # noqa: E402
 
 from sphstudy.flows.diagnostics import taylor_green_metrics  # noqa: E402
+from sphstudy.flows.scenes import TAYLOR_GREEN  # noqa: E402
+from sphstudy.runner.loop import initial_positions  # noqa: E402
 from sphstudy.runner.io import atomic  # noqa: E402
 
 # sphstudy's configurations for each of PySPH's schemes (method, parameters), h = 2 dx:
@@ -92,6 +97,14 @@ kernel, args = sys.argv[1], sys.argv[2:]
 (WendlandTaylorGreen if kernel == "wendland" else TaylorGreen)().run(args)
 """
 LATE = 1.0      # the window of the *_late means: the last time unit
+LATTICE = """
+import sys, numpy as np
+from pysph.base.utils import get_particle_array
+from pysph.solver.utils import dump
+pos = np.load(sys.argv[2])
+dump(sys.argv[1], [get_particle_array(name="fluid", x=pos[:, 0], y=pos[:, 1])],
+     {"t": 0.0, "dt": 0.0, "count": 0})
+"""
 EXPORT = """
 import sys, numpy as np
 from pysph.solver.utils import load
@@ -101,13 +114,21 @@ np.savez(sys.argv[1], x=a.x, y=a.y, u=a.u, v=a.v, p=a.p, t=d["solver_data"]["t"]
 """
 
 
-def run_pysph(py, scheme, kernel, nx, tf, threads, out, perturb=0.0):
+def run_pysph(py, scheme, kernel, nx, tf, threads, out, positions=None):
+    """PySPH's example run of ``scheme`` (from the particles ``positions`` (n, 2) if given,
+    else its lattice): (wall s, t reached, metrics, status)."""
     shutil.rmtree(out, ignore_errors=True)      # no output of an earlier run is read
     env = dict(os.environ, OMP_NUM_THREADS=str(threads))
+    start = []
+    if positions is not None:
+        Path(out).mkdir(parents=True)
+        np.save(Path(out) / "positions.npy", positions)
+        subprocess.run([str(py), "-c", LATTICE, str(Path(out) / "start.npz"),
+                        str(Path(out) / "positions.npy")], check=True)
+        start = ["--init", str(Path(out) / "start.npz")]
     # the example's application without its post_process (plots: matplotlib, not installed)
     cmd = [str(py), "-c", RUN, kernel, "--scheme", scheme, "--nx", str(nx), "--tf", str(tf),
-           "--openmp", "-d", str(out), *PEER_KERNELS[kernel][1],
-           *(["--perturb", repr(perturb)] if perturb else [])]
+           "--openmp", "-d", str(out), *PEER_KERNELS[kernel][1], *start]
     t0 = time.perf_counter()
     run = subprocess.run(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
                          text=True)
@@ -209,11 +230,13 @@ def main():
     for scheme in args.schemes:
         for seed, x in enumerate(args.perturb, start=1):
             late_times = None            # the last PySPH run's, for ours (``run_ours``)
+            # our realisation's particles, PySPH's start too
+            start = initial_positions(TAYLOR_GREEN, args.nx, x, seed)[0] if x else None
             for kernel in args.peer_kernels if py is not None else []:
                 suffix = "" if kernel == "example" else f"_{kernel}"
                 out = ROOT / "results" / "benchmarks" / f"peer_tg_{scheme}{suffix}_output"
                 wall, t, m, status = run_pysph(py, scheme, kernel, args.nx, args.tf,
-                                               args.threads, out, x)
+                                               args.threads, out, start)
                 late_times = m.pop("late_times") if status == "completed" else None
                 rows.append({"scheme": scheme, "code": PEER_KERNELS[kernel][0], "perturb": x,
                              "wall_s": wall, "t_reached": t, "status": status, **m})

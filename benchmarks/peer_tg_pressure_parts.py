@@ -1,6 +1,7 @@
 """EDAC's Taylor-Green pressure error in both codes, over time and in its two parts: the
 amplitude error of the exact pressure mode (``tg_p_mode``) and the particle noise left
-(``tg_l1_p_rest``), from the same realisation of the perturbed lattice in each code; and
+(``tg_l1_p_rest``), from the same particles in both codes (the lattice jittered by
+``--perturb`` dx with ``--seed``, PySPH started from them by its ``--init``); and
 that noise by wavenumber (the rms Fourier amplitude in the box's longest modes, |k| < 4, and
 in the rest to |k| = 25).
 
@@ -27,7 +28,9 @@ from peer_taylor_green import EXPORT, run_pysph  # noqa: E402
 import sphstudy  # noqa: E402
 from sphstudy.flows.diagnostics import (taylor_green_metrics,  # noqa: E402
                                         taylor_green_pressure_noise)
+from sphstudy.flows.scenes import TAYLOR_GREEN  # noqa: E402
 from sphstudy.runner.io import atomic  # noqa: E402
+from sphstudy.runner.loop import initial_positions  # noqa: E402
 
 KEYS = ("tg_l1_u", "tg_l1_p", "tg_p_mode", "tg_l1_p_rest")
 
@@ -42,7 +45,8 @@ def noise(pos, p, t):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--perturb", type=float, default=3e-6, help="lattice perturbation, dx")
-    ap.add_argument("--seed", type=int, default=3, help="our jitter's seed")
+    ap.add_argument("--seed", type=int, default=3,
+                    help="the jitter's seed (both codes start from its particles)")
     ap.add_argument("--times", nargs="+", type=float,
                     default=[1 / 11, 5 / 11, 1.0, 2.0, 3.0, 4.0, 5.0],
                     help="output times (multiples of PySPH's 100 steps of 1/1100)")
@@ -52,7 +56,8 @@ def main():
     tf = max(args.times)
     out = ROOT / "results" / "benchmarks" / "peer_tg_edac_parts_output"
     py = ensure_pysph()
-    run_pysph(py, "edac", "wendland", 50, tf, 1, out, args.perturb)
+    run_pysph(py, "edac", "wendland", 50, tf, 1, out,
+              initial_positions(TAYLOR_GREEN, 50, args.perturb, args.seed)[0])
     files = {int(Path(f).stem.rpartition("_")[2]): f for f in glob.glob(f"{out}/*_*.npz")
              if Path(f).stem.rpartition("_")[2].isdigit()}
     rows = []

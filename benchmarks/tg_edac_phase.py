@@ -1,7 +1,8 @@
 """EDAC's late Taylor-Green pressure noise, instant by instant in both codes: the box's
 longest modes ring acoustically (|k| = 1: wavelength L, period L / c = 0.1), so a pressure
 error read at one instant depends on the phase it catches. One realisation of the perturbed
-lattice in each code (PySPH's EDAC with sphstudy's kernel and h, as ``peer_taylor_green``;
+lattice, the same particles in both codes (PySPH's EDAC with sphstudy's kernel and h, as
+``peer_taylor_green``, started from them by its ``--init``;
 ours ``edac_tvf``), scored at every PySPH output (every 100 steps, 1/11) after ``--from``:
 the pressure error ``tg_l1_p`` and the noise's rms Fourier amplitude in the shells
 |k| = 1, 2, 3 (``k1``, ``k2``, ``k3``; ``diagnostics.taylor_green_noise_spectrum``), ours
@@ -27,7 +28,9 @@ from peer_taylor_green import EXPORT, run_pysph  # noqa: E402
 import sphstudy  # noqa: E402
 from sphstudy.flows.diagnostics import (taylor_green_metrics,  # noqa: E402
                                         taylor_green_noise_spectrum)
+from sphstudy.flows.scenes import TAYLOR_GREEN  # noqa: E402
 from sphstudy.runner.io import atomic  # noqa: E402
+from sphstudy.runner.loop import initial_positions  # noqa: E402
 
 NU = 0.01   # Re = 100, U = L = 1
 
@@ -49,7 +52,8 @@ def row(code, pos, vel, p, t):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--perturb", type=float, default=3e-6, help="lattice perturbation, dx")
-    ap.add_argument("--seed", type=int, default=3, help="our jitter's seed")
+    ap.add_argument("--seed", type=int, default=3,
+                    help="the jitter's seed (both codes start from its particles)")
     ap.add_argument("--from", dest="start", type=float, default=4.0,
                     help="score the outputs from this time to t = 5")
     args = ap.parse_args()
@@ -57,7 +61,8 @@ def main():
         ap.error("--perturb must be in (0, 0.5) dx and --from in [0, 5)")
     out = ROOT / "results" / "benchmarks" / "peer_tg_edac_phase_output"
     py = ensure_pysph()
-    run_pysph(py, "edac", "wendland", 50, 5.0, 1, out, args.perturb)
+    run_pysph(py, "edac", "wendland", 50, 5.0, 1, out,
+              initial_positions(TAYLOR_GREEN, 50, args.perturb, args.seed)[0])
     files = {int(Path(f).stem.rpartition("_")[2]): f for f in glob.glob(f"{out}/*_*.npz")
              if Path(f).stem.rpartition("_")[2].isdigit()}
     rows, times = [], []

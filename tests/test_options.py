@@ -145,8 +145,10 @@ def test_determinism_across_runs_and_threads(method):
 def test_jitter_makes_seeded_realisations_of_the_lattice():
     """``jitter``: the initial lattice perturbed by up to jitter dx, the same for the same
     seed, another for another; the density nodes (5.3) stay the regular lattice; off by
-    default (paper mode is the lattice) and a seed without jitter is refused."""
-    from sphstudy.runner.loop import Simulation
+    default (paper mode is the lattice) and a seed without jitter is refused. A run starts
+    from ``initial_positions`` (the peer benchmark starts PySPH from them too)."""
+    from sphstudy.flows.scenes import CAVITY
+    from sphstudy.runner.loop import Simulation, initial_positions
     from sphstudy.runner.params import ParameterError, resolve
 
     def sim(**p):
@@ -160,6 +162,8 @@ def test_jitter_makes_seeded_realisations_of_the_lattice():
     assert not np.array_equal(a.fluid.pos, c.fluid.pos)
     np.testing.assert_array_equal(a.nodes, lattice.nodes)
     np.testing.assert_array_equal(a.fluid.pos_ref, a.fluid.pos)
+    np.testing.assert_array_equal(initial_positions(CAVITY, 20, 1e-3, 1)[0], a.fluid.pos)
+    np.testing.assert_array_equal(initial_positions(CAVITY, 20)[0], lattice.fluid.pos)
     with pytest.raises(ParameterError, match="seed = 3 does nothing without jitter"):
         resolve("cavity", "isph", 400, {"seed": 3})
     with pytest.raises(ParameterError, match="jitter must be < 0.5"):

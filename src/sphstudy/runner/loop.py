@@ -150,6 +150,17 @@ class Scales:
         return min(self.prm["cfl"] * self.h / v, self.visc_cfl * self.h ** 2 / self.nu_visc)
 
 
+def initial_positions(scene, n_side, jitter=0.0, seed=0):
+    """The particles at t = 0: the scene's lattice of n_side per side, each coordinate moved
+    by jitter dx times a uniform draw in [-1, 1) (numpy's ``default_rng(seed)``), a
+    realisation of an ensemble when jitter > 0. Returns (positions (n, 2), lattice, dx)."""
+    lattice, dx = scene.lattice(n_side)
+    pos = lattice.copy()
+    if jitter > 0.0:
+        pos += jitter * dx * np.random.default_rng(seed).uniform(-1.0, 1.0, pos.shape)
+    return pos, lattice, dx
+
+
 def planned_steps(scales):
     """(dt, the number of steps to t_end) of a new run (``Scales`` or ``Simulation``): each
     interval between stopping times in equal steps no longer than dt, as ``integrate``
@@ -178,12 +189,8 @@ class Simulation(Scales):
 
     def __init__(self, scene, method, n_side, prm):
         super().__init__(scene, method, n_side, prm)
-        lattice, dx = scene.lattice(n_side)
+        pos, lattice, dx = initial_positions(scene, n_side, prm["jitter"], prm["seed"])
         n = self.n
-        pos = lattice.copy()
-        if prm["jitter"] > 0.0:      # a realisation of the ensemble: the lattice, perturbed
-            rng = np.random.default_rng(prm["seed"])
-            pos += prm["jitter"] * dx * rng.uniform(-1.0, 1.0, pos.shape)
         self.skin = min(prm["skin_factor"], MAX_SKIN) * self.h   # integrate() sets its own
         self.lo = np.zeros(2)
         self.hi = np.array([scene.L, scene.L])
