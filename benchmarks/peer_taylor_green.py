@@ -114,18 +114,20 @@ np.savez(sys.argv[1], x=a.x, y=a.y, u=a.u, v=a.v, p=a.p, t=d["solver_data"]["t"]
 """
 
 
-def run_pysph(py, scheme, kernel, nx, tf, threads, out, positions=None):
-    """PySPH's example run of ``scheme`` (from the particles ``positions`` (n, 2) if given,
-    else its lattice): (wall s, t reached, metrics, status)."""
+def run_pysph(py, scheme, kernel, nx, tf, threads, out, perturb=0.0, seed=0):
+    """PySPH's example run of ``scheme`` from our realisation's particles (the lattice
+    jittered by ``perturb`` dx with ``seed``, as ``run_ours`` starts), or from its own
+    lattice if perturb is 0: (wall s, t reached, metrics, status)."""
+    out = Path(out)
     shutil.rmtree(out, ignore_errors=True)      # no output of an earlier run is read
     env = dict(os.environ, OMP_NUM_THREADS=str(threads))
     start = []
-    if positions is not None:
-        Path(out).mkdir(parents=True)
-        np.save(Path(out) / "positions.npy", positions)
-        subprocess.run([str(py), "-c", LATTICE, str(Path(out) / "start.npz"),
-                        str(Path(out) / "positions.npy")], check=True)
-        start = ["--init", str(Path(out) / "start.npz")]
+    if perturb:
+        out.mkdir(parents=True)
+        np.save(out / "positions.npy", initial_positions(TAYLOR_GREEN, nx, perturb, seed)[0])
+        subprocess.run([str(py), "-c", LATTICE, str(out / "start.npz"),
+                        str(out / "positions.npy")], check=True)
+        start = ["--init", str(out / "start.npz")]
     # the example's application without its post_process (plots: matplotlib, not installed)
     cmd = [str(py), "-c", RUN, kernel, "--scheme", scheme, "--nx", str(nx), "--tf", str(tf),
            "--openmp", "-d", str(out), *PEER_KERNELS[kernel][1], *start]
@@ -139,7 +141,7 @@ def run_pysph(py, scheme, kernel, nx, tf, threads, out, positions=None):
     files.sort(key=lambda f: int(Path(f).stem.rpartition("_")[2]))
     scored = []                  # (t, metrics) of the outputs from the last one back to tf - 1
     for f in reversed(files):
-        npz = Path(out) / "scored.npz"
+        npz = out / "scored.npz"
         subprocess.run([str(py), "-c", EXPORT, str(npz), f], check=True)
         d = np.load(npz)
         scored.append((float(d["t"]), {**taylor_green_metrics(
@@ -230,13 +232,11 @@ def main():
     for scheme in args.schemes:
         for seed, x in enumerate(args.perturb, start=1):
             late_times = None            # the last PySPH run's, for ours (``run_ours``)
-            # our realisation's particles, PySPH's start too
-            start = initial_positions(TAYLOR_GREEN, args.nx, x, seed)[0] if x else None
             for kernel in args.peer_kernels if py is not None else []:
                 suffix = "" if kernel == "example" else f"_{kernel}"
                 out = ROOT / "results" / "benchmarks" / f"peer_tg_{scheme}{suffix}_output"
                 wall, t, m, status = run_pysph(py, scheme, kernel, args.nx, args.tf,
-                                               args.threads, out, start)
+                                               args.threads, out, x, seed)
                 late_times = m.pop("late_times") if status == "completed" else None
                 rows.append({"scheme": scheme, "code": PEER_KERNELS[kernel][0], "perturb": x,
                              "wall_s": wall, "t_reached": t, "status": status, **m})

@@ -28,9 +28,7 @@ from peer_taylor_green import EXPORT, run_pysph  # noqa: E402
 import sphstudy  # noqa: E402
 from sphstudy.flows.diagnostics import (taylor_green_metrics,  # noqa: E402
                                         taylor_green_pressure_noise)
-from sphstudy.flows.scenes import TAYLOR_GREEN  # noqa: E402
 from sphstudy.runner.io import atomic  # noqa: E402
-from sphstudy.runner.loop import initial_positions  # noqa: E402
 
 KEYS = ("tg_l1_u", "tg_l1_p", "tg_p_mode", "tg_l1_p_rest")
 
@@ -56,8 +54,7 @@ def main():
     tf = max(args.times)
     out = ROOT / "results" / "benchmarks" / "peer_tg_edac_parts_output"
     py = ensure_pysph()
-    run_pysph(py, "edac", "wendland", 50, tf, 1, out,
-              initial_positions(TAYLOR_GREEN, 50, args.perturb, args.seed)[0])
+    run_pysph(py, "edac", "wendland", 50, tf, 1, out, args.perturb, args.seed)
     files = {int(Path(f).stem.rpartition("_")[2]): f for f in glob.glob(f"{out}/*_*.npz")
              if Path(f).stem.rpartition("_")[2].isdigit()}
     rows = []
