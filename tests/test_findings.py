@@ -57,11 +57,14 @@ def test_a_changed_table_number_changes_the_findings(tmp_path):
     row = (summary.scene == "cavity") & (summary.method == "isph") & (summary.n_particles == 3600)
     assert row.sum() == 1
     before = render(TEMPLATE, results)
-    summary.loc[row, "ghia_u_rms"] = 0.0765432
+    # a value whose rendering the findings do not hold yet, whatever the tables say
+    value = next(v for v in (0.0765432, 0.0865432, 0.0965432, 0.0665432)
+                 if f"{v:.3f} /" not in before)
+    summary.loc[row, "ghia_u_rms"] = value
     summary.to_csv(results / "summary.csv", index=False)
     after = render(TEMPLATE, results)
     assert after != before
-    assert "0.077 /" in after and "0.077 /" not in before
+    assert f"{value:.3f} /" in after
 
 
 def test_a_missing_row_or_column_stops_the_rendering_with_its_name(tmp_path):
