@@ -9,7 +9,7 @@ in u and v that the whole-field ruler asks for?
     python benchmarks/best_sweep.py [--jobs 2] [--keep DIR] [--only NAME ...]
 
 Writes results/benchmarks/best_sweep.csv (a row per run; ``change`` names the change,
-``base`` the set itself).
+``base`` the set itself); with ``--only`` the named changes' rows replace theirs in it.
 """
 import argparse
 import os
@@ -43,6 +43,10 @@ CHANGES = {
     "shift_correct": {"shift_correct": True},
     "corner lid": {"corner": "lid"},
     "dt_mode cfl": {"dt_mode": "cfl"},
+    "dt half": {"dt": 0.001625},       # the paper's step at N = 3600, halved
+    "shifting 2.5": {"shifting": 2.5},
+    "shifting 3": {"shifting": 3.0},
+    "isph_divergence grid": {"isph_divergence": "grid"},
 }
 SEEDS = (1, 2)
 COLUMNS = ("status", "t_reached", "cpu_time_s", "botella_u_rms", "botella_v_rms",
@@ -80,6 +84,11 @@ def main():
             rows = list(ex.map(one, jobs))
     df = pd.DataFrame(rows)
     csv = ROOT / "results" / "benchmarks" / "best_sweep.csv"
+    if args.only and csv.exists():
+        kept = pd.read_csv(csv)
+        df = pd.concat([kept[~kept.change.isin(changes)], df], ignore_index=True)
+        order = {c: k for k, c in enumerate(CHANGES)}
+        df = df.sort_values("change", key=lambda c: c.map(order), kind="stable")
     with atomic(csv) as tmp:
         df.to_csv(tmp, index=False, float_format="%.6g")
     means = df.groupby("change", sort=False)[list(COLUMNS[3:])].mean()
