@@ -40,7 +40,8 @@ TABLES = {"summary": "summary.csv", "series": "series.csv", "lattice": "lattice.
           "throughput": "benchmarks/throughput.csv", "study_time": "benchmarks/study_time.csv",
           "ensemble": "ensemble.csv", "steady": "steady.csv", "flow": "flow.csv",
           "fd_ruler": "benchmarks/fd_ruler.csv", "measure_floor": "benchmarks/measure_floor.csv",
-          "best_sweep": "benchmarks/best_sweep.csv"}
+          "best_sweep": "benchmarks/best_sweep.csv",
+          "projection_pull": "benchmarks/projection_pull.csv"}
 
 
 Spread = namedtuple("Spread", "mean std n min max")
