@@ -110,9 +110,9 @@ campaigns:                  # studies beyond the paper; list values are swept (o
       - {scene: [couette, cavity], n: [400, 1600, 3600], poisson_solver: [spectral, sor]}
   ensemble:                 # `snakemake --cores 2 ensemble`: K = 5 realisations of each
     base: {scene: cavity, jitter: 1.0e-6, seed: [1, 2, 3, 4, 5]}   # configuration, the
-    grids:                  # lattice perturbed by up to 1e-6 dx (seeded); left out for cost:
-      - {method: isph, n: [400, 1600, 3600]}      # WCSPH at the paper's dt at N = 1600 and
-      - {method: wcsph, n: [400]}                 # 3600 (5 x 5 and 5 x 11 CPU min)
+    grids:                  # lattice perturbed by up to 1e-6 dx (seeded)
+      - {method: isph, n: [400, 1600, 3600]}
+      - {method: wcsph, n: [400, 1600, 3600]}     # the paper's dt: 5 x 5 and 5 x 11 CPU min
       - {method: isph, variant: isph_best, n: [3600]}
       - {method: wcsph, variant: wcsph_shift, n: [3600]}
   steady:                   # `snakemake --cores 2 steady`: the cavity at Re = 100, 400 and
