@@ -54,16 +54,21 @@ COLUMNS = ("status", "t_reached", "cpu_time_s", "botella_u_rms", "botella_v_rms"
            "ke_error")
 
 
-def one(job):
-    """Run (change, seed) into folder, unless its file is there: its row."""
-    change, seed, folder = job
+def run_file(change, seed, folder):
+    """The run file of (change, seed) in folder, run into it unless it is there."""
     path = Path(folder) / f"{change.replace(' ', '_')}_s{seed}.nc"
     if not path.exists():
         ds = sphstudy.run("cavity", "isph", 3600, Re=1000, threads=1, jitter=1e-6,
                           seed=seed, **{**BASE, **CHANGES[change]})
         with atomic(path) as tmp:
             ds.to_netcdf(tmp)
-    row = summary_row(str(path))
+    return path
+
+
+def one(job):
+    """Run (change, seed) into folder, unless its file is there: its row."""
+    change, seed, folder = job
+    row = summary_row(str(run_file(change, seed, folder)))
     return {"change": change, "seed": seed, **{k: row.get(k) for k in COLUMNS}}
 
 

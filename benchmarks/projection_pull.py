@@ -30,30 +30,20 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import xarray as xr
-import yaml
 from scipy.interpolate import RegularGridInterpolator
 
-import sphstudy
-from sphstudy.runner.io import atomic
-from sphstudy.runner.loop import Simulation
+from best_sweep import BASE, ROOT, SEEDS, run_file
 from sphstudy.methods.poisson import grid_sums, node_divergence
+from sphstudy.runner.io import atomic
+from sphstudy.runner.loop import Simulation, initial_positions
 from sphstudy.runner.params import resolve
 
-ROOT = Path(__file__).resolve().parents[1]
-BASE = yaml.safe_load((ROOT / "config.yaml").read_text())["variants"]["isph_best"]
-N, SEEDS, STEPS, DT, EDGE = 3600, (1, 2), 40, 1e-7, 0.1
+N, STEPS, DT, EDGE = 3600, 40, 1e-7, 0.1
 
 
-def final_particles(seed, folder):
-    """The final state of ``isph_best`` at N = 3600, t = 55, of this seed (run into folder
-    unless its file is there, under best_sweep.py's name)."""
-    path = Path(folder) / f"base_s{seed}.nc"
-    if not path.exists():
-        ds = sphstudy.run("cavity", "isph", N, Re=1000, threads=1, jitter=1e-6, seed=seed,
-                          **BASE)
-        with atomic(path) as tmp:
-            ds.to_netcdf(tmp)
-    return xr.open_dataset(path)
+def interior(x, y):
+    """Points more than EDGE from every wall of the unit box."""
+    return np.minimum(np.minimum(x, 1.0 - x), np.minimum(y, 1.0 - y)) > EDGE
 
 
 def node_divergence_rms(sim):
@@ -68,14 +58,14 @@ def node_divergence_rms(sim):
                          sim.lo[1] - rc, rc, lists.all.m / lists.all.rho, lists.all.vk,
                          sim.h, moments=True)
     div = node_divergence(s0, s, g).reshape(grid.ngy, grid.ngx)
-    nx, ny = grid.nodes[:, 0].reshape(div.shape), grid.nodes[:, 1].reshape(div.shape)
-    inner = np.minimum(np.minimum(nx, 1.0 - nx), np.minimum(ny, 1.0 - ny)) > EDGE
+    inner = interior(*(grid.nodes[:, c].reshape(div.shape) for c in (0, 1)))
     return float(np.sqrt(np.mean(div[-1] ** 2))), float(np.sqrt(np.mean(div[inner] ** 2)))
 
 
-def projector(x, y, rho, reference, divergence):
-    """A still ISPH simulation of the set (no viscosity, no shifting) at particles (x, y)
-    holding the reference's velocity there, and that velocity."""
+def projector(x, y, rho, reference, divergence="sph"):
+    """A still ISPH simulation of the set (no viscosity, no shifting; the source of (4.7)
+    ``divergence``) at particles (x, y) holding the reference's velocity there, and that
+    velocity."""
     sc, side, prm = resolve("cavity", "isph", N, {**BASE, "Re": 1e12, "shifting": 0.0,
                                                   "isph_divergence": divergence})
     sim = Simulation(sc, "isph", side, prm)
@@ -88,16 +78,9 @@ def projector(x, y, rho, reference, divergence):
 
 
 def pull(run, reference, divergence):
-    """Row of the projection's pull on the reference field at run's particles."""
+    """The projection's pull on the reference field at run's particles."""
     x, y = run["x"].values, run["y"].values
     sim, vel = projector(x, y, run["rho"].values, reference, divergence)
-    div_lid, div_inner = node_divergence_rms(sim)
-    # the same field on the initial lattice, whose arrangement is not sheared
-    side = int(round(np.sqrt(N)))
-    lx, ly = (a.ravel() for a in np.meshgrid((np.arange(side) + 0.5) / side,
-                                             (np.arange(side) + 0.5) / side))
-    lat_lid, lat_inner = node_divergence_rms(projector(lx, ly, np.ones(N), reference,
-                                                       divergence)[0])
     first = None
     for step in range(STEPS):
         sim.method.advance(sim, 1, DT)
@@ -106,15 +89,13 @@ def pull(run, reference, divergence):
             first = float(np.sqrt(np.mean(np.sum((now - vel) ** 2, axis=1))))
     now = sim.fluid.vel[np.argsort(sim.fluid.pid)]
     change = now - vel
-    inner = (np.minimum(np.minimum(x, 1.0 - x), np.minimum(y, 1.0 - y)) > EDGE)
+    inner = interior(x, y)
     return {"isph_divergence": divergence,
             "pull_u_rms": float(np.sqrt(np.mean(change[:, 0] ** 2))),
             "pull_v_rms": float(np.sqrt(np.mean(change[:, 1] ** 2))),
             "pull_u_interior": float(np.sqrt(np.mean(change[inner, 0] ** 2))),
             "pull_v_interior": float(np.sqrt(np.mean(change[inner, 1] ** 2))),
             "first_step_rms": first,
-            "div_lid_row": div_lid, "div_interior": div_inner,
-            "lattice_div_lid_row": lat_lid, "lattice_div_interior": lat_inner,
             "ke_change": float(0.5 * np.mean(np.sum(now ** 2 - vel ** 2, axis=1)))}
 
 
@@ -130,11 +111,22 @@ def main():
         sys.exit(f"projection_pull: no reference file {args.reference} "
                  "(`snakemake --cores 1 results/reference/cavity_fd.nc`)")
     reference = xr.open_dataset(args.reference)
+    # (3.8) of the field on the initial lattice, whose arrangement is not sheared
+    lattice = initial_positions(resolve("cavity", "isph", N, {})[0], round(np.sqrt(N)))[0]
+    lat_lid, lat_inner = node_divergence_rms(projector(*lattice.T, np.ones(N), reference)[0])
+    rows = []
     with tempfile.TemporaryDirectory() as tmp:
         folder = args.keep or tmp
         Path(folder).mkdir(parents=True, exist_ok=True)
-        rows = [{"seed": seed, **pull(final_particles(seed, folder), reference, div)}
-                for seed in SEEDS for div in ("sph", "grid")]
+        for seed in SEEDS:
+            run = xr.open_dataset(run_file("base", seed, folder))
+            div_lid, div_inner = node_divergence_rms(projector(
+                run["x"].values, run["y"].values, run["rho"].values, reference)[0])
+            for div in ("sph", "grid"):
+                rows.append({"seed": seed, **pull(run, reference, div),
+                             "div_lid_row": div_lid, "div_interior": div_inner,
+                             "lattice_div_lid_row": lat_lid,
+                             "lattice_div_interior": lat_inner})
     df = pd.DataFrame(rows)
     with atomic(ROOT / "results" / "benchmarks" / "projection_pull.csv") as tmp:
         df.to_csv(tmp, index=False, float_format="%.6g")
